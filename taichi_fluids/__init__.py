@@ -1,0 +1,25 @@
+"""taichi_fluids: mixing fluids on Taichi, lattice Boltzmann and SPH from one scene.
+
+No Taichi state is created at import; call ``init`` (or let ``simulate`` do it).
+"""
+from .runtime import init
+from .scene import Fluid, Region, Scene
+from .shapes import SDF, Box, Circle, Sphere, Wedge
+from .lbm.units import UnstableParameters
+from .lbm.solver import SimulationDiverged
+
+__version__ = "0.1.0"
+
+METHODS = ("lbm",)
+
+
+def simulate(scene, method="lbm", **options):
+    """Build the solver for ``scene``: ``method='lbm'`` with ``resolution=`` cells along x."""
+    if method == "lbm":
+        from .lbm.solver import LBMSolver
+        return LBMSolver(scene, **options)
+    raise ValueError(f"method={method!r} is not available; choose one of {METHODS}")
+
+
+__all__ = ["init", "simulate", "Scene", "Fluid", "Region", "Box", "Sphere", "Circle",
+           "Wedge", "SDF", "UnstableParameters", "SimulationDiverged", "__version__"]

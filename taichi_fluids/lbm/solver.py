@@ -1,0 +1,255 @@
+"""Lattice Boltzmann solver: one fused pull step (stream, moments, collide).
+
+One kernel per step reads the Q populations arriving at each cell
+(``boundary.Boundaries.pull``), forms ρ and u with Guo's half-force shift,
+collides (``collision``) and writes the Q post-collision populations to the
+other buffer: 2·Q·4 bytes per cell per step in f32, no atomics. Populations
+are stored shifted, h_i = f_i - w_i (``collision``), in a memory
+layout chosen per backend (``populations_field``).
+
+Only what the plan needs is compiled: no gravity, no forcing term; no
+obstacles, no solid mask; no free-slip side, no reflection code.
+"""
+import math
+
+import numpy as np
+import taichi as ti
+
+from .. import physics, runtime
+from . import units as lbm_units
+from .boundary import Boundaries
+from .collision import COLLISIONS, equilibrium
+from .forcing import guo_source
+from .lattice import CS2, for_dim
+
+SPEED_LIMIT = 0.3   # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
+
+
+class SimulationDiverged(RuntimeError):
+    """The run became non-finite or too fast; the last good state was restored."""
+
+
+def populations_field(dtype, q, shape):
+    """A field indexed [i, x, y(, z)]: cell-major on the CPU (the Q values of a cell
+    share cache lines), direction-major on GPUs (neighbouring threads read
+    neighbouring addresses)."""
+    if runtime.arch() != "cpu":
+        return ti.field(dtype, shape=(q,) + tuple(shape))
+    f = ti.field(dtype)
+    d = len(shape)
+    ti.root.dense(ti.axes(*range(1, d + 1)), tuple(shape)).dense(ti.axes(0), q).place(f)
+    return f
+
+
+@ti.data_oriented
+class LBMSolver:
+    """Single-phase lattice Boltzmann for a ``Scene`` (D2Q9 in 2D, D3Q19 in 3D).
+
+    ``resolution`` is the number of cells along x; ``collision`` is 'bgk' or
+    'trt'; ``velocity`` (m/s) overrides the speed the time step is chosen for;
+    ``dt`` (s) forces the time step; every ``check_every`` steps the state is
+    checked for blow-up and kept as the last good state.
+    """
+
+    def __init__(self, scene, resolution, collision="bgk", velocity=None, dt=None,
+                 check_every=200, verbose=True):
+        self.scene = scene
+        self.plan = physics.plan(scene)
+        if self.plan.n_fluids > 1:
+            raise NotImplementedError(
+                f"the lattice Boltzmann solver runs one fluid; this scene has {self.plan.n_fluids} "
+                f"({', '.join(f.name for f in scene.fluids)}): keep one fluid in Scene.fluids")
+        self.units = lbm_units.choose(scene, resolution, collision, velocity=velocity, dt=dt)
+        self.lattice = lat = for_dim(scene.dim)
+        self.shape = tuple(max(1, round(s / self.units.dx)) for s in scene.size)
+        self.collision = COLLISIONS[collision](self.units.tau)
+        self.gravity = tuple(self.units.acceleration(g) for g in scene.gravity)
+        self.check_every = int(check_every)
+        runtime.require()
+        real = runtime.real()
+        self.f = [populations_field(real, lat.q, self.shape) for _ in range(2)]
+        self.solid = None
+        if self.plan.obstacles:
+            self.solid = ti.field(ti.u8, shape=self.shape)
+            self.solid.from_numpy(self._obstacle_mask().astype(np.uint8))
+        self.boundaries = Boundaries(lat, self.plan.sides, self.shape, self.solid)
+        self.current = 0
+        self.steps_done = 0
+        self._good = None
+        self._init_equilibrium(np.zeros(self.shape, np.float32) if real == ti.f32 else
+                               np.zeros(self.shape), self._initial_velocity())
+        self._keep_good()
+        if verbose:
+            print(f"taichi_fluids: {self.describe()}")
+
+    # ----------------------------------------------------------------- set-up
+    def describe(self):
+        cells = "×".join(map(str, self.shape))
+        return (f"{self.plan.describe('LBM')}\n  {self.lattice.name} {self.collision.name} on "
+                f"{cells} cells ({runtime.arch()}, {runtime.precision()}); {self.units.describe()}")
+
+    def cell_centres(self):
+        axes = [(np.arange(n) + 0.5) * self.units.dx for n in self.shape]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+
+    def _obstacle_mask(self):
+        p = self.cell_centres()
+        mask = np.zeros(self.shape, bool)
+        for o in self.scene.obstacles:
+            mask |= o.inside(p)
+        if mask.all():
+            raise ValueError("Scene.obstacles fill the whole domain; leave room for the fluid")
+        return mask
+
+    def _initial_velocity(self):
+        dtype = np.float32 if runtime.real() == ti.f32 else np.float64
+        u = np.zeros(self.shape + (self.scene.dim,), dtype)
+        if self.scene.velocity is not None:
+            u[:] = self.units.speed(np.asarray(self.scene.velocity(self.cell_centres())))
+        if self.solid is not None:
+            u[self.solid.to_numpy() != 0] = 0
+        return u
+
+    @ti.kernel
+    def _init_kernel(self, dst: ti.template(), drho: ti.types.ndarray(),
+                     u: ti.types.ndarray()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            v = ti.Vector([u[x, d] for d in ti.static(range(self.lattice.dim))])
+            if ti.static(self.plan.gravity):
+                v -= ti.Vector(self.gravity) / 2   # so that (Σ f c + F/2)/ρ = u at t = 0
+            even, odd = equilibrium(self.lattice, drho[x], 1 + drho[x], v)
+            for i in ti.static(range(self.lattice.q)):
+                dst[i, x] = even[i] + odd[i]
+
+    def _init_equilibrium(self, drho, u):
+        self._init_kernel(self.f[self.current], drho, u)
+
+    # ------------------------------------------------------------------ step
+    @ti.func
+    def _arrive(self, src: ti.template(), x):
+        """Populations arriving at cell x, with ρ - 1, ρ, u (Guo: u = (Σ f c + F/2)/ρ)
+        and the body force density F."""
+        h = ti.Vector([self.boundaries.pull(src, x, i) for i in ti.static(range(self.lattice.q))])
+        drho = h.sum()
+        rho = 1 + drho
+        j = ti.Vector([0.0] * self.lattice.dim)
+        for i in ti.static(range(self.lattice.q)):
+            for d in ti.static(range(self.lattice.dim)):
+                if ti.static(self.lattice.c[i][d] != 0):
+                    j[d] += self.lattice.c[i][d] * h[i]
+        force = ti.Vector([0.0] * self.lattice.dim)
+        if ti.static(self.plan.gravity):
+            force = rho * ti.Vector(self.gravity)
+        return h, drho, rho, (j + force / 2) / rho, force
+
+    @ti.func
+    def _is_fluid(self, x):
+        fluid = True
+        if ti.static(self.plan.obstacles):
+            fluid = self.solid[x] == 0
+        return fluid
+
+    @ti.kernel
+    def _step_kernel(self, src: ti.template(), dst: ti.template()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                h, drho, rho, u, force = self._arrive(src, x)
+                s_even = ti.Vector([0.0] * self.lattice.q)
+                s_odd = ti.Vector([0.0] * self.lattice.q)
+                if ti.static(self.plan.gravity):
+                    s_even, s_odd = guo_source(self.lattice, u, force)
+                eq_even, eq_odd = equilibrium(self.lattice, drho, rho, u)
+                h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd)
+                for i in ti.static(range(self.lattice.q)):
+                    dst[i, x] = h[i]
+
+    def step(self, n=1):
+        """Advance ``n`` time steps, checking for blow-up every ``check_every`` steps."""
+        for _ in range(int(n)):
+            self._step_kernel(self.f[self.current], self.f[1 - self.current])
+            self.current = 1 - self.current
+            self.steps_done += 1
+            if self.check_every and self.steps_done % self.check_every == 0:
+                self._check()
+        return self
+
+    def advance(self, t):
+        """Advance ``t`` simulated seconds (rounded to whole steps)."""
+        return self.step(self.units.steps(t))
+
+    @property
+    def time(self):
+        return self.steps_done * self.units.dt
+
+    # ------------------------------------------------------------ read-out
+    @ti.kernel
+    def _moments_kernel(self, src: ti.template(), rho: ti.types.ndarray(),
+                        u: ti.types.ndarray()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            r, v = 1.0, ti.Vector([0.0] * self.lattice.dim)
+            if self._is_fluid(x):
+                h, drho, r, v, force = self._arrive(src, x)
+            rho[x] = r
+            for d in ti.static(range(self.lattice.dim)):
+                u[x, d] = v[d]
+
+    def lattice_fields(self):
+        """ρ and u in lattice units at the current time (from the populations about
+        to collide), and the solid mask, as numpy arrays; solid cells read ρ = 1, u = 0."""
+        dtype = np.float32 if runtime.real() == ti.f32 else np.float64
+        rho = np.zeros(self.shape, dtype)
+        u = np.zeros(self.shape + (self.lattice.dim,), dtype)
+        self._moments_kernel(self.f[self.current], rho, u)
+        solid = (self.solid.to_numpy() != 0) if self.solid is not None else np.zeros(self.shape, bool)
+        return rho, u, solid
+
+    def fields(self):
+        """Density (kg/m³), velocity (m/s), pressure (Pa, relative to the fill's rest
+        state) and the solid mask, as numpy arrays indexed [x, y(, z)]."""
+        rho, u, solid = self.lattice_fields()
+        un = self.units
+        return {"density": rho * un.rho0,
+                "velocity": u * un.dx / un.dt,
+                "pressure": CS2 * (rho - 1) * un.rho0 * (un.dx / un.dt) ** 2,
+                "solid": solid}
+
+    def populations(self):
+        """The stored shifted populations h = f - w, shape (Q, *cells)."""
+        return self.f[self.current].to_numpy()
+
+    def mass(self):
+        """Total lattice mass Σ_fluid Σ_i f_i, summed in f64."""
+        h = self.populations().astype(np.float64)
+        fluid = np.ones(self.shape, bool) if self.solid is None else self.solid.to_numpy() == 0
+        return float(fluid.sum() + h[:, fluid].sum())
+
+    def diagnostics(self):
+        rho, u, solid = self.lattice_fields()
+        speed = np.sqrt((u.astype(np.float64) ** 2).sum(-1))
+        return {"step": self.steps_done, "time": self.time, "mass": self.mass(),
+                "max_speed_lattice": float(speed.max()),
+                "max_mach": float(speed.max() / math.sqrt(CS2)),
+                "kinetic_energy": float(0.5 * (rho * speed ** 2)[~solid].sum())}
+
+    # ------------------------------------------------------- blow-up guard
+    def _keep_good(self):
+        self._good = (self.steps_done, self.current, self.populations())
+
+    def _check(self):
+        rho, u, _ = self.lattice_fields()
+        speed = np.sqrt((u.astype(np.float64) ** 2).sum(-1))
+        bad = ~np.isfinite(rho) | ~np.isfinite(speed) | (speed > SPEED_LIMIT)
+        if not bad.any():
+            self._keep_good()
+            return
+        cell = tuple(int(k) for k in np.argwhere(bad)[0])
+        where = tuple(round((k + 0.5) * self.units.dx, 6) for k in cell)
+        what = "non-finite" if not np.isfinite(speed[cell]) else f"speed {speed[cell]:.3f} (lattice)"
+        step, current, h = self._good
+        self.f[current].from_numpy(h)
+        self.current, self.steps_done = current, step
+        raise SimulationDiverged(
+            f"the run diverged by step {step + self.check_every} (t = {(step + self.check_every) * self.units.dt:.4g} s): "
+            f"{what} at cell {cell}, x = {where} m; state of step {step} restored. "
+            f"τ = {self.units.tau:.4f}, Ma planned {self.units.mach:.3f}: the flow is faster than "
+            "planned; pass a larger velocity= (smaller time step), raise the resolution, or use collision='trt'")

@@ -1,0 +1,137 @@
+"""Physical (SI) to lattice units for the lattice Boltzmann solver.
+
+Δx comes from the resolution (cells along x). Δt is chosen for accuracy and
+stability: the largest step with τ ≤ 1 and a lattice Mach number ≤ 0.05 at the
+expected speed, never a step that puts τ below the collision's safe bound or
+the Mach number above 0.1. Requests that cannot meet both are refused with the
+numbers and what to change, before any field is allocated.
+
+Lattice relations (REFERENCES §1): ν_lu = ν Δt/Δx², τ = ν_lu/c_s² + ½,
+u_lu = u Δt/Δx, Ma = u_lu/c_s, g_lu = g Δt²/Δx.
+"""
+import math
+from dataclasses import dataclass
+
+from .lattice import CS2
+
+MACH_MAX = 0.1
+MACH_TARGET = 0.05
+TAU_MIN = {"bgk": 0.51, "trt": 0.505}
+HYDROSTATIC_MAX = 0.1
+
+
+class UnstableParameters(ValueError):
+    """The requested lattice parameters would run into instability or large error."""
+
+
+@dataclass(frozen=True)
+class LatticeUnits:
+    dx: float          # m
+    dt: float          # s
+    rho0: float        # kg/m³, the density that maps to ρ_lu = 1
+    tau: float
+    velocity: float    # the speed the step was chosen for, m/s
+    mach: float        # lattice Mach number at that speed
+
+    def length(self, x):
+        return x / self.dx
+
+    def speed(self, u):
+        return u * self.dt / self.dx
+
+    def acceleration(self, g):
+        return g * self.dt ** 2 / self.dx
+
+    def viscosity(self, nu):
+        return nu * self.dt / self.dx ** 2
+
+    def steps(self, t):
+        """Number of steps covering ``t`` seconds."""
+        return max(0, round(t / self.dt))
+
+    def describe(self):
+        return (f"Δx = {self.dx:.4g} m, Δt = {self.dt:.4g} s, τ = {self.tau:.4f}, "
+                f"Ma = {self.mach:.3f} at {self.velocity:.3g} m/s")
+
+
+def expected_speed(scene):
+    """A bound on the flow speed the scene can reach, m/s.
+
+    The largest initial speed; for gravity along walled axes, free fall over
+    the domain, √(2|g|L); for gravity along periodic axes (a body-force-driven
+    channel), viscous channel flow between the walls, |g| H²/(8ν), which is
+    unbounded without walls.
+    """
+    from ..analysis import initial_speed
+    speed = initial_speed(scene)
+    periodic = [scene.periodic(a) for a in range(scene.dim)]
+    g_walled = math.sqrt(sum(g * g for g, p in zip(scene.gravity, periodic) if not p))
+    g_periodic = math.sqrt(sum(g * g for g, p in zip(scene.gravity, periodic) if p))
+    walled = [s for s, p in zip(scene.size, periodic) if not p]
+    if g_walled > 0:
+        speed = max(speed, math.sqrt(2 * g_walled * max(walled)))
+    if g_periodic > 0:
+        nu = min(f.viscosity for f in scene.fluids)
+        speed = max(speed, g_periodic * min(walled) ** 2 / (8 * nu) if walled else math.inf)
+    return speed
+
+
+def choose(scene, resolution, collision="bgk", velocity=None, dt=None):
+    """Lattice units for ``scene`` at ``resolution`` cells along x.
+
+    ``velocity`` (m/s) overrides the estimated top speed; ``dt`` (s) forces the
+    time step. Raises UnstableParameters with the reason and the fix.
+    """
+    if collision not in TAU_MIN:
+        raise ValueError(f"collision={collision!r} is unknown; choose one of {sorted(TAU_MIN)}")
+    if not (isinstance(resolution, int) and resolution >= 2):
+        raise ValueError(f"resolution={resolution!r} must be an integer number of cells along x (≥ 2)")
+    dx = scene.size[0] / resolution
+    nu = max(f.viscosity for f in scene.fluids)
+    rho0 = scene.fluid(scene.fill).density
+    u = expected_speed(scene) if velocity is None else float(velocity)
+    if not math.isfinite(u):
+        raise UnstableParameters(
+            "gravity along a periodic axis with no walls accelerates the flow without bound; "
+            "pass velocity= (the top speed you expect, m/s) or add walls or obstacles")
+    tau_min = TAU_MIN[collision]
+
+    def tau_of(step):
+        return nu * step / dx ** 2 / CS2 + 0.5
+
+    def mach_of(step):
+        return u * step / dx / math.sqrt(CS2)
+
+    dt_tau_min = (tau_min - 0.5) * CS2 * dx ** 2 / nu
+    if dt is None:
+        dt = (1.0 - 0.5) * CS2 * dx ** 2 / nu
+        if u > 0:
+            dt = min(dt, MACH_TARGET * math.sqrt(CS2) * dx / u)
+        dt = max(dt, dt_tau_min)
+    tau, mach = tau_of(dt), mach_of(dt)
+    if tau < tau_min:
+        raise UnstableParameters(
+            f"relaxation time τ = {tau:.4f} is below the safe bound {tau_min} for {collision.upper()} "
+            f"(ν = {nu:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
+            f"{dt_tau_min:.3g} s, a coarser resolution, a larger viscosity, or collision='trt'")
+    if mach > MACH_MAX:
+        raise UnstableParameters(
+            f"lattice Mach number {mach:.3f} exceeds {MACH_MAX} at the expected speed {u:.3g} m/s "
+            f"(Δx = {dx:.3g} m, Δt = {dt:.3g} s, τ = {tau:.4f}, ν = {nu:.3g} m²/s): "
+            + ("use a smaller time step" if dt > dt_tau_min * 1.000001 else
+               f"raise the resolution (Δt ∝ Δx² at fixed τ: about {_resolution_for(resolution, mach)} "
+               "cells along x), lower the speed, or raise the viscosity"))
+    walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim))
+              if not scene.periodic(a)]
+    hydro = sum(abs(g) * s for g, s in walled) * dt ** 2 / dx ** 2 / CS2
+    if hydro > HYDROSTATIC_MAX:
+        raise UnstableParameters(
+            f"gravity compresses the lattice fluid by {100 * hydro:.1f} % over the domain "
+            f"(Σ g_lu H/c_s² = {hydro:.3f} > {HYDROSTATIC_MAX}; Δt = {dt:.3g} s): use a smaller "
+            "time step or a higher resolution")
+    return LatticeUnits(dx=dx, dt=dt, rho0=rho0, tau=tau, velocity=u, mach=mach)
+
+
+def _resolution_for(resolution, mach):
+    """Cells along x that bring Ma to MACH_MAX at the same τ (Ma ∝ 1/N in diffusive scaling)."""
+    return math.ceil(resolution * mach / MACH_MAX)

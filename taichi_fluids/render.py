@@ -1,0 +1,125 @@
+"""Headless snapshots: colour-mapped PNG images of 2D fields and of the
+mid-plane slice of 3D ones.
+
+GGUI (Taichi's Vulkan renderer, offscreen) writes the image when a Vulkan
+device exists; otherwise Taichi's own image writer does, and one line says why
+GGUI was not used. Images use x to the right and y up.
+"""
+import numpy as np
+import taichi as ti
+
+from . import runtime
+
+# Colour maps as control points (value in [0, 1] -> RGB), interpolated linearly.
+COLORMAPS = {
+    "viridis": ((0.0, (0.267, 0.005, 0.329)), (0.25, (0.229, 0.322, 0.546)),
+                (0.5, (0.128, 0.567, 0.551)), (0.75, (0.369, 0.789, 0.383)),
+                (1.0, (0.993, 0.906, 0.144))),
+    "coolwarm": ((0.0, (0.230, 0.299, 0.754)), (0.5, (0.865, 0.865, 0.865)),
+                 (1.0, (0.706, 0.016, 0.150))),
+    "gray": ((0.0, (0.0, 0.0, 0.0)), (1.0, (1.0, 1.0, 1.0))),
+}
+SOLID_COLOR = (0.35, 0.35, 0.35)
+MIN_PIXELS = 384
+
+_ggui = {"error": None, "window": None, "size": None}
+
+
+def colorize(values, cmap="viridis", vmin=None, vmax=None, mask=None):
+    """Map a 2D array to RGB floats in [0, 1]; ``mask`` cells get the solid colour."""
+    v = np.asarray(values, dtype=np.float64)
+    if cmap not in COLORMAPS:
+        raise ValueError(f"cmap={cmap!r} is unknown; choose one of {sorted(COLORMAPS)}")
+    shown = v[~mask] if mask is not None and (~mask).any() else v
+    finite = shown[np.isfinite(shown)]
+    lo = float(finite.min()) if vmin is None and finite.size else (vmin or 0.0)
+    hi = float(finite.max()) if vmax is None and finite.size else (vmax if vmax is not None else 1.0)
+    t = np.clip((v - lo) / (hi - lo), 0.0, 1.0) if hi > lo else np.full(v.shape, 0.5)
+    t = np.nan_to_num(t, nan=0.0)
+    stops = COLORMAPS[cmap]
+    xs = [s[0] for s in stops]
+    rgb = np.stack([np.interp(t, xs, [s[1][k] for s in stops]) for k in range(3)], axis=-1)
+    if mask is not None:
+        rgb[mask] = SOLID_COLOR
+    return rgb.astype(np.float32)
+
+
+def mid_slice(values, axis=2):
+    """The middle plane of a 3D array across ``axis`` (2D arrays pass through)."""
+    values = np.asarray(values)
+    if values.ndim == 2:
+        return values
+    return np.take(values, values.shape[axis] // 2, axis=axis)
+
+
+def write_png(rgb, path, backend="auto"):
+    """Write an RGB float image indexed [x, y]; return the writer used ('ggui' or
+    'builtin'). ``backend='ggui'`` insists on GGUI and raises where it is missing."""
+    if backend not in ("auto", "ggui", "builtin"):
+        raise ValueError(f"backend={backend!r}: choose 'auto', 'ggui' or 'builtin'")
+    runtime.require()
+    rgb = np.ascontiguousarray(rgb, dtype=np.float32)
+    if backend != "builtin" and _ggui["error"] is None:
+        try:
+            window = _window(rgb.shape[:2])
+            window.get_canvas().set_image(rgb)
+            window.save_image(str(path))
+            return "ggui"
+        except Exception as e:  # no Vulkan device, or GGUI not built in
+            _ggui["error"] = f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
+            print(f"taichi_fluids: GGUI snapshots unavailable ({_ggui['error']}); "
+                  "using the built-in PNG writer")
+    if backend == "ggui":
+        raise RuntimeError(f"GGUI is unavailable here: {_ggui['error']}")
+    ti.tools.imwrite(rgb, str(path))
+    return "builtin"
+
+
+def ggui_available():
+    """True when GGUI can render offscreen on this machine (tried once)."""
+    if _ggui["error"] is None and _ggui["window"] is None:
+        try:
+            _window((8, 8))
+        except Exception as e:
+            _ggui["error"] = f"{type(e).__name__}: {e}"
+    return _ggui["error"] is None
+
+
+def _window(size):
+    """The one offscreen window, remade when the image size changes (GGUI
+    crashes at exit with two windows alive)."""
+    size = tuple(int(s) for s in size)
+    if _ggui["size"] != size:
+        if _ggui["window"] is not None:
+            _ggui["window"].destroy()
+        _ggui["window"] = ti.ui.Window("taichi_fluids", size, show_window=False)
+        _ggui["size"] = size
+    return _ggui["window"]
+
+
+def snapshot(values, path, cmap="viridis", vmin=None, vmax=None, mask=None, scale=None,
+             backend="auto"):
+    """Colour-map a 2D field (or the mid-plane z slice of a 3D one) into a PNG.
+
+    ``scale`` repeats cells into pixels (default: at least MIN_PIXELS along the
+    longer side). Returns the writer used.
+    """
+    v = mid_slice(values)
+    m = None if mask is None else mid_slice(mask).astype(bool)
+    if scale is None:
+        scale = max(1, -(-MIN_PIXELS // max(v.shape)))
+    rgb = colorize(v, cmap, vmin, vmax, m)
+    rgb = np.repeat(np.repeat(rgb, scale, axis=0), scale, axis=1)
+    return write_png(rgb, path, backend)
+
+
+def quantity(fields, name):
+    """A scalar picture of a solver's fields: 'speed', 'density', 'pressure', 'ux', 'uy'."""
+    u = fields["velocity"]
+    if name == "speed":
+        return np.sqrt((u ** 2).sum(-1))
+    if name in ("density", "pressure"):
+        return fields[name]
+    if name in ("ux", "uy", "uz"):
+        return u[..., "xyz".index(name[1])]
+    raise ValueError(f"quantity {name!r} is unknown; choose speed, density, pressure, ux, uy, uz")

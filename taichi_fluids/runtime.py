@@ -1,0 +1,89 @@
+"""The one place that calls ``ti.init``.
+
+``init(arch, precision)`` starts Taichi on the requested backend, reports the
+backend really in use (``ti.gpu`` and unavailable backends fall back to the CPU
+silently inside Taichi) and refuses f64 where the backend cannot do it.
+``TAICHI_FLUIDS_ARCH`` sets the default backend when ``arch`` is not given.
+"""
+import os
+
+import taichi as ti
+
+ARCHES = {"cpu": ti.cpu, "gpu": ti.gpu, "cuda": ti.cuda, "vulkan": ti.vulkan, "metal": ti.metal}
+PRECISIONS = {"f32": ti.f32, "f64": ti.f64}
+
+_state = {}
+
+
+def init(arch=None, precision="f32", quiet=True, **taichi_options):
+    """Start Taichi once per process; return the name of the backend in use.
+
+    A second call with the same request returns the backend already in use; a
+    different request is refused, since Taichi fields do not survive a re-init.
+    """
+    arch = (arch or os.environ.get("TAICHI_FLUIDS_ARCH") or "cpu").lower()
+    if arch not in ARCHES:
+        raise ValueError(f"arch={arch!r} is unknown; choose one of {sorted(ARCHES)} "
+                         "(or set TAICHI_FLUIDS_ARCH)")
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision={precision!r} is unknown; choose 'f32' or 'f64'")
+    if precision == "f64" and arch == "metal":
+        raise ValueError("precision='f64' is not available on Metal; use precision='f32' "
+                         "or arch='cpu'/'cuda'")
+    request = (arch, precision)
+    if _state:
+        if _state["request"] != request:
+            raise RuntimeError(f"Taichi already runs with arch={_state['request'][0]!r}, "
+                               f"precision={_state['request'][1]!r}; one process runs one "
+                               "backend: start a new process for another")
+        return _state["arch"]
+    ti.init(arch=ARCHES[arch], default_fp=PRECISIONS[precision], default_ip=ti.i32,
+            log_level=ti.WARN if quiet else ti.INFO, offline_cache=True, **taichi_options)
+    used = _arch_name(ti.lang.impl.current_cfg().arch)
+    if arch not in ("gpu", used):
+        print(f"taichi_fluids: asked for arch={arch!r}, but Taichi runs on {used!r} "
+              f"(the {arch} backend is not available on this machine)")
+    if precision == "f64" and used == "vulkan" and not _vulkan_has_f64():
+        raise ValueError("precision='f64' needs shaderFloat64, which this Vulkan device lacks; "
+                         "use precision='f32', or arch='cpu'/'cuda'")
+    _state.update(request=request, arch=used, precision=precision)
+    return used
+
+
+def _arch_name(arch):
+    name = arch.name
+    return {"x64": "cpu", "arm64": "cpu"}.get(name, name)
+
+
+def _vulkan_has_f64():
+    """Probe the device: a value that only f64 can hold must survive a kernel."""
+    x = ti.field(ti.f64, shape=())
+    try:
+        @ti.kernel
+        def probe():
+            x[None] = 1.0 + 1e-12
+
+        probe()
+        return x[None] != 1.0
+    except RuntimeError:
+        return False
+
+
+def arch():
+    """Name of the backend in use ('cpu', 'cuda', 'vulkan', 'metal'); None before init."""
+    return _state.get("arch")
+
+
+def precision():
+    """'f32' or 'f64' as passed to init; None before init."""
+    return _state.get("precision")
+
+
+def real():
+    """The Taichi float type of this run."""
+    return PRECISIONS[_state.get("precision", "f32")]
+
+
+def require():
+    """Initialise with the defaults if nobody did yet; return the backend in use."""
+    return _state.get("arch") or init()

@@ -1,0 +1,159 @@
+"""Scene description in SI units: domain, fluids, initial regions, obstacles,
+boundaries and gravity. Pure Python, validated on construction, shared by
+every method; nothing here touches Taichi.
+"""
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from .shapes import Shape
+
+BOUNDARY_KINDS = ("periodic", "wall", "free_slip")
+AXES = "xyz"
+
+
+@dataclass(frozen=True)
+class Fluid:
+    """A fluid: ``density`` in kg/m³ and kinematic ``viscosity`` in m²/s."""
+    name: str
+    density: float = 1000.0
+    viscosity: float = 1.0e-6
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"Fluid.name must be a non-empty string, got {self.name!r}")
+        if not self.density > 0:
+            raise ValueError(f"Fluid {self.name!r}: density={self.density} must be positive "
+                             "(kg/m³, e.g. 1000 for water)")
+        if not self.viscosity > 0:
+            raise ValueError(f"Fluid {self.name!r}: viscosity={self.viscosity} must be positive "
+                             "(kinematic, m²/s, e.g. 1e-6 for water)")
+
+
+@dataclass(frozen=True)
+class Region:
+    """The initial place of a fluid: where ``shape`` is negative, ``fluid`` fills."""
+    fluid: str
+    shape: Shape
+
+    def __post_init__(self):
+        if not isinstance(self.shape, Shape):
+            raise ValueError(f"Region({self.fluid!r}).shape must be a shape "
+                             f"(Box, Sphere, Wedge, SDF), got {type(self.shape).__name__}")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything a simulation starts from.
+
+    ``boundary`` maps an axis ('x') or a side ('x-', 'x+') to 'periodic', 'wall'
+    (no-slip) or 'free_slip'; unnamed sides are walls. ``velocity`` optionally
+    gives the initial velocity, ``velocity(points) -> (..., dim)`` in m/s.
+    """
+    size: tuple
+    fluids: tuple
+    fill: Optional[str] = None
+    regions: tuple = ()
+    obstacles: tuple = ()
+    boundary: dict = field(default_factory=dict)
+    gravity: tuple = None
+    velocity: Optional[Callable] = None
+
+    def __post_init__(self):
+        size = tuple(float(s) for s in self.size)
+        if len(size) not in (2, 3) or not all(s > 0 for s in size):
+            raise ValueError(f"Scene.size={self.size!r} must be 2 or 3 positive lengths in metres")
+        object.__setattr__(self, "size", size)
+        fluids = tuple(self.fluids)
+        if not fluids or not all(isinstance(f, Fluid) for f in fluids):
+            raise ValueError("Scene.fluids must be a non-empty list of Fluid(...)")
+        names = [f.name for f in fluids]
+        if len(set(names)) != len(names):
+            raise ValueError(f"Scene.fluids has repeated names {names}; give each fluid its own")
+        object.__setattr__(self, "fluids", fluids)
+        fill = self.fill if self.fill is not None else names[0]
+        self._check_name("fill", fill)
+        object.__setattr__(self, "fill", fill)
+        object.__setattr__(self, "regions", tuple(self.regions))
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        for r in self.regions:
+            if not isinstance(r, Region):
+                raise ValueError(f"Scene.regions holds {r!r}; use Region(fluid, shape)")
+            self._check_name("regions", r.fluid)
+        for o in self.obstacles:
+            if not isinstance(o, Shape):
+                raise ValueError(f"Scene.obstacles holds {o!r}; use a shape (Box, Sphere, Wedge, SDF)")
+        gravity = tuple(float(g) for g in (self.gravity or (0.0,) * self.dim))
+        if len(gravity) != self.dim:
+            raise ValueError(f"Scene.gravity={self.gravity!r} needs {self.dim} components (m/s²)")
+        object.__setattr__(self, "gravity", gravity)
+        object.__setattr__(self, "boundary", self._sides(self.boundary))
+        self._check_regions()
+
+    @property
+    def dim(self):
+        return len(self.size)
+
+    def fluid(self, name):
+        self._check_name("fluid", name)
+        return next(f for f in self.fluids if f.name == name)
+
+    def periodic(self, axis):
+        return self.boundary[AXES[axis] + "-"] == "periodic"
+
+    def _check_name(self, what, name):
+        names = [f.name for f in self.fluids]
+        if name not in names:
+            raise ValueError(f"Scene.{what}: unknown fluid {name!r}; the scene's fluids are {names}")
+
+    def _sides(self, boundary):
+        sides = {AXES[a] + s: "wall" for a in range(self.dim) for s in "-+"}
+        for key, kind in dict(boundary).items():
+            keys = [key + "-", key + "+"] if key in AXES[:self.dim] else [key]
+            if not all(k in sides for k in keys):
+                raise ValueError(f"Scene.boundary: unknown side {key!r}; use an axis "
+                                 f"({', '.join(AXES[:self.dim])}) or a side such as 'x-', 'y+'")
+            if kind not in BOUNDARY_KINDS:
+                raise ValueError(f"Scene.boundary[{key!r}]={kind!r}; choose one of {BOUNDARY_KINDS}")
+            for k in keys:
+                sides[k] = kind
+        for a in AXES[:self.dim]:
+            if (sides[a + "-"] == "periodic") != (sides[a + "+"] == "periodic"):
+                raise ValueError(f"Scene.boundary: axis {a} is periodic on one side only; "
+                                 f"set boundary['{a}'] = 'periodic' for both sides or neither")
+        return sides
+
+    def sample_points(self, lo=None, hi=None, n=None):
+        """A regular grid of cell-centre points in [lo, hi] (the domain by default)."""
+        lo = np.zeros(self.dim) if lo is None else np.maximum(lo, 0.0)
+        hi = np.array(self.size) if hi is None else np.minimum(hi, self.size)
+        n = n or (160 if self.dim == 2 else 48)
+        axes = [lo[d] + (np.arange(n) + 0.5) * (hi[d] - lo[d]) / n for d in range(self.dim)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+
+    def _region_box(self, region):
+        b = region.shape.bounds(self.dim)
+        lo, hi = (np.zeros(self.dim), np.array(self.size)) if b is None else b
+        return np.maximum(lo, 0.0), np.minimum(hi, self.size)
+
+    def _check_regions(self):
+        boxes = []
+        for i, r in enumerate(self.regions):
+            lo, hi = self._region_box(r)
+            if np.any(lo >= hi) or not r.shape.inside(self.sample_points(lo, hi)).any():
+                raise ValueError(f"Scene.regions[{i}] ({r.fluid!r}, {type(r.shape).__name__}) "
+                                 "covers no part of the domain: it is empty or lies outside "
+                                 f"the domain [0, {self.size}] m; move or enlarge it")
+            boxes.append((lo, hi))
+        for i, (a, (alo, ahi)) in enumerate(zip(self.regions, boxes)):
+            for j in range(i + 1, len(self.regions)):
+                b, (blo, bhi) = self.regions[j], boxes[j]
+                lo, hi = np.maximum(alo, blo), np.minimum(ahi, bhi)
+                if np.any(lo >= hi):
+                    continue
+                p = self.sample_points(lo, hi)
+                if (a.shape.inside(p) & b.shape.inside(p)).any():
+                    raise ValueError(f"Scene.regions[{i}] ({a.fluid!r}) and regions[{j}] "
+                                     f"({b.fluid!r}) overlap; every point may start in one "
+                                     "region only: shrink or move one of them")

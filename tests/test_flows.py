@@ -1,0 +1,100 @@
+"""Analytic flows: Poiseuille (2D, 3D), Taylor-Green decay, conservation of mass
+with walls and obstacles, free-slip walls (REFERENCES §1, LBM validation cases)."""
+import numpy as np
+import pytest
+
+import taichi_fluids as tf
+from helpers import WATER, channel, poiseuille, rel_l2
+
+H, G, NU = 1e-3, 1e-2, WATER.viscosity
+
+
+def poiseuille_error(dim, cells, collision):
+    sim = tf.simulate(channel(dim, cells, H, G), resolution=2, collision=collision, verbose=False)
+    sim.advance(1.5 * H * H / NU)   # the slowest mode decays by exp(-1.5 π²) ≈ 4e-7
+    u = sim.fields()["velocity"]
+    profile = u[0, :, 0, 0] if dim == 3 else u[0, :, 0]
+    y = (np.arange(cells) + 0.5) * H / cells
+    return rel_l2(profile, poiseuille(y, H, G, NU))
+
+
+@pytest.mark.portable
+@pytest.mark.parametrize("dim", [2, 3])
+def test_poiseuille_bgk_second_order(dim):
+    """BGK's wall slip is O(Δx²). Beyond 32 cells f32 round-off, amplified by the
+    slow viscous relaxation (∝ 1/N² per step), hides the discretisation error."""
+    errors = [poiseuille_error(dim, n, "bgk") for n in (8, 16, 32)]
+    assert errors[2] < 0.01, errors
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(np.abs(orders - 2) < 0.25), (errors, orders)
+
+
+@pytest.mark.portable
+@pytest.mark.parametrize("dim", [2, 3])
+def test_poiseuille_trt_exact_walls(dim):
+    """TRT with Λ = 3/16 puts the bounce-back wall exactly mid-link: the parabola
+    is reproduced to f32 round-off even on 16 cells."""
+    assert poiseuille_error(dim, 16, "trt") < 2e-4
+
+
+@pytest.mark.portable
+def test_taylor_green_decay_rate():
+    L, U, n = 1e-3, 1e-3, 32
+    k = 2 * np.pi / L
+
+    def velocity(p):
+        x, y = p[..., 0], p[..., 1]
+        return np.stack([U * np.cos(k * x) * np.sin(k * y), -U * np.sin(k * x) * np.cos(k * y)], -1)
+
+    scene = tf.Scene(size=(L, L), fluids=[WATER], boundary={"x": "periodic", "y": "periodic"},
+                     velocity=velocity)
+    sim = tf.simulate(scene, resolution=n, verbose=False)
+    expected = 4 * NU * k * k          # kinetic energy ∝ exp(-4νk²t)
+    times, energies = [], []
+    for _ in range(8):
+        sim.advance(0.25 / expected)
+        times.append(sim.time)
+        energies.append(sim.diagnostics()["kinetic_energy"])
+    rate = -np.polyfit(times, np.log(energies), 1)[0]
+    assert abs(rate / expected - 1) < 0.01, rate / expected - 1
+
+
+def _obstacle_channel():
+    cyl = tf.Sphere(center=(0.3e-3, 0.5e-3), radius=0.15e-3)
+    wedge = tf.Wedge(tip=(0.8e-3, 0.35e-3), height=0.3e-3, half_angle=25)
+    return channel(2, 32, H, 0.05, length_cells=40, obstacles=(cyl, wedge))
+
+
+@pytest.mark.portable
+def test_mass_conserved_with_walls_and_obstacles():
+    sim = tf.simulate(_obstacle_channel(), resolution=40, verbose=False)
+    m0 = sim.mass()
+    sim.step(10_000)
+    drift = abs(sim.mass() / m0 - 1)
+    assert sim.diagnostics()["max_speed_lattice"] > 1e-3      # the flow really moved
+    assert drift < 1e-6, drift
+
+
+@pytest.mark.portable
+def test_free_slip_walls_accelerate_freely():
+    """Between free-slip walls a body force accelerates the fluid uniformly: u = g t."""
+    scene = channel(2, 8, H, G, sides="free_slip")
+    sim = tf.simulate(scene, resolution=2, velocity=0.01, verbose=False)
+    sim.step(200)
+    u = sim.fields()["velocity"][..., 0]
+    assert np.abs(u / (G * sim.time) - 1).max() < 1e-4
+    assert np.abs(sim.fields()["velocity"][..., 1]).max() < 1e-9
+
+
+def test_blow_up_is_reported_and_state_kept():
+    """A flow far faster than the step was planned for is caught at the next check
+    with the step and the place, and the last good state comes back."""
+    scene = channel(2, 16, H, 0.5)       # strong forcing; the step is planned for 1 mm/s
+    sim = tf.simulate(scene, resolution=2, velocity=1e-3, check_every=50, verbose=False)
+    with pytest.raises(tf.SimulationDiverged,
+                       match=r"diverged by step 150 .* at cell \(0, \d+\), x = .* state of step 100 restored"):
+        sim.step(10_000)
+    assert sim.steps_done == 100
+    rho, u, _ = sim.lattice_fields()
+    assert np.isfinite(rho).all() and np.sqrt((u ** 2).sum(-1)).max() < 0.3
+    sim.step(49)                         # the restored state runs on
