@@ -24,3 +24,24 @@ def poiseuille(y, height, g, nu):
 
 def rel_l2(a, b):
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
+
+
+def run_python(code, env=None, timeout=600):
+    """Run ``code`` in a fresh interpreter (its own Taichi backend); return the result."""
+    import os
+    import subprocess
+    import sys
+    full_env = dict(os.environ, **(env or {}))
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=full_env, timeout=timeout)
+
+
+_vulkan = {}
+
+
+def vulkan_available():
+    """Whether Taichi's Vulkan backend starts on this machine (asked once, in a subprocess)."""
+    if "ok" not in _vulkan:
+        r = run_python("import taichi_fluids as tf; print(tf.init('vulkan'))")
+        _vulkan["ok"] = r.returncode == 0 and r.stdout.strip().endswith("vulkan")
+    return _vulkan["ok"]

@@ -15,7 +15,7 @@ import math
 import numpy as np
 import taichi as ti
 
-from .. import physics, runtime
+from .. import physics, render, runtime
 from . import units as lbm_units
 from .boundary import Boundaries
 from .collision import COLLISIONS, equilibrium
@@ -212,6 +212,13 @@ class LBMSolver:
                 "velocity": u * un.dx / un.dt,
                 "pressure": CS2 * (rho - 1) * un.rho0 * (un.dx / un.dt) ** 2,
                 "solid": solid}
+
+    def snapshot(self, path, quantity="speed", cmap="viridis", backend="auto", **options):
+        """PNG of a quantity ('speed', 'density', 'pressure', 'ux', ...) with obstacles in
+        grey; the z mid-plane in 3D. Returns the writer used ('ggui' or 'builtin')."""
+        f = self.fields()
+        return render.snapshot(render.quantity(f, quantity), path, cmap=cmap, mask=f["solid"],
+                               backend=backend, **options)
 
     def populations(self):
         """The stored shifted populations h = f - w, shape (Q, *cells)."""

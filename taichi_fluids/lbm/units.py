@@ -113,7 +113,8 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None):
         raise UnstableParameters(
             f"relaxation time τ = {tau:.4f} is below the safe bound {tau_min} for {collision.upper()} "
             f"(ν = {nu:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
-            f"{dt_tau_min:.3g} s, a coarser resolution, a larger viscosity, or collision='trt'")
+            f"{dt_tau_min:.3g} s (or leave dt unset), a finer resolution, or collision='trt' "
+            "(τ - ½ = ν Δt / (c_s² Δx²))")
     if mach > MACH_MAX:
         raise UnstableParameters(
             f"lattice Mach number {mach:.3f} exceeds {MACH_MAX} at the expected speed {u:.3g} m/s "

@@ -1,0 +1,37 @@
+"""Short runs whose populations must agree across backends (run as a script it
+saves them: ``python tests/portability_case.py ARCH OUT.npz``)."""
+import sys
+
+import numpy as np
+
+import taichi_fluids as tf
+
+
+def cases():
+    water = tf.Fluid("water", 1000.0, 1e-6)
+    wedge = tf.Wedge(tip=(0.6e-3, 0.4e-3), height=0.3e-3, half_angle=25)
+    yield ("channel_bgk", tf.Scene(
+        size=(1.2e-3, 0.8e-3), fluids=[water], boundary={"x": "periodic"}, gravity=(0.05, 0.0),
+        obstacles=[tf.Circle((0.3e-3, 0.45e-3), 0.12e-3), wedge]), dict(resolution=48), 400)
+    yield ("free_slip_trt", tf.Scene(
+        size=(1e-3, 1e-3), fluids=[water], boundary={"x": "free_slip"}, gravity=(0.0, -0.5),
+        velocity=lambda p: np.stack([np.sin(6e3 * p[..., 1]), 0 * p[..., 0]], -1) * 2e-3),
+        dict(resolution=32, collision="trt"), 300)
+    yield ("box_3d_trt", tf.Scene(
+        size=(1e-3, 0.5e-3, 0.5e-3), fluids=[water], boundary={"x": "periodic", "z": "free_slip"},
+        gravity=(0.05, 0.0, 0.0), obstacles=[tf.Sphere((0.5e-3, 0.25e-3, 0.25e-3), 0.1e-3)]),
+        dict(resolution=24, collision="trt"), 100)
+
+
+def run():
+    out = {}
+    for name, scene, options, steps in cases():
+        sim = tf.simulate(scene, verbose=False, **options)
+        sim.step(steps)
+        out[name] = sim.populations()
+    return out
+
+
+if __name__ == "__main__":
+    tf.init(sys.argv[1])
+    np.savez(sys.argv[2], **run())

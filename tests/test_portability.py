@@ -1,0 +1,31 @@
+"""The same kernels on two backends give the same populations to f32 round-off.
+
+In a CPU session the other backend is Vulkan (skipped without a Vulkan device);
+in any other session (``--arch vulkan``, ``--arch cuda``) it is the CPU.
+"""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import portability_case
+from helpers import vulkan_available
+
+
+@pytest.mark.portable
+def test_backends_agree(arch, tmp_path):
+    other = "vulkan" if arch == "cpu" else "cpu"
+    if other == "vulkan" and not vulkan_available():
+        pytest.skip("no Vulkan device on this machine (install mesa-vulkan-drivers)")
+    out = tmp_path / "other.npz"
+    script = Path(__file__).with_name("portability_case.py")
+    r = subprocess.run([sys.executable, str(script), other, str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    theirs = np.load(out)
+    for name, ours in portability_case.run().items():
+        scale = np.abs(ours).max()
+        assert scale > 1e-4, name                                   # something happened
+        err = np.abs(ours - theirs[name]).max() / scale
+        assert err < 2e-5, (name, err)

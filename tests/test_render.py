@@ -1,0 +1,73 @@
+"""Snapshots: both writers give a non-blank PNG of the expected size."""
+import numpy as np
+import pytest
+import taichi as ti
+
+import taichi_fluids as tf
+from taichi_fluids import render
+from helpers import WATER, run_python
+
+
+def read(path):
+    img = ti.tools.imread(str(path))      # indexed [x, y, channel], y up
+    return img[..., :3].astype(float)
+
+
+def field():
+    x, y = np.meshgrid(np.linspace(0, 1, 120), np.linspace(0, 1, 40), indexing="ij")
+    return np.sin(6 * x) * y, x > 0.9
+
+
+def check_image(path, shape):
+    img = read(path)
+    assert img.shape[:2] == shape
+    assert img.std() > 20                                   # not blank
+    # low values (y = 0, bottom row) map to viridis' dark purple, obstacles to grey
+    assert np.allclose(img[10, 0], [68, 1, 84], atol=3)
+    assert np.allclose(img[-1, 20], [89, 89, 89], atol=3)
+
+
+def test_builtin_writer(tmp_path):
+    values, mask = field()
+    used = render.snapshot(values, tmp_path / "a.png", vmin=0, vmax=1, mask=mask, scale=3,
+                           backend="builtin")
+    assert used == "builtin"
+    check_image(tmp_path / "a.png", (360, 120))
+
+
+def test_ggui_writer(tmp_path):
+    if not render.ggui_available():
+        pytest.skip(f"GGUI needs a Vulkan device (install mesa-vulkan-drivers): {render._ggui['error']}")
+    values, mask = field()
+    assert render.snapshot(values, tmp_path / "b.png", vmin=0, vmax=1, mask=mask, scale=3,
+                           backend="ggui") == "ggui"
+    check_image(tmp_path / "b.png", (360, 120))
+
+
+def test_without_vulkan_falls_back_and_says_why_once(tmp_path):
+    code = (
+        "import numpy as np, taichi_fluids as tf\n"
+        "from taichi_fluids import render\n"
+        "tf.init('cpu')\n"
+        f"print(render.snapshot(np.random.rand(30, 20), r'{tmp_path}/c.png'))\n"
+        f"print(render.snapshot(np.random.rand(30, 20), r'{tmp_path}/d.png'))\n")
+    r = run_python(code, env={"VK_ICD_FILENAMES": "/nonexistent.json",
+                              "VK_DRIVER_FILES": "/nonexistent.json"})
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert lines[-2:] == ["builtin", "builtin"]
+    notices = [l for l in lines if "GGUI snapshots unavailable" in l]
+    assert len(notices) == 1 and "using the built-in PNG writer" in notices[0]
+    assert read(tmp_path / "d.png").shape[:2] == (390, 260)
+
+
+def test_solver_snapshot_3d_mid_plane(tmp_path):
+    scene = tf.Scene(size=(1e-3, 0.5e-3, 0.5e-3), fluids=[WATER], boundary={"x": "periodic"},
+                     obstacles=[tf.Sphere((0.5e-3, 0.25e-3, 0.25e-3), 0.1e-3)],
+                     velocity=lambda p: 0 * p + [1e-3, 0, 0])
+    sim = tf.simulate(scene, resolution=24, verbose=False)
+    sim.step(5)
+    sim.snapshot(tmp_path / "e.png", "speed", scale=4, backend="builtin")
+    img = read(tmp_path / "e.png")
+    assert img.shape[:2] == (96, 48)
+    assert np.allclose(img[48, 24], np.array(render.SOLID_COLOR) * 255, atol=2)   # the sphere's slice

@@ -1,0 +1,74 @@
+"""Physical-to-lattice units: the choice of Δt and the refusal of unstable requests."""
+import math
+
+import pytest
+
+import taichi_fluids as tf
+from taichi_fluids.lbm import units
+from helpers import WATER, channel
+
+
+def jet(speed=1.0, size=1e-2):
+    """A fluid moving at ``speed`` m/s in a periodic box."""
+    return tf.Scene(size=(size, size), fluids=[WATER], boundary={"x": "periodic", "y": "periodic"},
+                    velocity=lambda p: 0 * p + [speed, 0.0])
+
+
+def test_default_choice_is_tau_one_when_the_flow_is_slow():
+    u = units.choose(channel(2, 32), 2)
+    assert u.tau == pytest.approx(1.0)
+    assert u.dx == pytest.approx(1e-3 / 32)
+    assert u.dt == pytest.approx(u.dx ** 2 / (6 * WATER.viscosity))
+    assert u.mach < units.MACH_TARGET
+
+
+def test_fast_flow_takes_the_mach_limited_step():
+    u = units.choose(jet(0.01), 400)
+    assert u.mach == pytest.approx(units.MACH_TARGET)
+    assert units.TAU_MIN["bgk"] <= u.tau < 1.0
+    assert u.speed(0.01) == pytest.approx(units.MACH_TARGET * math.sqrt(1 / 3))
+
+
+def test_refuses_mach_above_limit_with_the_resolution_that_works():
+    with pytest.raises(tf.UnstableParameters) as e:
+        units.choose(jet(1.0), 100)
+    msg = str(e.value)
+    assert "lattice Mach number 0.577 exceeds 0.1" in msg
+    assert "raise the resolution" in msg and "about 578 cells along x" in msg
+    ok = units.choose(jet(1.0), 578)          # the advice holds
+    assert ok.mach <= units.MACH_MAX and ok.tau >= units.TAU_MIN["bgk"]
+
+
+def test_refuses_tau_below_bound_and_names_the_fix():
+    with pytest.raises(tf.UnstableParameters) as e:
+        units.choose(channel(2, 32), 2, dt=1e-6)
+    msg = str(e.value)
+    assert "relaxation time τ = 0.5031 is below the safe bound 0.51 for BGK" in msg
+    assert "use a time step of at least 3.26e-06 s" in msg and "collision='trt'" in msg
+    assert units.choose(channel(2, 32), 2, collision="trt", dt=1e-5).tau > units.TAU_MIN["trt"]
+
+
+def test_refuses_a_forced_step_that_is_too_fast():
+    with pytest.raises(tf.UnstableParameters, match=r"Mach number .* use a smaller time step"):
+        units.choose(jet(0.01), 400, dt=1e-3)
+
+
+def test_refuses_strong_hydrostatic_compression():
+    syrup = tf.Fluid("syrup", density=1400.0, viscosity=1e-2)
+    scene = tf.Scene(size=(0.1, 0.1), fluids=[syrup], gravity=(0.0, -9.81))
+    with pytest.raises(tf.UnstableParameters, match=r"gravity compresses the lattice fluid by 1\d\d\.\d %"):
+        units.choose(scene, 32, dt=2e-3, velocity=0.0)
+    assert units.choose(scene, 32, velocity=0.0).tau == pytest.approx(1.0)
+
+
+def test_unbounded_periodic_forcing_needs_a_velocity():
+    scene = tf.Scene(size=(1e-3, 1e-3), fluids=[WATER], gravity=(1.0, 0.0),
+                     boundary={"x": "periodic", "y": "periodic"})
+    with pytest.raises(tf.UnstableParameters, match="pass velocity="):
+        units.choose(scene, 16)
+    assert units.choose(scene, 16, velocity=1e-3).mach < 0.1
+
+
+def test_solver_refuses_before_allocating():
+    with pytest.raises(tf.UnstableParameters):
+        tf.simulate(jet(1.0), resolution=100, verbose=False)
