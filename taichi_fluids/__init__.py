@@ -2,6 +2,7 @@
 
 No Taichi state is created at import; call ``init`` (or let ``simulate`` do it).
 """
+from . import render
 from .runtime import init
 from .scene import Fluid, Region, Scene
 from .shapes import SDF, Box, Circle, Sphere, Wedge

@@ -113,13 +113,19 @@ def snapshot(values, path, cmap="viridis", vmin=None, vmax=None, mask=None, scal
     return write_png(rgb, path, backend)
 
 
+QUANTITIES = ("speed", "vorticity", "density", "pressure", "ux", "uy", "uz")
+
+
 def quantity(fields, name):
-    """A scalar picture of a solver's fields: 'speed', 'density', 'pressure', 'ux', 'uy'."""
+    """A scalar picture of a solver's fields, one of QUANTITIES; 'vorticity' is
+    ∂u_y/∂x - ∂u_x/∂y per cell (the z component in 3D)."""
     u = fields["velocity"]
     if name == "speed":
         return np.sqrt((u ** 2).sum(-1))
+    if name == "vorticity":
+        return np.gradient(u[..., 1], axis=0) - np.gradient(u[..., 0], axis=1)
     if name in ("density", "pressure"):
         return fields[name]
     if name in ("ux", "uy", "uz"):
         return u[..., "xyz".index(name[1])]
-    raise ValueError(f"quantity {name!r} is unknown; choose speed, density, pressure, ux, uy, uz")
+    raise ValueError(f"quantity {name!r} is unknown; choose one of {QUANTITIES}")

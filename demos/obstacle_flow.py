@@ -1,0 +1,83 @@
+"""Flow past a cylinder in a channel: vortex shedding at Re ≈ 120 (water).
+
+The channel is periodic along x with free-slip side walls; a body force keeps
+the stream near 1 cm/s against the cylinder's drag. Writes speed and vorticity
+snapshots to --out and prints throughput.
+
+    python demos/obstacle_flow.py                 # 2D, CPU
+    python demos/obstacle_flow.py --dim 3 --arch gpu
+"""
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import taichi as ti
+
+import taichi_fluids as tf
+
+U0, D, L, H = 0.01, 0.012, 0.24, 0.06       # m/s, m
+DRAG = 1.5                                   # cylinder drag coefficient at Re ~ 100
+
+
+def scene(dim):
+    """The channel; the body force balances the drag ½ C_d ρ U² D per unit depth."""
+    water = tf.Fluid("water", density=1000.0, viscosity=1.0e-6)
+    g = DRAG * U0 ** 2 * D / (2 * L * H)
+    size = (L, H) + ((H / 2,) if dim == 3 else ())
+    boundary = {"x": "periodic", "y": "free_slip"}
+    if dim == 3:
+        boundary["z"] = "periodic"
+    return tf.Scene(size=size, fluids=[water], boundary=boundary,
+                    gravity=(g,) + (0.0,) * (dim - 1),
+                    obstacles=[tf.Circle(center=(0.05, 0.031), radius=D / 2)],
+                    velocity=lambda p: np.zeros_like(p) + [U0] + [0.0] * (dim - 1))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dim", type=int, choices=(2, 3), default=2)
+    ap.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal (default: cpu "
+                    "or $TAICHI_FLUIDS_ARCH)")
+    ap.add_argument("--resolution", type=int, default=None, help="cells along x (2D 480, 3D 160)")
+    ap.add_argument("--steps", type=int, default=None, help="time steps (2D 24000, 3D 6000)")
+    ap.add_argument("--snapshots", type=int, default=6, help="number of snapshot times")
+    ap.add_argument("--collision", default="bgk", choices=("bgk", "trt"))
+    ap.add_argument("--out", default="out/obstacle_flow")
+    args = ap.parse_args(argv)
+
+    arch = tf.init(args.arch)
+    resolution = args.resolution or (480 if args.dim == 2 else 160)
+    steps = args.steps if args.steps is not None else (24000 if args.dim == 2 else 6000)
+    sim = tf.simulate(scene(args.dim), resolution=resolution, collision=args.collision)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    chunk = max(1, steps // max(1, args.snapshots))
+    cells = int(np.prod(sim.shape))
+    kernel_time, done = 0.0, 0
+    while done < steps:
+        n = min(chunk, steps - done)
+        ti.sync()
+        t0 = time.perf_counter()
+        sim.step(n)
+        ti.sync()
+        kernel_time += time.perf_counter() - t0
+        done += n
+        for q, cmap in (("speed", "viridis"), ("vorticity", "coolwarm")):
+            f = sim.fields()
+            w = tf.render.quantity(f, q)
+            lim = np.percentile(np.abs(w[~f["solid"]]), 99) if q == "vorticity" else None
+            sim.snapshot(out / f"{q}_{done:06d}.png", q, cmap=cmap,
+                         vmin=-lim if lim else None, vmax=lim, scale=2)
+        d = sim.diagnostics()
+        print(f"step {done:6d}  t = {sim.time:7.3f} s  max speed {d['max_speed_lattice'] * sim.units.dx / sim.units.dt * 100:.2f} cm/s"
+              f"  Ma {d['max_mach']:.3f}")
+    mlups = cells * steps / kernel_time / 1e6 if kernel_time else 0.0
+    print(f"{args.dim}D {sim.lattice.name} {args.collision.upper()} on {arch}: {steps} steps of "
+          f"{cells} cells in {kernel_time:.2f} s (with snapshot checks): {mlups:.1f} MLUPS; "
+          f"snapshots in {out}/")
+
+
+if __name__ == "__main__":
+    main()
