@@ -1,8 +1,9 @@
-"""Flow past a cylinder in a channel: vortex shedding at Re ≈ 120 (water).
+"""Flow past a cylinder in a channel: vortex shedding (Re = U D / ν, 120 in 2D).
 
 The channel is periodic along x with free-slip side walls; a body force keeps
-the stream near 1 cm/s against the cylinder's drag. Writes speed and vorticity
-snapshots to --out and prints throughput.
+the stream near 1 cm/s against the cylinder's drag. The viscosity follows from
+the Reynolds number (water at Re = 120). Writes speed and vorticity snapshots
+to --out and prints throughput.
 
     python demos/obstacle_flow.py                 # 2D, CPU
     python demos/obstacle_flow.py --dim 3 --arch gpu
@@ -20,9 +21,9 @@ U0, D, L, H = 0.01, 0.012, 0.24, 0.06       # m/s, m
 DRAG = 1.5                                   # cylinder drag coefficient at Re ~ 100
 
 
-def scene(dim):
+def scene(dim, reynolds=120.0):
     """The channel; the body force balances the drag ½ C_d ρ U² D per unit depth."""
-    water = tf.Fluid("water", density=1000.0, viscosity=1.0e-6)
+    water = tf.Fluid("water", density=1000.0, viscosity=U0 * D / reynolds)
     g = DRAG * U0 ** 2 * D / (2 * L * H)
     size = (L, H) + ((H / 2,) if dim == 3 else ())
     boundary = {"x": "periodic", "y": "free_slip"}
@@ -31,7 +32,7 @@ def scene(dim):
     return tf.Scene(size=size, fluids=[water], boundary=boundary,
                     gravity=(g,) + (0.0,) * (dim - 1),
                     obstacles=[tf.Circle(center=(0.05, 0.031), radius=D / 2)],
-                    velocity=lambda p: np.zeros_like(p) + [U0] + [0.0] * (dim - 1))
+                    velocity=lambda p: np.zeros_like(p) + ([U0] + [0.0] * (dim - 1)))
 
 
 def main(argv=None):
@@ -39,17 +40,19 @@ def main(argv=None):
     ap.add_argument("--dim", type=int, choices=(2, 3), default=2)
     ap.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal (default: cpu "
                     "or $TAICHI_FLUIDS_ARCH)")
-    ap.add_argument("--resolution", type=int, default=None, help="cells along x (2D 480, 3D 160)")
-    ap.add_argument("--steps", type=int, default=None, help="time steps (2D 24000, 3D 6000)")
+    ap.add_argument("--resolution", type=int, default=None, help="cells along x (2D 480, 3D 192)")
+    ap.add_argument("--steps", type=int, default=None, help="time steps (2D 24000, 3D 3000)")
+    ap.add_argument("--re", type=float, default=None, help="Reynolds number (2D 120, 3D 60)")
     ap.add_argument("--snapshots", type=int, default=6, help="number of snapshot times")
     ap.add_argument("--collision", default="bgk", choices=("bgk", "trt"))
     ap.add_argument("--out", default="out/obstacle_flow")
     args = ap.parse_args(argv)
 
     arch = tf.init(args.arch)
-    resolution = args.resolution or (480 if args.dim == 2 else 160)
-    steps = args.steps if args.steps is not None else (24000 if args.dim == 2 else 6000)
-    sim = tf.simulate(scene(args.dim), resolution=resolution, collision=args.collision)
+    resolution = args.resolution or (480 if args.dim == 2 else 192)
+    steps = args.steps if args.steps is not None else (24000 if args.dim == 2 else 3000)
+    reynolds = args.re or (120.0 if args.dim == 2 else 60.0)
+    sim = tf.simulate(scene(args.dim, reynolds), resolution=resolution, collision=args.collision)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 

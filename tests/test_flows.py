@@ -72,7 +72,7 @@ def test_mass_conserved_with_walls_and_obstacles():
     sim.step(10_000)
     drift = abs(sim.mass() / m0 - 1)
     assert sim.diagnostics()["max_speed_lattice"] > 1e-3      # the flow really moved
-    assert drift < 1e-6, drift
+    assert drift < 1e-7, drift      # f32 epsilon is 6e-8; shifted populations keep the sum exact
 
 
 @pytest.mark.portable
