@@ -15,5 +15,5 @@ def initial_speed(scene):
 
 def kinetic_energy(rho, u, fluid=None):
     """½ Σ ρ|u|² over the cells (where ``fluid`` is true, when given), lattice units."""
-    e = 0.5 * rho * (u ** 2).sum(-1)
+    e = 0.5 * rho.astype(np.float64) * (u.astype(np.float64) ** 2).sum(-1)
     return float(e[fluid].sum() if fluid is not None else e.sum())

@@ -20,10 +20,6 @@ class Plan:
     def walls(self):
         return any(k != "periodic" for side in self.sides for k in side)
 
-    @property
-    def free_slip(self):
-        return any(k == "free_slip" for side in self.sides for k in side)
-
     def describe(self, method=""):
         terms = {
             "single-phase flow" if self.n_fluids == 1 else f"{self.n_fluids} fluids": True,

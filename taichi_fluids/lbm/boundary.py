@@ -12,8 +12,9 @@ from itertools import combinations
 
 import taichi as ti
 
-KINDS = ("periodic", "wall", "free_slip")
-PERIODIC, WALL = 0, 1
+from ..scene import BOUNDARY_KINDS as KINDS
+
+PERIODIC, WALL = KINDS.index("periodic"), KINDS.index("wall")
 
 
 @ti.data_oriented

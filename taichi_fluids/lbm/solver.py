@@ -16,6 +16,7 @@ import numpy as np
 import taichi as ti
 
 from .. import physics, render, runtime
+from ..analysis import kinetic_energy
 from . import units as lbm_units
 from .boundary import Boundaries
 from .collision import COLLISIONS, equilibrium
@@ -67,6 +68,7 @@ class LBMSolver:
         self.check_every = int(check_every)
         runtime.require()
         real = runtime.real()
+        self.dtype = np.float32 if real == ti.f32 else np.float64
         self.f = [populations_field(real, lat.q, self.shape) for _ in range(2)]
         self.solid = None
         if self.plan.obstacles:
@@ -76,8 +78,8 @@ class LBMSolver:
         self.current = 0
         self.steps_done = 0
         self._good = None
-        self._init_equilibrium(np.zeros(self.shape, np.float32) if real == ti.f32 else
-                               np.zeros(self.shape), self._initial_velocity())
+        self._init_kernel(self.f[self.current], np.zeros(self.shape, self.dtype),
+                          self._initial_velocity())
         self._keep_good()
         if verbose:
             print(f"taichi_fluids: {self.describe()}")
@@ -85,8 +87,12 @@ class LBMSolver:
     # ----------------------------------------------------------------- set-up
     def describe(self):
         cells = "×".join(map(str, self.shape))
-        return (f"{self.plan.describe('LBM')}\n  {self.lattice.name} {self.collision.name} on "
+        text = (f"{self.plan.describe('LBM')}\n  {self.lattice.name} {self.collision.name} on "
                 f"{cells} cells ({runtime.arch()}, {runtime.precision()}); {self.units.describe()}")
+        size = tuple(n * self.units.dx for n in self.shape)
+        if any(abs(a - b) > 1e-6 * b for a, b in zip(size, self.scene.size)):
+            text += f"\n  the lattice covers {tuple(round(s, 9) for s in size)} m (whole cells)"
+        return text
 
     def cell_centres(self):
         axes = [(np.arange(n) + 0.5) * self.units.dx for n in self.shape]
@@ -102,8 +108,7 @@ class LBMSolver:
         return mask
 
     def _initial_velocity(self):
-        dtype = np.float32 if runtime.real() == ti.f32 else np.float64
-        u = np.zeros(self.shape + (self.scene.dim,), dtype)
+        u = np.zeros(self.shape + (self.scene.dim,), self.dtype)
         if self.scene.velocity is not None:
             u[:] = self.units.speed(np.asarray(self.scene.velocity(self.cell_centres())))
         if self.solid is not None:
@@ -120,9 +125,6 @@ class LBMSolver:
             even, odd = equilibrium(self.lattice, drho[x], 1 + drho[x], v)
             for i in ti.static(range(self.lattice.q)):
                 dst[i, x] = even[i] + odd[i]
-
-    def _init_equilibrium(self, drho, u):
-        self._init_kernel(self.f[self.current], drho, u)
 
     # ------------------------------------------------------------------ step
     @ti.func
@@ -196,9 +198,8 @@ class LBMSolver:
     def lattice_fields(self):
         """ρ and u in lattice units at the current time (from the populations about
         to collide), and the solid mask, as numpy arrays; solid cells read ρ = 1, u = 0."""
-        dtype = np.float32 if runtime.real() == ti.f32 else np.float64
-        rho = np.zeros(self.shape, dtype)
-        u = np.zeros(self.shape + (self.lattice.dim,), dtype)
+        rho = np.zeros(self.shape, self.dtype)
+        u = np.zeros(self.shape + (self.lattice.dim,), self.dtype)
         self._moments_kernel(self.f[self.current], rho, u)
         solid = (self.solid.to_numpy() != 0) if self.solid is not None else np.zeros(self.shape, bool)
         return rho, u, solid
@@ -236,7 +237,7 @@ class LBMSolver:
         return {"step": self.steps_done, "time": self.time, "mass": self.mass(),
                 "max_speed_lattice": float(speed.max()),
                 "max_mach": float(speed.max() / math.sqrt(CS2)),
-                "kinetic_energy": float(0.5 * (rho * speed ** 2)[~solid].sum())}
+                "kinetic_energy": kinetic_energy(rho, u, ~solid)}
 
     # ------------------------------------------------------- blow-up guard
     def _keep_good(self):

@@ -33,17 +33,11 @@ class LatticeUnits:
     velocity: float    # the speed the step was chosen for, m/s
     mach: float        # lattice Mach number at that speed
 
-    def length(self, x):
-        return x / self.dx
-
     def speed(self, u):
         return u * self.dt / self.dx
 
     def acceleration(self, g):
         return g * self.dt ** 2 / self.dx
-
-    def viscosity(self, nu):
-        return nu * self.dt / self.dx ** 2
 
     def steps(self, t):
         """Number of steps covering ``t`` seconds."""
