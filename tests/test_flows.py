@@ -4,14 +4,16 @@ import numpy as np
 import pytest
 
 import taichi_fluids as tf
-from helpers import WATER, channel, poiseuille, rel_l2
+from helpers import WATER, channel, poiseuille, rel_l2, run_python
 
 H, G, NU = 1e-3, 1e-2, WATER.viscosity
 
 
-def poiseuille_error(dim, cells, collision):
+def poiseuille_error(dim, cells, collision, diffusion_times=1.5):
+    """Relative L2 error of the steady channel profile after ``diffusion_times`` H²/ν
+    (the slowest mode decays by exp(-π² × that): 4e-7 at 1.5)."""
     sim = tf.simulate(channel(dim, cells, H, G), resolution=2, collision=collision, verbose=False)
-    sim.advance(1.5 * H * H / NU)   # the slowest mode decays by exp(-1.5 π²) ≈ 4e-7
+    sim.advance(diffusion_times * H * H / NU)
     u = sim.fields()["velocity"]
     profile = u[0, :, 0, 0] if dim == 3 else u[0, :, 0]
     y = (np.arange(cells) + 0.5) * H / cells
@@ -98,3 +100,34 @@ def test_blow_up_is_reported_and_state_kept():
     rho, u, _ = sim.lattice_fields()
     assert np.isfinite(rho).all() and np.sqrt((u ** 2).sum(-1)).max() < 0.3
     sim.step(49)                         # the restored state runs on
+
+
+@pytest.mark.portable
+def test_obstacle_walls_match_domain_walls():
+    """A channel bounded by solid obstacle cells instead of domain walls: the same
+    half-way bounce-back, so TRT reproduces the parabola exactly there too."""
+    cells, pad = 16, 3
+    dx = H / cells
+    width = (cells + 2 * pad) * dx
+    solid = [tf.Box((-1.0, -1.0), (1.0, pad * dx)), tf.Box((-1.0, width - pad * dx), (1.0, 1.0))]
+    scene = tf.Scene(size=(2 * dx, width), fluids=[WATER], gravity=(G, 0.0),
+                     boundary={"x": "periodic", "y": "periodic"}, obstacles=solid)
+    sim = tf.simulate(scene, resolution=2, collision="trt", velocity=G * H * H / (8 * NU),
+                      verbose=False)
+    sim.advance(1.5 * H * H / NU)
+    u = sim.fields()["velocity"][0, pad:pad + cells, 0]
+    y = (np.arange(cells) + 0.5) * dx
+    assert rel_l2(u, poiseuille(y, H, G, NU)) < 2e-4
+    assert np.abs(sim.fields()["velocity"][0, :pad]).max() == 0.0      # solid cells read zero
+
+
+def test_f64_is_exact_to_round_off():
+    """In f64 the TRT channel matches the parabola to 10⁻¹⁰ (f32 gives 10⁻⁶)."""
+    code = ("import sys; sys.path.insert(0, 'tests'); import taichi_fluids as tf\n"
+            "tf.init('cpu', 'f64')\n"
+            "import test_flows\n"
+            "print('ERR', test_flows.poiseuille_error(2, 16, 'trt', diffusion_times=3.5))\n")
+    r = run_python(code)
+    assert r.returncode == 0, r.stderr[-2000:]
+    err = float(r.stdout.split("ERR")[-1])
+    assert err < 1e-10, err
