@@ -48,37 +48,27 @@ def equilibrium(lat: ti.template(), drho, rho, u):
 @dataclass(frozen=True)
 class BGK:
     """Single relaxation time: ω = 1/τ for every moment."""
-    tau: float
 
-    @property
-    def name(self):
-        return "BGK"
+    name = "BGK"
 
     @ti.func
-    def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd):
-        omega = ti.static(1.0 / self.tau)
+    def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd, tau):
+        omega = 1.0 / tau
         return h - omega * (h - eq_even - eq_odd) + (1 - omega / 2) * (s_even + s_odd)
 
 
 @ti.data_oriented
 @dataclass(frozen=True)
 class TRT:
-    """Two relaxation times with magic number ``magic`` (Λ)."""
-    tau: float
+    """Two relaxation times: τ⁺ = τ for the even part, τ⁻ = ½ + Λ/(τ - ½) for the odd."""
     magic: float = 3.0 / 16.0
 
-    @property
-    def name(self):
-        return "TRT"
-
-    @property
-    def tau_odd(self):
-        return 0.5 + self.magic / (self.tau - 0.5)
+    name = "TRT"
 
     @ti.func
-    def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd):
-        wp = ti.static(1.0 / self.tau)
-        wm = ti.static(1.0 / self.tau_odd)
+    def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd, tau):
+        wp = 1.0 / tau
+        wm = 1.0 / (0.5 + self.magic / (tau - 0.5))
         out = h
         for i in ti.static(range(lat.q)):
             o = ti.static(lat.opp[i])

@@ -63,7 +63,7 @@ class LBMSolver:
         self.units = lbm_units.choose(scene, resolution, collision, velocity=velocity, dt=dt)
         self.lattice = lat = for_dim(scene.dim)
         self.shape = tuple(max(1, round(s / self.units.dx)) for s in scene.size)
-        self.collision = COLLISIONS[collision](self.units.tau)
+        self.collision = COLLISIONS[collision]()
         self.gravity = tuple(self.units.acceleration(g) for g in scene.gravity)
         self.check_every = int(check_every)
         runtime.require()
@@ -161,7 +161,8 @@ class LBMSolver:
                 if ti.static(self.plan.gravity):
                     s_even, s_odd = guo_source(self.lattice, u, force)
                 eq_even, eq_odd = equilibrium(self.lattice, drho, rho, u)
-                h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd)
+                h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd,
+                                           ti.static(self.units.tau))
                 for i in ti.static(range(self.lattice.q)):
                     dst[i, x] = h[i]
 
