@@ -4,7 +4,7 @@ No Taichi state is created at import; call ``init`` (or let ``simulate`` do it).
 """
 from . import render
 from .runtime import init
-from .scene import Fluid, Region, Scene
+from .scene import Fluid, Immiscible, Miscible, Region, Scene
 from .shapes import SDF, Box, Circle, Sphere, Wedge
 from .lbm.units import UnstableParameters
 from .lbm.solver import SimulationDiverged
@@ -22,5 +22,5 @@ def simulate(scene, method="lbm", **options):
     raise ValueError(f"method={method!r} is not available; choose one of {METHODS}")
 
 
-__all__ = ["init", "simulate", "Scene", "Fluid", "Region", "Box", "Sphere", "Circle",
+__all__ = ["init", "simulate", "Scene", "Fluid", "Immiscible", "Miscible", "Region", "Box", "Sphere", "Circle",
            "Wedge", "SDF", "UnstableParameters", "SimulationDiverged", "__version__"]

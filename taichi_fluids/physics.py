@@ -6,6 +6,8 @@ prints itself as "modelling: ...; skipped: ...".
 """
 from dataclasses import dataclass
 
+from .scene import Immiscible
+
 
 @dataclass(frozen=True)
 class Plan:
@@ -14,7 +16,11 @@ class Plan:
     gravity: bool
     obstacles: bool
     initial_velocity: bool
-    sides: tuple          # ((kind of x-, kind of x+), (y-, y+), ...)
+    sides: tuple              # ((kind of x-, kind of x+), (y-, y+), ...)
+    surface_tension: bool = False     # some pair is immiscible: double-well energy
+    fickian: bool = False             # some miscible pair has D > 0
+    density_contrast: bool = False
+    viscosity_contrast: bool = False
 
     @property
     def walls(self):
@@ -30,6 +36,11 @@ class Plan:
         }
         if self.n_fluids == 1:
             terms["phase field"] = False
+        else:
+            terms.update({"surface tension": self.surface_tension,
+                          "Fickian mixing": self.fickian,
+                          "density contrast": self.density_contrast,
+                          "viscosity contrast": self.viscosity_contrast})
         used = [k for k, v in terms.items() if v]
         skipped = [k for k, v in terms.items() if not v]
         head = f"{method} " if method else ""
@@ -38,8 +49,14 @@ class Plan:
 
 def plan(scene):
     sides = tuple((scene.boundary[a + "-"], scene.boundary[a + "+"]) for a in "xyz"[:scene.dim])
+    kinds = scene.pairs.values()
+    dynamic = {f.density * f.viscosity for f in scene.fluids}
     return Plan(dim=scene.dim, n_fluids=len(scene.fluids),
                 gravity=any(g != 0 for g in scene.gravity),
                 obstacles=bool(scene.obstacles),
                 initial_velocity=scene.velocity is not None,
-                sides=sides)
+                sides=sides,
+                surface_tension=any(isinstance(k, Immiscible) for k in kinds),
+                fickian=any(getattr(k, "diffusivity", 0) > 0 for k in kinds),
+                density_contrast=len({f.density for f in scene.fluids}) > 1,
+                viscosity_contrast=len(dynamic) > 1 or len({f.viscosity for f in scene.fluids}) > 1)

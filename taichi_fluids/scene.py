@@ -32,6 +32,28 @@ class Fluid:
 
 
 @dataclass(frozen=True)
+class Immiscible:
+    """A pair that keeps a sharp interface with ``surface_tension`` σ in N/m."""
+    surface_tension: float
+
+    def __post_init__(self):
+        if not self.surface_tension > 0:
+            raise ValueError(f"Immiscible.surface_tension={self.surface_tension} must be positive "
+                             "(N/m, e.g. 0.072 for water/air); use Miscible(...) for fluids that mix")
+
+
+@dataclass(frozen=True)
+class Miscible:
+    """A pair that mixes; ``diffusivity`` D in m²/s adds Fickian diffusion
+    (0: only the fourth-order smoothing of the bare Cahn-Hilliard model)."""
+    diffusivity: float = 0.0
+
+    def __post_init__(self):
+        if not self.diffusivity >= 0:
+            raise ValueError(f"Miscible.diffusivity={self.diffusivity} must be ≥ 0 (m²/s)")
+
+
+@dataclass(frozen=True)
 class Region:
     """The initial place of a fluid: where ``shape`` is negative, ``fluid`` fills."""
     fluid: str
@@ -47,12 +69,14 @@ class Region:
 class Scene:
     """Everything a simulation starts from.
 
+    ``pairs`` maps every pair of fluid names to Immiscible(σ) or Miscible(D).
     ``boundary`` maps an axis ('x') or a side ('x-', 'x+') to 'periodic', 'wall'
     (no-slip) or 'free_slip'; unnamed sides are walls. ``velocity`` optionally
     gives the initial velocity, ``velocity(points) -> (..., dim)`` in m/s.
     """
     size: tuple
     fluids: tuple
+    pairs: dict = field(default_factory=dict)
     fill: Optional[str] = None
     regions: tuple = ()
     obstacles: tuple = ()
@@ -89,6 +113,7 @@ class Scene:
             raise ValueError(f"Scene.gravity={self.gravity!r} needs {self.dim} components (m/s²)")
         object.__setattr__(self, "gravity", gravity)
         object.__setattr__(self, "boundary", self._sides(self.boundary))
+        object.__setattr__(self, "pairs", self._pairs(self.pairs))
         self._check_regions()
 
     @property
@@ -106,6 +131,35 @@ class Scene:
         names = [f.name for f in self.fluids]
         if name not in names:
             raise ValueError(f"Scene.{what}: unknown fluid {name!r}; the scene's fluids are {names}")
+
+    def pair(self, a, b):
+        """The Immiscible or Miscible relation of fluids ``a`` and ``b``."""
+        return self.pairs[(a, b) if (a, b) in self.pairs else (b, a)]
+
+    def _pairs(self, pairs):
+        names = [f.name for f in self.fluids]
+        out = {}
+        for key, kind in dict(pairs).items():
+            if not (isinstance(key, tuple) and len(key) == 2):
+                raise ValueError(f"Scene.pairs key {key!r} must be a pair of fluid names, "
+                                 "e.g. ('air', 'water')")
+            for name in key:
+                self._check_name("pairs", name)
+            a, b = key
+            if a == b:
+                raise ValueError(f"Scene.pairs[{key!r}] pairs a fluid with itself; name two fluids")
+            if not isinstance(kind, (Immiscible, Miscible)):
+                raise ValueError(f"Scene.pairs[{key!r}]={kind!r}; use Immiscible(surface_tension=...) "
+                                 "or Miscible(diffusivity=...)")
+            ordered = (a, b) if names.index(a) < names.index(b) else (b, a)
+            if ordered in out:
+                raise ValueError(f"Scene.pairs names ({a!r}, {b!r}) twice; give each pair once")
+            out[ordered] = kind
+        missing = [(a, b) for i, a in enumerate(names) for b in names[i + 1:] if (a, b) not in out]
+        if missing:
+            raise ValueError(f"Scene.pairs lacks {missing}: say for every pair of fluids whether "
+                             "it is Immiscible(surface_tension=...) or Miscible(diffusivity=...)")
+        return out
 
     def _sides(self, boundary):
         sides = {AXES[a] + s: "wall" for a in range(self.dim) for s in "-+"}

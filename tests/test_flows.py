@@ -97,8 +97,8 @@ def test_blow_up_is_reported_and_state_kept():
                        match=r"diverged by step 150 .* at cell \(0, \d+\), x = .* state of step 100 restored"):
         sim.step(10_000)
     assert sim.steps_done == 100
-    rho, u, _ = sim.lattice_fields()
-    assert np.isfinite(rho).all() and np.sqrt((u ** 2).sum(-1)).max() < 0.3
+    f = sim.lattice_fields()
+    assert np.isfinite(f["rho"]).all() and np.sqrt((f["u"] ** 2).sum(-1)).max() < 0.3
     sim.step(49)                         # the restored state runs on
 
 

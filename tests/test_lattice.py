@@ -4,9 +4,10 @@ import pytest
 import taichi as ti
 
 from taichi_fluids.lbm.collision import equilibrium
-from taichi_fluids.lbm.lattice import CS2, D2Q9, D3Q19
+from taichi_fluids.lbm.lattice import CS2, D2Q5, D2Q9, D3Q7, D3Q19
 
 LATTICES = [D2Q9, D3Q19]
+SCALAR_LATTICES = [D2Q5, D3Q7]
 
 
 @pytest.mark.portable
@@ -14,7 +15,7 @@ LATTICES = [D2Q9, D3Q19]
 def test_identities(lat):
     c = np.array(lat.c, float)
     w = np.array(lat.w)
-    assert lat.q == {2: 9, 3: 19}[lat.dim]
+    assert lat.q == {2: 9, 3: 19}[lat.dim] and lat.cs2 == pytest.approx(CS2, abs=1e-15)
     assert abs(w.sum() - 1.0) < 1e-15
     assert np.abs(w @ c).max() < 1e-15
     assert np.abs(np.einsum("i,ia,ib->ab", w, c, c) - CS2 * np.eye(lat.dim)).max() < 1e-15
@@ -29,6 +30,18 @@ def test_identities(lat):
         for i in range(lat.q):
             m = c[lat.mirror[axis][i]]
             assert m[axis] == -c[i][axis] and np.delete(m, axis) .tolist() == np.delete(c[i], axis).tolist()
+
+
+@pytest.mark.portable
+@pytest.mark.parametrize("lat", SCALAR_LATTICES, ids=lambda l: l.name)
+def test_scalar_lattice_identities(lat):
+    """The concentration lattices need Σw = 1, Σ w c = 0 and Σ w c c = c_s² I."""
+    c = np.array(lat.c, float)
+    w = np.array(lat.w)
+    assert (lat.q, lat.cs2) == {2: (5, 1 / 3), 3: (7, 1 / 4)}[lat.dim]
+    assert abs(w.sum() - 1) < 1e-15 and np.abs(w @ c).max() < 1e-15
+    assert np.abs(np.einsum("i,ia,ib->ab", w, c, c) - lat.cs2 * np.eye(lat.dim)).max() < 1e-15
+    assert all(np.array_equal(c[lat.opp[i]], -c[i]) for i in range(lat.q))
 
 
 @pytest.mark.portable

@@ -10,7 +10,8 @@ WATER = tf.Fluid("water", density=1000.0, viscosity=1e-6)
 
 
 def scene(**kw):
-    base = dict(size=(0.02, 0.03), fluids=[AIR, WATER], fill="air")
+    base = dict(size=(0.02, 0.03), fluids=[AIR, WATER], fill="air",
+                pairs={("water", "air"): tf.Immiscible(0.072)})
     base.update(kw)
     return tf.Scene(**base)
 
@@ -30,6 +31,10 @@ def scene(**kw):
     (dict(boundary={"x": "sticky"}), r"Scene.boundary\['x'\]='sticky'; choose one of"),
     (dict(boundary={"x-": "periodic"}), "periodic on one side only"),
     (dict(obstacles=["wedge"]), "Scene.obstacles holds 'wedge'"),
+    (dict(pairs={}), r"Scene.pairs lacks \[\('air', 'water'\)\]: say for every pair"),
+    (dict(pairs={("air", "oil"): tf.Miscible()}), r"Scene.pairs: unknown fluid 'oil'"),
+    (dict(pairs={("air", "water"): 0.07}), r"use Immiscible\(surface_tension=...\)"),
+    (dict(pairs={("air", "water"): tf.Miscible(), ("water", "air"): tf.Miscible()}), "twice"),
 ])
 def test_bad_scenes_are_refused(kw, message):
     with pytest.raises(ValueError, match=message):
@@ -47,6 +52,10 @@ def test_bad_fluids_and_shapes():
         tf.Sphere((0, 0), 0)
     with pytest.raises(ValueError, match="0 < half_angle < 90"):
         tf.Wedge((0, 0), 1.0, 95)
+    with pytest.raises(ValueError, match=r"surface_tension=0 must be positive .*use Miscible"):
+        tf.Immiscible(0)
+    with pytest.raises(ValueError, match="diffusivity=-1 must be ≥ 0"):
+        tf.Miscible(-1)
 
 
 def test_valid_scene_and_plan():

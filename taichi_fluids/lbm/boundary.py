@@ -75,3 +75,26 @@ class Boundaries:
                 if flip == mask:
                     value = src[j, s]
         return value
+
+    @ti.func
+    def neighbour(self, phi: ti.template(), x, i: ti.template()):
+        """φ at x + c_i: wrapped across periodic sides; beyond a wall or in a solid
+        the cell's own value (zero normal gradient, a neutral wall)."""
+        n = ti.static(self.shape)
+        s = x + ti.Vector(self.lat.c[i])
+        inside = True
+        for d in ti.static(range(self.lat.dim)):
+            if ti.static(self.lat.c[i][d] != 0):
+                out = s[d] >= n[d] if ti.static(self.lat.c[i][d] > 0) else s[d] < 0
+                if out:
+                    if ti.static(self.sides[d][1 if self.lat.c[i][d] > 0 else 0] == "periodic"):
+                        s[d] -= n[d] if ti.static(self.lat.c[i][d] > 0) else -n[d]
+                    else:
+                        inside = False
+        if ti.static(self.has_solid):
+            if inside:
+                inside = self.solid[s] == 0
+        value = phi[x]
+        if inside:
+            value = phi[s]
+        return value

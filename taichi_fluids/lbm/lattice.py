@@ -1,9 +1,11 @@
-"""Velocity sets D2Q9 and D3Q19 (Qian, d'Humières, Lallemand 1992).
+"""Velocity sets: D2Q9 and D3Q19 for the flow (Qian, d'Humières, Lallemand
+1992), D2Q5 and D3Q7 for advected concentrations, whose equilibrium is linear
+in u.
 
 Each lattice keeps its velocities ``c``, weights ``w``, opposite directions
-``opp`` and, per axis, the mirror direction used by free-slip walls, all as
-plain Python tuples so kernels unroll over them with ``ti.static``.
-Sound speed c_s² = 1/3 for both.
+``opp``, per axis the mirror direction used by free-slip walls, and its c_s²,
+all as plain Python values so kernels unroll over them with ``ti.static``.
+D2Q9, D3Q19 and D2Q5 have c_s² = 1/3, D3Q7 (rest weight 1/4) has 1/4.
 """
 from dataclasses import dataclass
 from fractions import Fraction
@@ -20,6 +22,7 @@ class Lattice:
     w: tuple        # Q weights (float)
     opp: tuple      # opp[i]: index of -c[i]
     mirror: tuple   # mirror[d][i]: index of c[i] with component d negated
+    cs2: float
 
     @property
     def q(self):
@@ -40,7 +43,8 @@ def _build(name, dim, weight_of):
     mirror = tuple(
         tuple(index[tuple(-x if k == d else x for k, x in enumerate(v))] for v in c)
         for d in range(dim))
-    return Lattice(name, dim, c, w, opp, mirror)
+    cs2 = float(sum(wi * v[0] ** 2 for wi, v in zip(w, c)))
+    return Lattice(name, dim, c, w, opp, mirror, cs2)
 
 
 def _d2q9(v):
@@ -53,10 +57,27 @@ def _d3q19(v):
     return (Fraction(1, 3), Fraction(1, 18), Fraction(1, 36), None)[n]
 
 
+def _d2q5(v):
+    n = sum(abs(x) for x in v)
+    return (Fraction(1, 3), Fraction(1, 6), None)[n]
+
+
+def _d3q7(v):
+    n = sum(abs(x) for x in v)
+    return (Fraction(1, 4), Fraction(1, 8), None, None)[n]
+
+
 D2Q9 = _build("D2Q9", 2, _d2q9)
 D3Q19 = _build("D3Q19", 3, _d3q19)
+D2Q5 = _build("D2Q5", 2, _d2q5)
+D3Q7 = _build("D3Q7", 3, _d3q7)
 
 
 def for_dim(dim):
     """The lattice used for Navier-Stokes in ``dim`` dimensions."""
     return {2: D2Q9, 3: D3Q19}[dim]
+
+
+def scalar_for_dim(dim):
+    """The lattice used for concentrations in ``dim`` dimensions."""
+    return {2: D2Q5, 3: D3Q7}[dim]

@@ -56,10 +56,6 @@ class LBMSolver:
                  check_every=200, verbose=True):
         self.scene = scene
         self.plan = physics.plan(scene)
-        if self.plan.n_fluids > 1:
-            raise NotImplementedError(
-                f"the lattice Boltzmann solver runs one fluid; this scene has {self.plan.n_fluids} "
-                f"({', '.join(f.name for f in scene.fluids)}): keep one fluid in Scene.fluids")
         self.units = lbm_units.choose(scene, resolution, collision, velocity=velocity, dt=dt)
         self.lattice = lat = for_dim(scene.dim)
         self.shape = tuple(max(1, round(s / self.units.dx)) for s in scene.size)
@@ -78,13 +74,21 @@ class LBMSolver:
         self.current = 0
         self.steps_done = 0
         self._good = None
+        self._allocate()
         self._init_kernel(self.f[self.current], np.zeros(self.shape, self.dtype),
                           self._initial_velocity())
+        self._initialise()
         self._keep_good()
         if verbose:
             print(f"taichi_fluids: {self.describe()}")
 
     # ----------------------------------------------------------------- set-up
+    def _allocate(self):
+        """Fields beyond the flow's populations (none for one fluid)."""
+
+    def _initialise(self):
+        """Initial state beyond the flow's populations (none for one fluid)."""
+
     def describe(self):
         cells = "×".join(map(str, self.shape))
         text = (f"{self.plan.describe('LBM')}\n  {self.lattice.name} {self.collision.name} on "
@@ -166,10 +170,13 @@ class LBMSolver:
                 for i in ti.static(range(self.lattice.q)):
                     dst[i, x] = h[i]
 
+    def _step_once(self):
+        self._step_kernel(self.f[self.current], self.f[1 - self.current])
+
     def step(self, n=1):
         """Advance ``n`` time steps, checking for blow-up every ``check_every`` steps."""
         for _ in range(int(n)):
-            self._step_kernel(self.f[self.current], self.f[1 - self.current])
+            self._step_once()
             self.current = 1 - self.current
             self.steps_done += 1
             if self.check_every and self.steps_done % self.check_every == 0:
@@ -196,24 +203,26 @@ class LBMSolver:
             for d in ti.static(range(self.lattice.dim)):
                 u[x, d] = v[d]
 
+    def solid_mask(self):
+        return (self.solid.to_numpy() != 0) if self.solid is not None else np.zeros(self.shape, bool)
+
     def lattice_fields(self):
-        """ρ and u in lattice units at the current time (from the populations about
+        """ρ, u and p in lattice units at the current time (from the populations about
         to collide), and the solid mask, as numpy arrays; solid cells read ρ = 1, u = 0."""
         rho = np.zeros(self.shape, self.dtype)
         u = np.zeros(self.shape + (self.lattice.dim,), self.dtype)
         self._moments_kernel(self.f[self.current], rho, u)
-        solid = (self.solid.to_numpy() != 0) if self.solid is not None else np.zeros(self.shape, bool)
-        return rho, u, solid
+        return {"rho": rho, "u": u, "p": CS2 * (rho - 1), "solid": self.solid_mask()}
 
     def fields(self):
         """Density (kg/m³), velocity (m/s), pressure (Pa, relative to the fill's rest
         state) and the solid mask, as numpy arrays indexed [x, y(, z)]."""
-        rho, u, solid = self.lattice_fields()
+        f = self.lattice_fields()
         un = self.units
-        return {"density": rho * un.rho0,
-                "velocity": u * un.dx / un.dt,
-                "pressure": CS2 * (rho - 1) * un.rho0 * (un.dx / un.dt) ** 2,
-                "solid": solid}
+        return {"density": f["rho"] * un.rho0,
+                "velocity": f["u"] * un.dx / un.dt,
+                "pressure": f["p"] * un.rho0 * (un.dx / un.dt) ** 2,
+                "solid": f["solid"]}
 
     def snapshot(self, path, quantity="speed", cmap="viridis", backend="auto", **options):
         """PNG of a quantity ('speed', 'density', 'pressure', 'ux', ...) with obstacles in
@@ -233,29 +242,35 @@ class LBMSolver:
         return float(fluid.sum() + h[:, fluid].sum())
 
     def diagnostics(self):
-        rho, u, solid = self.lattice_fields()
-        speed = np.sqrt((u.astype(np.float64) ** 2).sum(-1))
+        f = self.lattice_fields()
+        speed = np.sqrt((f["u"].astype(np.float64) ** 2).sum(-1))
         return {"step": self.steps_done, "time": self.time, "mass": self.mass(),
                 "max_speed_lattice": float(speed.max()),
                 "max_mach": float(speed.max() / math.sqrt(CS2)),
-                "kinetic_energy": kinetic_energy(rho, u, ~solid)}
+                "kinetic_energy": kinetic_energy(f["rho"], f["u"], ~f["solid"])}
 
     # ------------------------------------------------------- blow-up guard
+    def _state_fields(self):
+        """The fields that hold the state between steps, current buffer first."""
+        return [self.f]
+
     def _keep_good(self):
-        self._good = (self.steps_done, self.current, self.populations())
+        self._good = (self.steps_done, self.current,
+                      [buffers[self.current].to_numpy() for buffers in self._state_fields()])
 
     def _check(self):
-        rho, u, _ = self.lattice_fields()
-        speed = np.sqrt((u.astype(np.float64) ** 2).sum(-1))
-        bad = ~np.isfinite(rho) | ~np.isfinite(speed) | (speed > SPEED_LIMIT)
+        f = self.lattice_fields()
+        speed = np.sqrt((f["u"].astype(np.float64) ** 2).sum(-1))
+        bad = ~np.isfinite(f["rho"]) | ~np.isfinite(speed) | (speed > SPEED_LIMIT)
         if not bad.any():
             self._keep_good()
             return
         cell = tuple(int(k) for k in np.argwhere(bad)[0])
         where = tuple(round((k + 0.5) * self.units.dx, 6) for k in cell)
         what = "non-finite" if not np.isfinite(speed[cell]) else f"speed {speed[cell]:.3f} (lattice)"
-        step, current, h = self._good
-        self.f[current].from_numpy(h)
+        step, current, saved = self._good
+        for buffers, values in zip(self._state_fields(), saved):
+            buffers[current].from_numpy(values)
         self.current, self.steps_done = current, step
         raise SimulationDiverged(
             f"the run diverged by step {step + self.check_every} (t = {(step + self.check_every) * self.units.dt:.4g} s): "

@@ -2,8 +2,8 @@
 
 Δx comes from the resolution (cells along x). Δt is chosen for accuracy and
 stability: the largest step with τ ≤ 1 and a lattice Mach number ≤ 0.05 at the
-expected speed, never a step that puts τ below the collision's safe bound or
-the Mach number above 0.1. Requests that cannot meet both are refused with the
+expected speed within the capillary limit, never a step that puts τ below the
+collision's safe bound or the Mach number above 0.1. Requests that cannot meet both are refused with the
 numbers and what to change, before any field is allocated.
 
 Lattice relations (REFERENCES §1): ν_lu = ν Δt/Δx², τ = ν_lu/c_s² + ½,
@@ -29,7 +29,7 @@ class LatticeUnits:
     dx: float          # m
     dt: float          # s
     rho0: float        # kg/m³, the density that maps to ρ_lu = 1
-    tau: float
+    tau: float         # of the least viscous fluid (the one nearest the bound)
     velocity: float    # the speed the step was chosen for, m/s
     mach: float        # lattice Mach number at that speed
 
@@ -38,6 +38,14 @@ class LatticeUnits:
 
     def acceleration(self, g):
         return g * self.dt ** 2 / self.dx
+
+    def relaxation(self, nu):
+        """τ of a fluid of kinematic viscosity ``nu`` (m²/s)."""
+        return nu * self.dt / self.dx ** 2 / CS2 + 0.5
+
+    def surface_tension(self, sigma):
+        """σ (N/m) in lattice units, with ρ0 as lattice density 1 (2D: per unit depth)."""
+        return sigma * self.dt ** 2 / (self.rho0 * self.dx ** 3)
 
     def steps(self, t):
         """Number of steps covering ``t`` seconds."""
@@ -70,18 +78,31 @@ def expected_speed(scene):
     return speed
 
 
+def capillary_step(scene, dx):
+    """Brackbill's capillary time-step limit √(ρ̄ Δx³ / (2π σ)) over the immiscible
+    pairs (ρ̄ the pair's mean density), s; infinite without surface tension."""
+    from ..scene import Immiscible
+    limits = [math.sqrt((scene.fluid(a).density + scene.fluid(b).density) / 2 * dx ** 3
+                        / (2 * math.pi * kind.surface_tension))
+              for (a, b), kind in scene.pairs.items() if isinstance(kind, Immiscible)]
+    return min(limits, default=math.inf)
+
+
 def choose(scene, resolution, collision="bgk", velocity=None, dt=None):
     """Lattice units for ``scene`` at ``resolution`` cells along x.
 
     ``velocity`` (m/s) overrides the estimated top speed; ``dt`` (s) forces the
-    time step. Raises UnstableParameters with the reason and the fix.
+    time step. τ ≤ 1 applies to the most viscous fluid, the safe bound on τ to
+    the least viscous one, the capillary limit to every immiscible pair.
+    Raises UnstableParameters with the reason and the fix.
     """
     if collision not in TAU_MIN:
         raise ValueError(f"collision={collision!r} is unknown; choose one of {sorted(TAU_MIN)}")
     if not (isinstance(resolution, int) and resolution >= 2):
         raise ValueError(f"resolution={resolution!r} must be an integer number of cells along x (≥ 2)")
     dx = scene.size[0] / resolution
-    nu = max(f.viscosity for f in scene.fluids)
+    nu_lo = min(f.viscosity for f in scene.fluids)
+    nu_hi = max(f.viscosity for f in scene.fluids)
     rho0 = scene.fluid(scene.fill).density
     u = expected_speed(scene) if velocity is None else float(velocity)
     if not math.isfinite(u):
@@ -90,32 +111,39 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None):
             "pass velocity= (the top speed you expect, m/s) or add walls or obstacles")
     tau_min = TAU_MIN[collision]
 
-    def tau_of(step):
+    def tau_of(step, nu):
         return nu * step / dx ** 2 / CS2 + 0.5
 
     def mach_of(step):
         return u * step / dx / math.sqrt(CS2)
 
-    dt_tau_min = (tau_min - 0.5) * CS2 * dx ** 2 / nu
+    dt_tau_min = (tau_min - 0.5) * CS2 * dx ** 2 / nu_lo
+    dt_cap = capillary_step(scene, dx)
     if dt is None:
-        dt = (1.0 - 0.5) * CS2 * dx ** 2 / nu
+        dt = min((1.0 - 0.5) * CS2 * dx ** 2 / nu_hi, dt_cap)
         if u > 0:
             dt = min(dt, MACH_TARGET * math.sqrt(CS2) * dx / u)
         dt = max(dt, dt_tau_min)
-    tau, mach = tau_of(dt), mach_of(dt)
+    tau, mach = tau_of(dt, nu_lo), mach_of(dt)
     if tau < tau_min:
         raise UnstableParameters(
             f"relaxation time τ = {tau:.4f} is below the safe bound {tau_min} for {collision.upper()} "
-            f"(ν = {nu:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
+            f"(ν = {nu_lo:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
             f"{dt_tau_min:.3g} s (or leave dt unset), a finer resolution, or collision='trt' "
             "(τ - ½ = ν Δt / (c_s² Δx²))")
     if mach > MACH_MAX:
         raise UnstableParameters(
             f"lattice Mach number {mach:.3f} exceeds {MACH_MAX} at the expected speed {u:.3g} m/s "
-            f"(Δx = {dx:.3g} m, Δt = {dt:.3g} s, τ = {tau:.4f}, ν = {nu:.3g} m²/s): "
+            f"(Δx = {dx:.3g} m, Δt = {dt:.3g} s, τ = {tau:.4f}, ν = {nu_lo:.3g} m²/s): "
             + ("use a smaller time step" if dt > dt_tau_min * 1.000001 else
                f"raise the resolution (Δt ∝ Δx² at fixed τ: about {_resolution_for(resolution, mach)} "
                "cells along x), lower the speed, or raise the viscosity"))
+    if dt > dt_cap * 1.000001:
+        raise UnstableParameters(
+            f"the time step {dt:.3g} s exceeds the capillary limit √(ρ̄Δx³/2πσ) = {dt_cap:.3g} s "
+            f"(Δx = {dx:.3g} m): "
+            + ("use a smaller time step" if dt > dt_tau_min * 1.000001 else
+               "raise the resolution, use collision='trt', or lower the surface tension"))
     walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim))
               if not scene.periodic(a)]
     hydro = sum(abs(g) * s for g, s in walled) * dt ** 2 / dx ** 2 / CS2

@@ -1,0 +1,93 @@
+"""Cahn-Hilliard phase field for two fluids (Park et al. 2008; REFERENCES §1).
+
+Free energy F = ∫ β c²(1-c)² + (κ/2)|∇c|² dx for an immiscible pair, with
+interface width W = √(8κ/β) and surface tension σ = √(2κβ)/6, so β = 12σ/W and
+κ = 3σW/2 (c ∈ [0, 1], profile ½[1 + tanh(2x/W)]). A miscible pair has β = 0;
+its Fickian diffusivity D enters as B_mix = -(D/2M) c(1-c), whose potential
+-(D/2M)(1 - 2c) gives M∇²μ_mix = D∇²c. That term acts in the concentration
+equation only, never in the capillary force μ∇c.
+
+Chemical potential μ = 2βc(1-c)(1-2c) - κ∇²c with the isotropic stencils
+∇φ ≈ (1/c_s²) Σ w_i e_i φ(x+e_i), ∇²φ ≈ (2/c_s²) Σ w_i [φ(x+e_i) - φ(x)].
+
+Concentration lattice Boltzmann (D2Q5/D3Q7, τ_g = 1):
+g_0^eq = c - (1 - w_0) Γμ, g_i^eq = w_i Γμ + w_i c (e_i·u)/c_s² (i ≠ 0),
+so that ∂_t c + ∇·(cu) = M∇²μ with M = Γ c_s² (τ_g - ½). Populations are stored
+as fixed-point integers (FIXED_POINT units per unit concentration) and the
+rest population takes the remainder of each cell's integer total, so every
+fluid's amount is an exact integer invariant of collision and streaming.
+"""
+from dataclasses import dataclass
+
+import taichi as ti
+
+from ..scene import Immiscible
+
+FIXED_POINT = 2 ** 28          # i32 populations: |g| < 8, resolution 3.7e-9
+TAU_G = 1.0
+
+
+@dataclass(frozen=True)
+class FreeEnergy:
+    """Lattice-unit coefficients of one fluid pair's free energy."""
+    beta: float
+    kappa: float
+    mixing: float        # D / (2M)
+
+    @classmethod
+    def for_pair(cls, kind, units, width, mobility, kappa=None):
+        """From the scene's pair relation: ``width`` W in cells, ``mobility`` M and
+        ``kappa`` (miscible pairs only; default 0) in lattice units."""
+        if isinstance(kind, Immiscible):
+            sigma = units.surface_tension(kind.surface_tension)
+            return cls(beta=12 * sigma / width, kappa=1.5 * sigma * width, mixing=0.0)
+        diffusivity = kind.diffusivity * units.dt / units.dx ** 2
+        return cls(beta=0.0, kappa=kappa or 0.0, mixing=diffusivity / (2 * mobility))
+
+    def surface_tension(self):
+        return (2 * self.kappa * self.beta) ** 0.5 / 6
+
+    @ti.func
+    def potential(self, c, lap_c):
+        """μ = ∂B/∂c - κ∇²c (the capillary part)."""
+        return 2 * self.beta * c * (1 - c) * (1 - 2 * c) - self.kappa * lap_c
+
+    @ti.func
+    def mixing_potential(self, c):
+        return -self.mixing * (1 - 2 * c)
+
+
+@ti.func
+def gradient(bnd: ti.template(), phi: ti.template(), x):
+    """(1/c_s²) Σ w_i e_i φ(x + e_i) on the flow lattice."""
+    grad = ti.Vector([0.0] * bnd.lat.dim)
+    for i in ti.static(range(1, bnd.lat.q)):
+        v = bnd.neighbour(phi, x, i)
+        for d in ti.static(range(bnd.lat.dim)):
+            if ti.static(bnd.lat.c[i][d] != 0):
+                grad[d] += bnd.lat.w[i] * bnd.lat.c[i][d] * v
+    return grad / bnd.lat.cs2
+
+
+@ti.func
+def laplacian(bnd: ti.template(), phi: ti.template(), x):
+    """(2/c_s²) Σ w_i [φ(x + e_i) - φ(x)] on the flow lattice."""
+    centre = phi[x]
+    s = centre * 0
+    for i in ti.static(range(1, bnd.lat.q)):
+        s += bnd.lat.w[i] * (bnd.neighbour(phi, x, i) - centre)
+    return 2 * s / bnd.lat.cs2
+
+
+@ti.func
+def ch_equilibrium(lat: ti.template(), c, gamma_mu, u):
+    """g^eq for concentration c, Γμ and velocity u."""
+    g = ti.Vector([c * 0] * lat.q)
+    for i in ti.static(range(1, lat.q)):
+        eu = u[0] * 0
+        for d in ti.static(range(lat.dim)):
+            if ti.static(lat.c[i][d] != 0):
+                eu += lat.c[i][d] * u[d]
+        g[i] = lat.w[i] * (gamma_mu + c * eu / lat.cs2)
+    g[0] = c - (1 - lat.w[0]) * gamma_mu
+    return g
