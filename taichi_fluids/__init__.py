@@ -15,10 +15,11 @@ METHODS = ("lbm",)
 
 
 def simulate(scene, method="lbm", **options):
-    """Build the solver for ``scene``: ``method='lbm'`` with ``resolution=`` cells along x."""
+    """Build the solver for ``scene``: ``method='lbm'`` with ``resolution=`` cells along x
+    (the single-phase solver for one fluid, the phase field for two)."""
     if method == "lbm":
-        from .lbm.solver import LBMSolver
-        return LBMSolver(scene, **options)
+        from .lbm.solver import LBMSolver, PhaseFieldSolver
+        return (LBMSolver if len(scene.fluids) == 1 else PhaseFieldSolver)(scene, **options)
     raise ValueError(f"method={method!r} is not available; choose one of {METHODS}")
 
 

@@ -21,7 +21,8 @@ from . import units as lbm_units
 from .boundary import Boundaries
 from .collision import COLLISIONS, equilibrium
 from .forcing import guo_source
-from .lattice import CS2, for_dim
+from .lattice import CS2, for_dim, scalar_for_dim
+from .phasefield import FIXED_POINT, TAU_G, FreeEnergy, ch_equilibrium, gradient, laplacian
 
 SPEED_LIMIT = 0.3   # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
 
@@ -277,3 +278,227 @@ class LBMSolver:
             f"{what} at cell {cell}, x = {where} m; state of step {step} restored. "
             f"τ = {self.units.tau:.4f}, Ma planned {self.units.mach:.3f}: the flow is faster than "
             "planned; pass a larger velocity= (smaller time step), raise the resolution, or use collision='trt'")
+
+
+@ti.data_oriented
+class PhaseFieldSolver(LBMSolver):
+    """Two fluids: the Cahn-Hilliard phase field (``phasefield``) coupled to a
+    pressure-based flow lattice that holds density ratios to 1000.
+
+    The flow populations sum to p/c_s² (stored as h = f - w, Σh = p/c_s² - 1),
+    and the density of the mixture, ρ(c), enters only the momentum part of the
+    equilibrium, f_i^eq = w_i [p/c_s² + ρ(c)(e·u/c_s² + (e·u)²/(2c_s⁴) - u²/(2c_s²))],
+    and u = (Σ f e + F/2)/ρ(c) with Guo forcing. F = μ∇c (capillary) + ρ(c)g.
+    A total Σf = ρ(c) instead fails between ratios 5 and 10 (REFERENCES §1).
+    Density is linear in c, the dynamic viscosity its harmonic mean, and
+    τ = ν(c)/c_s² + ½ per cell.
+
+    ``interface_width`` W is in cells, ``mobility`` M and ``kappa`` (the gradient
+    energy of a miscible pair) in lattice units. The concentration of the first
+    fluid is evolved, the second is 1 - c.
+    """
+
+    def __init__(self, scene, resolution, interface_width=4.0, mobility=0.05, kappa=None,
+                 **options):
+        if len(scene.fluids) != 2:
+            raise NotImplementedError(
+                f"the phase-field solver runs two fluids; this scene has {len(scene.fluids)} "
+                f"({', '.join(f.name for f in scene.fluids)})")
+        if not interface_width >= 2:
+            raise ValueError(f"interface_width={interface_width} cells is too thin to resolve; "
+                             "use 3 to 5 cells")
+        if not mobility > 0:
+            raise ValueError(f"mobility={mobility} must be positive (lattice units, 0.01 to 0.1)")
+        self.interface_width = float(interface_width)
+        self.mobility = float(mobility)
+        self._kappa = kappa
+        super().__init__(scene, resolution, **options)
+
+    def _allocate(self):
+        scene, un = self.scene, self.units
+        first, second = scene.fluids
+        self.energy = FreeEnergy.for_pair(scene.pair(first.name, second.name), un,
+                                          self.interface_width, self.mobility, self._kappa)
+        self.scalar = scalar_for_dim(scene.dim)
+        self.gamma = self.mobility / (self.scalar.cs2 * (TAU_G - 0.5))
+        self.rho_k = tuple(f.density / un.rho0 for f in scene.fluids)
+        self.eta_k = tuple(f.density / un.rho0 * un.viscosity(f.viscosity) for f in scene.fluids)
+        self.g = [populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)]
+        self.c = ti.field(runtime.real(), shape=self.shape)
+        self.mu = ti.field(runtime.real(), shape=self.shape)
+        self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid)
+
+    def _initialise(self):
+        c = self._initial_concentration()
+        self.c.from_numpy(c.astype(self.dtype))
+        self._potential_kernel()
+        self._ch_init_kernel(self.g[self.current], self._initial_velocity())
+
+    def _initial_concentration(self):
+        """c of the first fluid from the regions: ½(1 - tanh(2d/W)) of the signed distance d."""
+        p = self.cell_centres()
+        width = self.interface_width * self.units.dx
+        first, second = (f.name for f in self.scene.fluids)
+        profile = {}
+        for r in self.scene.regions:
+            d = r.shape.sdf(p)
+            profile[r.fluid] = np.minimum(profile.get(r.fluid, np.inf), d)
+        share = {name: 0.5 * (1 - np.tanh(2 * d / width)) for name, d in profile.items()}
+        other = second if self.scene.fill == first else first
+        c_other = share.get(other, np.zeros(self.shape))
+        c = c_other if other == first else 1 - c_other
+        c[self.solid_mask()] = 0.0
+        return c
+
+    def set_concentration(self, c):
+        """Replace the first fluid's concentration (array over the cells) and put the
+        concentration populations at equilibrium with it and the current flow."""
+        c = np.asarray(c, dtype=self.dtype)
+        if c.shape != self.shape:
+            raise ValueError(f"concentration of shape {c.shape} given; the lattice is {self.shape}")
+        u = self.lattice_fields()["u"]
+        self.c.from_numpy(np.where(self.solid_mask(), 0, c).astype(self.dtype))
+        self._potential_kernel()
+        self._ch_init_kernel(self.g[self.current], u)
+        self._keep_good()
+
+    def describe(self):
+        e = self.energy
+        return (super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
+                f"M = {self.mobility:g}, σ = {e.surface_tension():.3g}, β = {e.beta:.3g}, "
+                f"κ = {e.kappa:.3g} (lattice); density ratio "
+                f"{max(self.rho_k) / min(self.rho_k):.4g}")
+
+    # ---------------------------------------------------------------- kernels
+    @ti.kernel
+    def _ch_init_kernel(self, dst: ti.template(), u: ti.types.ndarray()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                v = ti.Vector([u[x, d] for d in ti.static(range(self.lattice.dim))])
+                total = ti.cast(ti.round(self.c[x] * FIXED_POINT), ti.i32)
+                self._ch_write(dst, x, total, self.c[x], self.mu[x], v)
+
+    @ti.func
+    def _ch_write(self, dst: ti.template(), x, total, c, mu, u):
+        """Fixed-point g^eq at x; the rest population keeps the integer total exact."""
+        gm = self.gamma * mu
+        if ti.static(self.plan.fickian):
+            gm += self.gamma * self.energy.mixing_potential(c)
+        geq = ch_equilibrium(self.scalar, c, gm, u)
+        moving = 0
+        for i in ti.static(range(1, self.scalar.q)):
+            gi = ti.cast(ti.round(geq[i] * FIXED_POINT), ti.i32)
+            dst[i, x] = gi
+            moving += gi
+        dst[0, x] = total - moving
+
+    @ti.func
+    def _ch_total(self, src: ti.template(), x):
+        total = 0
+        for i in ti.static(range(self.scalar.q)):
+            total += self.scalar_boundaries.pull(src, x, i)
+        return total
+
+    @ti.kernel
+    def _concentration_kernel(self, src: ti.template()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                self.c[x] = self._ch_total(src, x) / FIXED_POINT
+
+    @ti.kernel
+    def _potential_kernel(self):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                self.mu[x] = self.energy.potential(self.c[x], laplacian(self.boundaries, self.c, x))
+
+    @ti.func
+    def _flow(self, src: ti.template(), x):
+        """Arriving h, their sum δ = p/c_s² - 1, ρ(c), u, force density F and τ at x."""
+        h = ti.Vector([self.boundaries.pull(src, x, i) for i in ti.static(range(self.lattice.q))])
+        delta = h.sum()
+        j = ti.Vector([0.0] * self.lattice.dim)
+        for i in ti.static(range(self.lattice.q)):
+            for d in ti.static(range(self.lattice.dim)):
+                if ti.static(self.lattice.c[i][d] != 0):
+                    j[d] += self.lattice.c[i][d] * h[i]
+        c = ti.min(ti.max(self.c[x], 0.0), 1.0)
+        rho = self.rho_k[1] + (self.rho_k[0] - self.rho_k[1]) * c
+        eta = 1.0 / (c / self.eta_k[0] + (1 - c) / self.eta_k[1])
+        tau = eta / rho / CS2 + 0.5
+        force = self.mu[x] * gradient(self.boundaries, self.c, x)
+        if ti.static(self.plan.gravity):
+            force += rho * ti.Vector(self.gravity)
+        return h, delta, rho, (j + force / 2) / rho, force, tau
+
+    @ti.kernel
+    def _phase_step_kernel(self, fsrc: ti.template(), fdst: ti.template(),
+                           gsrc: ti.template(), gdst: ti.template()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                h, delta, rho, u, force, tau = self._flow(fsrc, x)
+                s_even, s_odd = guo_source(self.lattice, u, force)
+                eq_even, eq_odd = equilibrium(self.lattice, delta, rho, u)
+                h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
+                for i in ti.static(range(self.lattice.q)):
+                    fdst[i, x] = h[i]
+                total = self._ch_total(gsrc, x)
+                self._ch_write(gdst, x, total, total / FIXED_POINT, self.mu[x], u)
+
+    @ti.kernel
+    def _phase_moments_kernel(self, src: ti.template(), rho: ti.types.ndarray(),
+                              u: ti.types.ndarray(), p: ti.types.ndarray()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            r, v, pr = 1.0, ti.Vector([0.0] * self.lattice.dim), 0.0
+            if self._is_fluid(x):
+                h, delta, r, v, force, tau = self._flow(src, x)
+                pr = CS2 * delta
+            rho[x] = r
+            p[x] = pr
+            for d in ti.static(range(self.lattice.dim)):
+                u[x, d] = v[d]
+
+    def _refresh(self):
+        """c and μ of the current state (read by the step and the read-outs)."""
+        self._concentration_kernel(self.g[self.current])
+        self._potential_kernel()
+
+    def _step_once(self):
+        self._refresh()
+        cur, nxt = self.current, 1 - self.current
+        self._phase_step_kernel(self.f[cur], self.f[nxt], self.g[cur], self.g[nxt])
+
+    def _state_fields(self):
+        return [self.f, self.g]
+
+    # ---------------------------------------------------------------- read-out
+    def lattice_fields(self):
+        self._refresh()
+        rho = np.zeros(self.shape, self.dtype)
+        u = np.zeros(self.shape + (self.lattice.dim,), self.dtype)
+        p = np.zeros(self.shape, self.dtype)
+        self._phase_moments_kernel(self.f[self.current], rho, u, p)
+        c = self.c.to_numpy()
+        first, second = (f.name for f in self.scene.fluids)
+        return {"rho": rho, "u": u, "p": p, "solid": self.solid_mask(),
+                "concentration": {first: c, second: 1 - c}, "mu": self.mu.to_numpy()}
+
+    def fields(self):
+        """As LBMSolver.fields, plus ``concentration``: {fluid name: c} per fluid."""
+        out = super().fields()
+        out["concentration"] = self.lattice_fields()["concentration"]
+        return out
+
+    def amounts(self):
+        """Each fluid's amount Σ c over the fluid cells, from the exact integer totals
+        (the second fluid's as the number of fluid cells minus the first's)."""
+        g = self.g[self.current].to_numpy().astype(np.int64)
+        fluid = ~self.solid_mask()
+        total = int(g[:, fluid].sum())
+        first, second = (f.name for f in self.scene.fluids)
+        return {first: total / FIXED_POINT, second: fluid.sum() - total / FIXED_POINT,
+                "integer_total": total}
+
+    def diagnostics(self):
+        out = super().diagnostics()
+        out["amounts"] = self.amounts()
+        return out

@@ -39,9 +39,9 @@ class LatticeUnits:
     def acceleration(self, g):
         return g * self.dt ** 2 / self.dx
 
-    def relaxation(self, nu):
-        """τ of a fluid of kinematic viscosity ``nu`` (m²/s)."""
-        return nu * self.dt / self.dx ** 2 / CS2 + 0.5
+    def viscosity(self, nu):
+        """ν (m²/s) in lattice units."""
+        return nu * self.dt / self.dx ** 2
 
     def surface_tension(self, sigma):
         """σ (N/m) in lattice units, with ρ0 as lattice density 1 (2D: per unit depth)."""

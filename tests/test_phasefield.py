@@ -1,0 +1,97 @@
+"""Two fluids on the lattice: the Cahn-Hilliard phase field against analytic
+results (REFERENCES §1, LBM validation cases)."""
+import math
+
+import numpy as np
+import pytest
+
+import taichi_fluids as tf
+from phase_scenes import DT, DX, NU, RHO, drop, max_speed, pressure_jump, sigma_si
+from helpers import rel_l2
+
+erf = np.vectorize(math.erf)
+
+
+@pytest.mark.portable
+@pytest.mark.parametrize("radius, n, tolerance", [(10, 48, 0.10), (15, 60, 0.05), (20, 72, 0.05),
+                                                  (30, 96, 0.05)])
+def test_laplace_law_2d(radius, n, tolerance):
+    sim = tf.simulate(drop(n, radius), resolution=n, velocity=0.0, verbose=False)
+    sim.step(8000)
+    sigma = sim.energy.surface_tension()
+    assert sigma == pytest.approx(0.01)
+    assert abs(pressure_jump(sim) / (sigma / radius) - 1) < tolerance
+    assert max_speed(sim) < 1e-4
+
+
+@pytest.mark.portable
+@pytest.mark.parametrize("ratio", [10.0, 1000.0])
+def test_static_drop_at_density_ratio(ratio):
+    """Heavy drop in a light host: finite, quiet and at the Laplace pressure."""
+    sim = tf.simulate(drop(64, 16, ratio=ratio), resolution=64, velocity=0.0, verbose=False)
+    sim.step(10_000)
+    assert "density ratio 1000" in sim.describe() or ratio != 1000
+    assert max_speed(sim) < 1e-4
+    assert abs(pressure_jump(sim) / (sim.energy.surface_tension() / 16) - 1) < 0.05
+
+
+def test_amount_of_each_fluid_is_exact_with_walls_and_obstacles():
+    """The fixed-point populations make each fluid's amount an integer invariant."""
+    n = 48
+    scene = tf.Scene(
+        size=(n * DX, n * DX), fluids=[tf.Fluid("oil", 800.0, 2 * NU), tf.Fluid("water", RHO, NU)],
+        fill="water", pairs={("oil", "water"): tf.Immiscible(sigma_si(0.005, RHO))},
+        regions=[tf.Region("oil", tf.Circle((24 * DX, 34 * DX), 8 * DX))],
+        obstacles=[tf.Wedge(tip=(24 * DX, 20 * DX), height=10 * DX, half_angle=25)],
+        boundary={"x": "periodic"}, gravity=(0.0, -2.0))
+    sim = tf.simulate(scene, resolution=n, verbose=False)
+    before = sim.amounts()
+    sim.step(20_000)
+    after = sim.amounts()
+    assert after["integer_total"] == before["integer_total"]
+    assert abs(after["oil"] / before["oil"] - 1) < 1e-8
+    assert max_speed(sim) > 1e-4                     # the oil really moved
+
+
+def test_absent_fluid_stays_absent():
+    n = 32
+    scene = tf.Scene(size=(n * DX, n * DX), fluids=[tf.Fluid("ink", RHO, NU), tf.Fluid("water", RHO, NU)],
+                     fill="water", pairs={("ink", "water"): tf.Immiscible(sigma_si(0.01, RHO))},
+                     boundary={"x": "periodic"}, gravity=(0.01, 0.0),
+                     obstacles=[tf.Circle((16 * DX, 16 * DX), 4 * DX)])
+    sim = tf.simulate(scene, resolution=n, verbose=False)
+    sim.step(2000)
+    assert np.abs(sim.lattice_fields()["concentration"]["ink"]).max() == 0.0
+    assert max_speed(sim) > 1e-5
+
+
+def _mode(n, amplitude=0.1, **pair):
+    """c = ½ + A cos(kx) along a periodic strip of ``n`` cells."""
+    k = 2 * math.pi / (n * DX)
+    a, b = tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU)
+    return tf.Scene(size=(n * DX, 2 * DX), fluids=[a, b], fill="b",
+                    pairs={("a", "b"): tf.Miscible(**pair)},
+                    boundary={"x": "periodic", "y": "periodic"}), k
+
+
+@pytest.mark.portable
+def test_seed_model_mode_decays_at_m_kappa_k4():
+    """β = 0, D = 0: ∂c/∂t = -Mκ∇⁴c, so a mode decays at Mκk⁴ (continuum) and at
+    Mκ k_h⁴ with k_h² = 2 - 2 cos(kΔx) (the discrete stencils)."""
+    n, mobility, kappa = 32, 0.1, 1.0
+    scene, _ = _mode(n)
+    sim = tf.simulate(scene, resolution=n, mobility=mobility, kappa=kappa, verbose=False)
+    x = (np.arange(n) + 0.5)
+    k = 2 * np.pi / n
+    start = 0.5 + 0.1 * np.cos(k * x)[:, None] * np.ones((1, 2))
+    sim.set_concentration(start)
+    amplitude = []
+    for _ in range(5):
+        c = sim.lattice_fields()["concentration"]["a"][:, 0]
+        amplitude.append(2 * np.abs(np.fft.rfft(c - c.mean())[1]) / n)
+        sim.step(1000)
+    rate = -np.polyfit(np.arange(5) * 1000, np.log(amplitude), 1)[0]
+    kh2 = 2 - 2 * np.cos(k)
+    discrete = -np.log(1 - mobility * kappa * kh2 ** 2)
+    assert abs(rate / (mobility * kappa * k ** 4) - 1) < 0.03
+    assert abs(rate / discrete - 1) < 0.01
