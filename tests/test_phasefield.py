@@ -95,3 +95,51 @@ def test_seed_model_mode_decays_at_m_kappa_k4():
     discrete = -np.log(1 - mobility * kappa * kh2 ** 2)
     assert abs(rate / (mobility * kappa * k ** 4) - 1) < 0.03
     assert abs(rate / discrete - 1) < 0.01
+
+
+@pytest.mark.portable
+def test_fickian_mixing_layer_follows_erf():
+    """Miscible pair with D: a plane layer spreads as ½[erf((x-a)/2√(Dt)) - erf((x-b)/2√(Dt))]
+    (summed over the periodic images). The initial tanh profile of width W matches
+    an erf profile of age W²/(4πD)."""
+    n, width = 128, 4.0
+    diffusivity = 0.05 * DX * DX / DT                  # D = 0.05 in lattice units
+    a_, b_ = 32 * DX, 96 * DX
+    ink, water = tf.Fluid("ink", RHO, NU), tf.Fluid("water", RHO, NU)
+    scene = tf.Scene(size=(n * DX, 2 * DX), fluids=[ink, water], fill="water",
+                     pairs={("ink", "water"): tf.Miscible(diffusivity=diffusivity)},
+                     regions=[tf.Region("ink", tf.Box((a_, -1.0), (b_, 1.0)))],
+                     boundary={"x": "periodic", "y": "periodic"})
+    sim = tf.simulate(scene, resolution=n, interface_width=width, verbose=False)
+    assert "Fickian mixing" in sim.plan.describe().split(";")[0]
+    sim.step(4000)
+    age = sim.time + (width * DX) ** 2 / (4 * math.pi * diffusivity)
+    x = (np.arange(n) + 0.5) * DX
+    spread = 2 * math.sqrt(diffusivity * age)          # 28 cells
+    expected = sum(0.5 * (erf((x - a_ + m * n * DX) / spread) - erf((x - b_ + m * n * DX) / spread))
+                   for m in (-2, -1, 0, 1, 2))
+    c = sim.lattice_fields()["concentration"]["ink"][:, 0]
+    assert np.abs(c - expected).max() < 0.02
+    assert c.sum() == pytest.approx(64.0, abs=1e-6)
+
+
+def test_two_layer_poiseuille_viscosity_ratio_10():
+    """Layers of dynamic viscosity μ₁ (y < 0) and μ₂ = μ₁/10 between walls at ±h:
+    u = G h²/(2μ_k) [-(y/h)² + (μ₁-μ₂)/(μ₁+μ₂) y/h + 2μ_k/(μ₁+μ₂)]."""
+    n, g = 64, 1e-3
+    h = n // 2 * DX
+    syrup, water = tf.Fluid("syrup", RHO, 10 * NU), tf.Fluid("water", RHO, NU)
+    scene = tf.Scene(size=(2 * DX, n * DX), fluids=[syrup, water], fill="water",
+                     pairs={("syrup", "water"): tf.Immiscible(sigma_si(0.001, RHO))},
+                     regions=[tf.Region("syrup", tf.Box((-1.0, -1.0), (1.0, h)))],
+                     boundary={"x": "periodic"}, gravity=(g, 0.0))
+    sim = tf.simulate(scene, resolution=2, verbose=False)
+    assert "viscosity contrast" in sim.plan.describe().split(";")[0]
+    sim.advance(1.5 * h * h / NU)                 # 1.5 diffusion times of the thinner layer
+    y = (np.arange(n) + 0.5) * DX - h
+    m1, m2 = RHO * 10 * NU, RHO * NU
+    mk = np.where(y < 0, m1, m2)
+    expected = RHO * g * h * h / (2 * mk) * (-(y / h) ** 2 + (m1 - m2) / (m1 + m2) * y / h
+                                             + 2 * mk / (m1 + m2))
+    u = sim.fields()["velocity"][0, :, 0]
+    assert rel_l2(u, expected) < 0.03
