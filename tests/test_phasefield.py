@@ -24,6 +24,15 @@ def test_laplace_law_2d(radius, n, tolerance):
     assert max_speed(sim) < 1e-4
 
 
+@pytest.mark.parametrize("radius, n, tolerance", [(10, 32, 0.10), (15, 48, 0.05)])
+def test_laplace_law_3d(radius, n, tolerance):
+    """Δp = 2σ/R on D3Q19 with D3Q7 concentrations (larger radii: the benchmark report)."""
+    sim = tf.simulate(drop(n, radius, dim=3), resolution=n, velocity=0.0, verbose=False)
+    sim.step(2000)
+    assert abs(pressure_jump(sim) / (2 * sim.energy.surface_tension() / radius) - 1) < tolerance
+    assert max_speed(sim) < 1e-4
+
+
 @pytest.mark.portable
 @pytest.mark.parametrize("ratio", [10.0, 1000.0])
 def test_static_drop_at_density_ratio(ratio):
@@ -143,3 +152,30 @@ def test_two_layer_poiseuille_viscosity_ratio_10():
                                              + 2 * mk / (m1 + m2))
     u = sim.fields()["velocity"][0, :, 0]
     assert rel_l2(u, expected) < 0.03
+
+
+@pytest.mark.parametrize("ratio, nu_light", [(100.0, NU), (1000.0, 15 * NU)])
+def test_heavy_drop_falls_at_the_buoyant_rate(ratio, nu_light):
+    """Early on a heavy drop in a light host falls as (ρ_h - ρ_l)/(ρ_h + ρ_l) g t²/2
+    (buoyancy and the added mass of a cylinder); the run stays finite and the drop
+    whole. At ratio 1000 the host has air's viscosity, 15 times water's."""
+    w, h, g = 48, 96, 0.01
+    water, light = tf.Fluid("water", RHO, NU), tf.Fluid("light", RHO / ratio, nu_light)
+    scene = tf.Scene(size=(w * DX, h * DX), fluids=[water, light], fill="light",
+                     pairs={("water", "light"): tf.Immiscible(sigma_si(0.002, RHO / ratio))},
+                     regions=[tf.Region("water", tf.Circle((24 * DX, 75 * DX), 10 * DX))],
+                     gravity=(0.0, -g))
+    sim = tf.simulate(scene, resolution=w, collision="trt", verbose=False)
+    y = (np.arange(h) + 0.5) * DX
+
+    def centre():
+        c = sim.lattice_fields()["concentration"]["water"]
+        return (c * y).sum() / c.sum()
+
+    start = centre()
+    sim.step(2000)
+    fallen = start - centre()
+    expected = (ratio - 1) / (ratio + 1) * g * sim.time ** 2 / 2
+    assert 0.85 < fallen / expected < 1.02, fallen / expected
+    c = sim.lattice_fields()["concentration"]["water"]
+    assert c.min() > -0.05 and c.max() < 1.05

@@ -27,22 +27,56 @@ FIXED_POINT = 2 ** 28          # i32 populations: |g| < 8, resolution 3.7e-9
 TAU_G = 1.0
 
 
+DEFAULT_GROWTH = 0.5            # default M: half the explicit step's stability limit
+MISCIBLE_MOBILITY = 0.05        # default M without gradient energy
+
+
+def checkerboard(lat, weights_times=1.0):
+    """-(Σ_i w_i [φ(x+e_i) - φ(x)]) for φ = (-1)^(x+y+z), the stencil's largest eigenvalue."""
+    return -sum(w * ((-1) ** sum(abs(v) for v in c) - 1) for w, c in zip(lat.w, lat.c)) * weights_times
+
+
 @dataclass(frozen=True)
 class FreeEnergy:
-    """Lattice-unit coefficients of one fluid pair's free energy."""
+    """Lattice-unit coefficients of one fluid pair's free energy and its mobility."""
     beta: float
     kappa: float
-    mixing: float        # D / (2M)
+    diffusivity: float   # Fickian D of a miscible pair
+    mobility: float
 
     @classmethod
-    def for_pair(cls, kind, units, width, mobility, kappa=None):
-        """From the scene's pair relation: ``width`` W in cells, ``mobility`` M and
-        ``kappa`` (miscible pairs only; default 0) in lattice units."""
+    def for_pair(cls, kind, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
+        """From the scene's pair relation: ``width`` W in cells; ``mobility`` M and
+        ``kappa`` (miscible pairs only; default 0) in lattice units. The explicit
+        step damps the checkerboard mode only while M λ_g (2β + κ λ_μ) < 2, with
+        λ_g, λ_μ the largest eigenvalues of the concentration lattice's and the
+        chemical potential's Laplacians; an M past 1 (half the limit) is refused.
+        The default M puts it at DEFAULT_GROWTH, M ∝ 1/β, so the interface keeps
+        its profile against advection whatever σ is in lattice units."""
         if isinstance(kind, Immiscible):
             sigma = units.surface_tension(kind.surface_tension)
-            return cls(beta=12 * sigma / width, kappa=1.5 * sigma * width, mixing=0.0)
-        diffusivity = kind.diffusivity * units.dt / units.dx ** 2
-        return cls(beta=0.0, kappa=kappa or 0.0, mixing=diffusivity / (2 * mobility))
+            beta, kappa, diffusivity = 12 * sigma / width, 1.5 * sigma * width, 0.0
+        else:
+            beta, kappa = 0.0, kappa or 0.0
+            diffusivity = kind.diffusivity * units.dt / units.dx ** 2
+        lam_g = checkerboard(scalar_lattice, 1 / (scalar_lattice.cs2 * (TAU_G - 0.5)))
+        lam_mu = checkerboard(flow_lattice, 2 / flow_lattice.cs2)
+        stiffness = lam_g * (2 * beta + kappa * lam_mu)
+        if mobility is None:
+            mobility = DEFAULT_GROWTH / stiffness if stiffness > 0 else MISCIBLE_MOBILITY
+        if not mobility > 0:
+            raise ValueError(f"mobility={mobility} must be positive (lattice units)")
+        growth = mobility * stiffness
+        if growth > 1.0:
+            raise ValueError(f"mobility={mobility:.3g} makes the Cahn-Hilliard step unstable "
+                             f"(M λ_g (2β + κ λ_μ) = {growth:.3g} > 1): use a mobility below "
+                             f"{mobility / growth:.3g}")
+        return cls(beta=beta, kappa=kappa, diffusivity=diffusivity, mobility=float(mobility))
+
+    @property
+    def mixing(self):
+        """D/(2M), the coefficient of B_mix = -(D/2M) c(1-c)."""
+        return self.diffusivity / (2 * self.mobility)
 
     def surface_tension(self):
         return (2 * self.kappa * self.beta) ** 0.5 / 6

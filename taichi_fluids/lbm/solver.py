@@ -290,15 +290,19 @@ class PhaseFieldSolver(LBMSolver):
     equilibrium, f_i^eq = w_i [p/c_s² + ρ(c)(e·u/c_s² + (e·u)²/(2c_s⁴) - u²/(2c_s²))],
     and u = (Σ f e + F/2)/ρ(c) with Guo forcing. F = μ∇c (capillary) + ρ(c)g.
     A total Σf = ρ(c) instead fails between ratios 5 and 10 (REFERENCES §1).
+    Where the interface moves, ∇·(ρu) = ρ∇·u + u·∇ρ: the source w_i u·∇ρ added
+    after the collision leaves ∂_t(p/c_s²) + ρ∇·u = 0, without which a falling
+    drop pumps pressure waves from its front and back.
     Density is linear in c, the dynamic viscosity its harmonic mean, and
     τ = ν(c)/c_s² + ½ per cell.
 
-    ``interface_width`` W is in cells, ``mobility`` M and ``kappa`` (the gradient
+    ``interface_width`` W is in cells, ``mobility`` M (default: see
+    ``phasefield.FreeEnergy.for_pair``) and ``kappa`` (the gradient
     energy of a miscible pair) in lattice units. The concentration of the first
     fluid is evolved, the second is 1 - c.
     """
 
-    def __init__(self, scene, resolution, interface_width=4.0, mobility=0.05, kappa=None,
+    def __init__(self, scene, resolution, interface_width=4.0, mobility=None, kappa=None,
                  **options):
         if len(scene.fluids) != 2:
             raise NotImplementedError(
@@ -307,20 +311,19 @@ class PhaseFieldSolver(LBMSolver):
         if not interface_width >= 2:
             raise ValueError(f"interface_width={interface_width} cells is too thin to resolve; "
                              "use 3 to 5 cells")
-        if not mobility > 0:
-            raise ValueError(f"mobility={mobility} must be positive (lattice units, 0.01 to 0.1)")
         self.interface_width = float(interface_width)
-        self.mobility = float(mobility)
+        self._mobility = mobility
         self._kappa = kappa
         super().__init__(scene, resolution, **options)
 
     def _allocate(self):
         scene, un = self.scene, self.units
         first, second = scene.fluids
-        self.energy = FreeEnergy.for_pair(scene.pair(first.name, second.name), un,
-                                          self.interface_width, self.mobility, self._kappa)
         self.scalar = scalar_for_dim(scene.dim)
-        self.gamma = self.mobility / (self.scalar.cs2 * (TAU_G - 0.5))
+        self.energy = FreeEnergy.for_pair(scene.pair(first.name, second.name), un,
+                                          self.interface_width, self.lattice, self.scalar,
+                                          self._mobility, self._kappa)
+        self.gamma = self.energy.mobility / (self.scalar.cs2 * (TAU_G - 0.5))
         self.rho_k = tuple(f.density / un.rho0 for f in scene.fluids)
         self.eta_k = tuple(f.density / un.rho0 * un.viscosity(f.viscosity) for f in scene.fluids)
         self.g = [populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)]
@@ -365,7 +368,7 @@ class PhaseFieldSolver(LBMSolver):
     def describe(self):
         e = self.energy
         return (super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
-                f"M = {self.mobility:g}, σ = {e.surface_tension():.3g}, β = {e.beta:.3g}, "
+                f"M = {self.energy.mobility:.3g}, σ = {e.surface_tension():.3g}, β = {e.beta:.3g}, "
                 f"κ = {e.kappa:.3g} (lattice); density ratio "
                 f"{max(self.rho_k) / min(self.rho_k):.4g}")
 
@@ -425,20 +428,28 @@ class PhaseFieldSolver(LBMSolver):
         rho = self.rho_k[1] + (self.rho_k[0] - self.rho_k[1]) * c
         eta = 1.0 / (c / self.eta_k[0] + (1 - c) / self.eta_k[1])
         tau = eta / rho / CS2 + 0.5
-        force = self.mu[x] * gradient(self.boundaries, self.c, x)
+        grad_c = gradient(self.boundaries, self.c, x)
+        force = self.mu[x] * grad_c
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
-        return h, delta, rho, (j + force / 2) / rho, force, tau
+        u = (j + force / 2) / rho
+        # u·∇ρ: what ∇·(ρu) adds to ∂_t(p/c_s²) where the interface moves; returned so the
+        # step can remove it, leaving ∂_t(p/c_s²) + ρ∇·u = 0
+        u_grad_rho = (self.rho_k[0] - self.rho_k[1]) * u.dot(grad_c)
+        return h, delta, rho, u, force, tau, u_grad_rho
 
     @ti.kernel
     def _phase_step_kernel(self, fsrc: ti.template(), fdst: ti.template(),
                            gsrc: ti.template(), gdst: ti.template()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
-                h, delta, rho, u, force, tau = self._flow(fsrc, x)
+                h, delta, rho, u, force, tau, u_grad_rho = self._flow(fsrc, x)
                 s_even, s_odd = guo_source(self.lattice, u, force)
                 eq_even, eq_odd = equilibrium(self.lattice, delta, rho, u)
                 h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
+                if ti.static(self.plan.density_contrast):
+                    for i in ti.static(range(self.lattice.q)):      # after the collision: a
+                        h[i] += self.lattice.w[i] * u_grad_rho     # source of p/c_s², unscaled
                 for i in ti.static(range(self.lattice.q)):
                     fdst[i, x] = h[i]
                 total = self._ch_total(gsrc, x)
@@ -450,7 +461,7 @@ class PhaseFieldSolver(LBMSolver):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             r, v, pr = 1.0, ti.Vector([0.0] * self.lattice.dim), 0.0
             if self._is_fluid(x):
-                h, delta, r, v, force, tau = self._flow(src, x)
+                h, delta, r, v, force, tau, u_grad_rho = self._flow(src, x)
                 pr = CS2 * delta
             rho[x] = r
             p[x] = pr
