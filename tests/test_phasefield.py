@@ -87,7 +87,7 @@ def _mode(n, amplitude=0.1, **pair):
 def test_seed_model_mode_decays_at_m_kappa_k4():
     """β = 0, D = 0: ∂c/∂t = -Mκ∇⁴c, so a mode decays at Mκk⁴ (continuum) and at
     Mκ k_h⁴ with k_h² = 2 - 2 cos(kΔx) (the discrete stencils)."""
-    n, mobility, kappa = 32, 0.1, 1.0
+    n, mobility, kappa = 32, 0.02, 1.0
     scene, _ = _mode(n)
     sim = tf.simulate(scene, resolution=n, mobility=mobility, kappa=kappa, verbose=False)
     x = (np.arange(n) + 0.5)

@@ -296,7 +296,9 @@ class PhaseFieldSolver(LBMSolver):
     Density is linear in c, the dynamic viscosity its harmonic mean, and
     τ = ν(c)/c_s² + ½ per cell.
 
-    ``interface_width`` W is in cells, ``mobility`` M (default: see
+    TRT is the default collision here: BGK lets the spurious currents of a static
+    drop at density ratio 1000 grow. ``interface_width`` W is in cells,
+    ``mobility`` M (default: see
     ``phasefield.FreeEnergy.for_pair``) and ``kappa`` (the gradient
     energy of a miscible pair) in lattice units. The concentration of the first
     fluid is evolved, the second is 1 - c.
@@ -314,6 +316,7 @@ class PhaseFieldSolver(LBMSolver):
         self.interface_width = float(interface_width)
         self._mobility = mobility
         self._kappa = kappa
+        options.setdefault("collision", "trt")
         super().__init__(scene, resolution, **options)
 
     def _allocate(self):
