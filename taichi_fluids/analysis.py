@@ -17,3 +17,29 @@ def kinetic_energy(rho, u, fluid=None):
     """½ Σ ρ|u|² over the cells (where ``fluid`` is true, when given), lattice units."""
     e = 0.5 * rho.astype(np.float64) * (u.astype(np.float64) ** 2).sum(-1)
     return float(e[fluid].sum() if fluid is not None else e.sum())
+
+
+def cap_contact_angle(c, floor=0.0, skip=3.0):
+    """Contact angle in degrees, inside the fluid of concentration ``c`` (2D array
+    [x, y], cells), of a drop resting on a floor at height ``floor`` (cells): a
+    least-squares circle through the c = ½ contour above ``floor + skip`` gives
+    cos θ = -(y_centre - floor)/R. Returns (θ, R in cells)."""
+    nx, ny = c.shape
+    y = np.arange(ny) + 0.5
+    points = []
+    for i in range(nx):
+        above = np.nonzero(c[i] > 0.5)[0]
+        if above.size == 0 or above[-1] + 1 >= ny:
+            continue
+        j = above[-1]
+        top = y[j] + (c[i, j] - 0.5) / (c[i, j] - c[i, j + 1])
+        if top > floor + skip:
+            points.append((i + 0.5, top))
+    if len(points) < 3:
+        raise ValueError("no drop cap found: fewer than three contour points above the floor")
+    p = np.array(points)
+    design = np.c_[p, np.ones(len(p))]
+    d, e, f = np.linalg.lstsq(design, -(p ** 2).sum(1), rcond=None)[0]
+    xc, yc = -d / 2, -e / 2
+    radius = float(np.sqrt(xc ** 2 + yc ** 2 - f))
+    return float(np.degrees(np.arccos(np.clip(-(yc - floor) / radius, -1, 1)))), radius

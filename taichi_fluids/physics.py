@@ -21,6 +21,7 @@ class Plan:
     fickian: bool = False             # some miscible pair has D > 0
     density_contrast: bool = False
     viscosity_contrast: bool = False
+    wetting: bool = False             # a contact angle other than 90 degrees
 
     @property
     def walls(self):
@@ -40,7 +41,8 @@ class Plan:
             terms.update({"surface tension": self.surface_tension,
                           "Fickian mixing": self.fickian,
                           "density contrast": self.density_contrast,
-                          "viscosity contrast": self.viscosity_contrast})
+                          "viscosity contrast": self.viscosity_contrast,
+                          "wetting": self.wetting})
         used = [k for k, v in terms.items() if v]
         skipped = [k for k, v in terms.items() if not v]
         head = f"{method} " if method else ""
@@ -59,4 +61,5 @@ def plan(scene):
                 surface_tension=any(isinstance(k, Immiscible) for k in kinds),
                 fickian=any(getattr(k, "diffusivity", 0) > 0 for k in kinds),
                 density_contrast=len({f.density for f in scene.fluids}) > 1,
-                viscosity_contrast=len(dynamic) > 1 or len({f.viscosity for f in scene.fluids}) > 1)
+                viscosity_contrast=len(dynamic) > 1 or len({f.viscosity for f in scene.fluids}) > 1,
+                wetting=any(t != 90.0 for t in scene.contact_angles.values()))

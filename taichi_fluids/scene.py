@@ -70,6 +70,8 @@ class Scene:
     """Everything a simulation starts from.
 
     ``pairs`` maps every pair of fluid names to Immiscible(σ) or Miscible(D).
+    ``contact_angles`` maps a fluid to its equilibrium contact angle in degrees,
+    measured inside that fluid, on every solid (walls and obstacles); 90 when unset.
     ``boundary`` maps an axis ('x') or a side ('x-', 'x+') to 'periodic', 'wall'
     (no-slip) or 'free_slip'; unnamed sides are walls. ``velocity`` optionally
     gives the initial velocity, ``velocity(points) -> (..., dim)`` in m/s.
@@ -83,6 +85,7 @@ class Scene:
     boundary: dict = field(default_factory=dict)
     gravity: tuple = None
     velocity: Optional[Callable] = None
+    contact_angles: dict = field(default_factory=dict)
 
     def __post_init__(self):
         size = tuple(float(s) for s in self.size)
@@ -114,6 +117,7 @@ class Scene:
         object.__setattr__(self, "gravity", gravity)
         object.__setattr__(self, "boundary", self._sides(self.boundary))
         object.__setattr__(self, "pairs", self._pairs(self.pairs))
+        object.__setattr__(self, "contact_angles", self._angles(self.contact_angles))
         self._check_regions()
 
     @property
@@ -160,6 +164,26 @@ class Scene:
             raise ValueError(f"Scene.pairs lacks {missing}: say for every pair of fluids whether "
                              "it is Immiscible(surface_tension=...) or Miscible(diffusivity=...)")
         return out
+
+    def _angles(self, angles):
+        out = {}
+        for name, theta in dict(angles).items():
+            self._check_name("contact_angles", name)
+            if not 0 < theta < 180:
+                raise ValueError(f"Scene.contact_angles[{name!r}]={theta}: an angle in degrees "
+                                 "strictly between 0 and 180, measured inside that fluid")
+            out[name] = float(theta)
+        if len(self.fluids) == 2 and len(out) == 2 and abs(sum(out.values()) - 180) > 1e-9:
+            raise ValueError(f"Scene.contact_angles {out}: the two fluids' angles must add up to "
+                             "180 degrees; give one of them")
+        return out
+
+    def contact_angle(self, name):
+        """θ of fluid ``name`` on the solids in degrees (two fluids: 180 - the other's)."""
+        if name in self.contact_angles:
+            return self.contact_angles[name]
+        others = [t for n, t in self.contact_angles.items() if n != name]
+        return 180.0 - others[0] if len(self.fluids) == 2 and others else 90.0
 
     def _sides(self, boundary):
         sides = {AXES[a] + s: "wall" for a in range(self.dim) for s in "-+"}

@@ -179,3 +179,24 @@ def test_heavy_drop_falls_at_the_buoyant_rate(ratio, nu_light):
     assert 0.85 < fallen / expected < 1.02, fallen / expected
     c = sim.lattice_fields()["concentration"]["water"]
     assert c.min() > -0.05 and c.max() < 1.05
+
+
+@pytest.mark.parametrize("theta, floor", [(60.0, "wall"), (90.0, "wall"), (120.0, "wall"),
+                                          (60.0, "obstacle")])
+def test_contact_angle_on_a_flat_floor(theta, floor):
+    """A half-disc drop relaxes to a cap meeting the floor at θ (within 5°), on a
+    wall of the domain and on a solid box standing in for it."""
+    from taichi_fluids.analysis import cap_contact_angle
+    w, h, r, base = 128, 64, 20, (0 if floor == "wall" else 4)
+    drop_, host = tf.Fluid("drop", RHO, NU), tf.Fluid("host", RHO, NU)
+    obstacles = [tf.Box((-1.0, -1.0), (1.0, base * DX))] if base else []
+    scene = tf.Scene(size=(w * DX, h * DX), fluids=[drop_, host], fill="host",
+                     pairs={("drop", "host"): tf.Immiscible(sigma_si(0.01, RHO))},
+                     regions=[tf.Region("drop", tf.Circle((w / 2 * DX, base * DX), r * DX))],
+                     boundary={"x": "periodic"}, obstacles=obstacles,
+                     contact_angles={"drop": theta})
+    sim = tf.simulate(scene, resolution=w, velocity=0.0, verbose=False)
+    assert ("wetting" in sim.plan.describe().split(";")[0]) == (theta != 90)
+    sim.step(20_000)
+    measured, _ = cap_contact_angle(sim.lattice_fields()["concentration"]["drop"], floor=base)
+    assert abs(measured - theta) < 5, measured

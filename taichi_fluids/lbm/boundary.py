@@ -78,8 +78,8 @@ class Boundaries:
 
     @ti.func
     def neighbour(self, phi: ti.template(), x, i: ti.template()):
-        """φ at x + c_i: wrapped across periodic sides; beyond a wall or in a solid
-        the cell's own value (zero normal gradient, a neutral wall)."""
+        """φ at x + c_i wrapped across periodic sides, and whether that is a fluid
+        cell; beyond a wall or in a solid, the cell's own value (zero normal gradient)."""
         n = ti.static(self.shape)
         s = x + ti.Vector(self.lat.c[i])
         inside = True
@@ -97,4 +97,4 @@ class Boundaries:
         value = phi[x]
         if inside:
             value = phi[s]
-        return value
+        return value, inside

@@ -92,25 +92,31 @@ class FreeEnergy:
 
 
 @ti.func
-def gradient(bnd: ti.template(), phi: ti.template(), x):
-    """(1/c_s²) Σ w_i e_i φ(x + e_i) on the flow lattice."""
-    grad = ti.Vector([0.0] * bnd.lat.dim)
-    for i in ti.static(range(1, bnd.lat.q)):
-        v = bnd.neighbour(phi, x, i)
-        for d in ti.static(range(bnd.lat.dim)):
-            if ti.static(bnd.lat.c[i][d] != 0):
-                grad[d] += bnd.lat.w[i] * bnd.lat.c[i][d] * v
-    return grad / bnd.lat.cs2
+def gradient(lat: ti.template(), field: ti.template(), x):
+    """(1/c_s²) Σ w_i e_i φ(x + e_i); ``field.near(x, i)`` gives φ(x + e_i)."""
+    grad = ti.Vector([0.0] * lat.dim)
+    for i in ti.static(range(1, lat.q)):
+        v = field.near(x, i)
+        for d in ti.static(range(lat.dim)):
+            if ti.static(lat.c[i][d] != 0):
+                grad[d] += lat.w[i] * lat.c[i][d] * v
+    return grad / lat.cs2
 
 
 @ti.func
-def laplacian(bnd: ti.template(), phi: ti.template(), x):
-    """(2/c_s²) Σ w_i [φ(x + e_i) - φ(x)] on the flow lattice."""
-    centre = phi[x]
+def laplacian(lat: ti.template(), field: ti.template(), x, centre):
+    """(2/c_s²) Σ w_i [φ(x + e_i) - φ(x)]."""
     s = centre * 0
-    for i in ti.static(range(1, bnd.lat.q)):
-        s += bnd.lat.w[i] * (bnd.neighbour(phi, x, i) - centre)
-    return 2 * s / bnd.lat.cs2
+    for i in ti.static(range(1, lat.q)):
+        s += lat.w[i] * (field.near(x, i) - centre)
+    return 2 * s / lat.cs2
+
+
+@ti.func
+def wetting_ghost(c, e_dot_n, cos_theta, width):
+    """c beyond a wall from n·∇c = -(4/W) cos θ c(1-c) (n into the fluid, θ measured
+    in the fluid of concentration c): c(x + e) ≈ c(x) + (e·n)(n·∇c)."""
+    return c - e_dot_n * cos_theta * (4 / width) * c * (1 - c)
 
 
 @ti.func

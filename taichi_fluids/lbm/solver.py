@@ -22,7 +22,8 @@ from .boundary import Boundaries
 from .collision import COLLISIONS, equilibrium
 from .forcing import guo_source
 from .lattice import CS2, for_dim, scalar_for_dim
-from .phasefield import FIXED_POINT, TAU_G, FreeEnergy, ch_equilibrium, gradient, laplacian
+from .phasefield import (FIXED_POINT, TAU_G, FreeEnergy, ch_equilibrium, gradient, laplacian,
+                         wetting_ghost)
 
 SPEED_LIMIT = 0.3   # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
 
@@ -333,6 +334,34 @@ class PhaseFieldSolver(LBMSolver):
         self.c = ti.field(runtime.real(), shape=self.shape)
         self.mu = ti.field(runtime.real(), shape=self.shape)
         self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid)
+        self.cos_theta = math.cos(math.radians(scene.contact_angle(first.name)))
+        if self.plan.wetting:
+            self.wall_normal = ti.Vector.field(scene.dim, runtime.real(), shape=self.shape)
+            self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
+
+    def _wall_normals(self):
+        """Unit normals pointing from the nearest solid (obstacle or wall) into the fluid,
+        from the gradient of the distance to it."""
+        p = self.cell_centres()
+        distance = np.full(self.shape, np.inf)
+        for o in self.scene.obstacles:
+            distance = np.minimum(distance, o.sdf(p))
+        for d in range(self.scene.dim):
+            if not self.scene.periodic(d):
+                distance = np.minimum(distance, np.minimum(p[..., d], self.scene.size[d] - p[..., d]))
+        grad = np.stack(np.gradient(distance, self.units.dx), axis=-1)
+        norm = np.linalg.norm(grad, axis=-1, keepdims=True)
+        return np.where(norm > 0, grad / np.maximum(norm, 1e-30), 0.0)
+
+    @ti.func
+    def near(self, x, i: ti.template()):
+        """c at x + e_i for the stencils: across a solid, the wetting ghost value."""
+        v, inside = self.boundaries.neighbour(self.c, x, i)
+        if ti.static(self.plan.wetting):
+            if not inside:
+                e_dot_n = ti.Vector(self.lattice.c[i]).cast(self.c.dtype).dot(self.wall_normal[x])
+                v = wetting_ghost(self.c[x], e_dot_n, self.cos_theta, self.interface_width)
+        return v
 
     def _initialise(self):
         c = self._initial_concentration()
@@ -415,7 +444,7 @@ class PhaseFieldSolver(LBMSolver):
     def _potential_kernel(self):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
-                self.mu[x] = self.energy.potential(self.c[x], laplacian(self.boundaries, self.c, x))
+                self.mu[x] = self.energy.potential(self.c[x], laplacian(self.lattice, self, x, self.c[x]))
 
     @ti.func
     def _flow(self, src: ti.template(), x):
@@ -431,7 +460,7 @@ class PhaseFieldSolver(LBMSolver):
         rho = self.rho_k[1] + (self.rho_k[0] - self.rho_k[1]) * c
         eta = 1.0 / (c / self.eta_k[0] + (1 - c) / self.eta_k[1])
         tau = eta / rho / CS2 + 0.5
-        grad_c = gradient(self.boundaries, self.c, x)
+        grad_c = gradient(self.lattice, self, x)
         force = self.mu[x] * grad_c
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
