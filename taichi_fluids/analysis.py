@@ -1,5 +1,6 @@
-"""Diagnostics on numpy arrays: speeds, kinetic energy, mass."""
+"""Diagnostics on numpy arrays: speeds, kinetic energy, drop count, contact angle."""
 import numpy as np
+from scipy import ndimage
 
 
 def initial_speed(scene):
@@ -43,3 +44,15 @@ def cap_contact_angle(c, floor=0.0, skip=3.0):
     xc, yc = -d / 2, -e / 2
     radius = float(np.sqrt(xc ** 2 + yc ** 2 - f))
     return float(np.degrees(np.arccos(np.clip(-(yc - floor) / radius, -1, 1)))), radius
+
+
+def count_drops(c, threshold=0.5, min_cells=4, periodic=()):
+    """Connected regions where ``c`` > ``threshold`` (face neighbours), ignoring specks
+    under ``min_cells``; regions touching across a periodic axis count once."""
+    labels, n = ndimage.label(c > threshold)
+    for axis in periodic:
+        lo, hi = np.take(labels, 0, axis), np.take(labels, -1, axis)
+        for a, b in set(zip(lo[(lo > 0) & (hi > 0)], hi[(lo > 0) & (hi > 0)])):
+            labels[labels == b] = a
+    sizes = np.bincount(labels.ravel())[1:]
+    return int((sizes >= min_cells).sum())

@@ -20,6 +20,9 @@ COLORMAPS = {
     "gray": ((0.0, (0.0, 0.0, 0.0)), (1.0, (1.0, 1.0, 1.0))),
 }
 SOLID_COLOR = (0.35, 0.35, 0.35)
+# one colour per fluid, in the scene's order: the first is the fill's backdrop-like pale tone
+FLUID_COLORS = ((0.93, 0.95, 0.98), (0.10, 0.35, 0.80), (0.85, 0.55, 0.10), (0.20, 0.65, 0.30),
+                (0.70, 0.15, 0.25))
 MIN_PIXELS = 384
 
 _ggui = {"error": None, "window": None, "size": None}
@@ -42,6 +45,28 @@ def colorize(values, cmap="viridis", vmin=None, vmax=None, mask=None):
     if mask is not None:
         rgb[mask] = SOLID_COLOR
     return rgb.astype(np.float32)
+
+
+def mix(concentrations, colors=None, mask=None):
+    """RGB of several fluids: Σ_k clip(c_k) colour_k, renormalised; ``mask`` cells grey.
+    ``concentrations`` is a list of 2D arrays in the scene's fluid order."""
+    colors = colors or FLUID_COLORS[:len(concentrations)]
+    c = np.clip(np.stack([np.asarray(k, np.float64) for k in concentrations], -1), 0, 1)
+    c /= np.maximum(c.sum(-1, keepdims=True), 1e-12)
+    rgb = c @ np.array(colors, np.float64)
+    if mask is not None:
+        rgb[mask] = SOLID_COLOR
+    return rgb.astype(np.float32)
+
+
+def fluids_snapshot(concentrations, path, mask=None, scale=None, colors=None, backend="auto"):
+    """PNG of the fluids in distinct colours (mid-plane z slice in 3D); returns the writer."""
+    layers = [mid_slice(c) for c in concentrations]
+    m = None if mask is None else mid_slice(mask).astype(bool)
+    if scale is None:
+        scale = max(1, -(-MIN_PIXELS // max(layers[0].shape)))
+    rgb = mix(layers, colors, m)
+    return write_png(np.repeat(np.repeat(rgb, scale, axis=0), scale, axis=1), path, backend)
 
 
 def mid_slice(values, axis=2):

@@ -32,3 +32,25 @@ def test_info_lists_backends():
     assert r.returncode == 0, r.stderr
     assert "cpu     available, f32, f64" in r.stdout
     assert "cuda" in r.stdout and "vulkan" in r.stdout
+
+
+def test_drop_split_smoke_2d_and_3d(tmp_path, arch):
+    for dim, res in ((2, 64), (3, 48)):
+        out = tmp_path / f"s{dim}"
+        r = run("demos/drop_split.py", "--dim", str(dim), "--resolution", str(res), "--steps", "6",
+                "--snapshots", "2", "--arch", arch, "--out", str(out))
+        assert r.returncode == 0, r.stderr[-3000:]
+        assert "density ratio 10" in r.stdout and "MLUPS" in r.stdout
+        assert "integer totals equal" in r.stdout
+        assert len(list(out.glob("drop_*.png"))) == 2
+
+
+def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
+    """The headline demo as README runs it: one drop, then two, no amount lost."""
+    r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path), timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    history = r.stdout.split("drops over time:")[1].splitlines()[0]
+    counts = [int(part.split(":")[1]) for part in history.split(",")]
+    assert counts[0] == 1 and counts[-1] == 2, history
+    drift = r.stdout.split("amount drift:")[1].splitlines()[0]
+    assert all(float(v) < 1e-5 for v in drift.split("(")[0].replace(",", " ").split()[1::2]), drift
