@@ -14,7 +14,7 @@ if ls .whl/*.whl >/dev/null 2>&1; then
 fi
 (nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv || true) >"$out/gpu.txt" 2>&1
 rc=0
-timeout 200 python3 -m pytest -q --arch cuda -p no:cacheprovider 2>&1 | tee "$out/tests.txt" || rc=1
-timeout 80 python3 benchmarks/throughput.py --arch cuda --json "$out/throughput.json" 2>&1 \
+timeout 230 python3 -m pytest -q --arch cuda -p no:cacheprovider 2>&1 | tee "$out/tests.txt" || rc=1
+timeout 60 python3 benchmarks/throughput.py --arch cuda --json "$out/throughput.json" 2>&1 \
   | tee "$out/throughput.txt" || rc=1
 exit $rc

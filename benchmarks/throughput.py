@@ -1,9 +1,13 @@
 """Lattice Boltzmann throughput (MLUPS) beside the memory-bandwidth roofline.
 
 The roofline is measured in the same run: a Taichi copy kernel over a large f32
-array gives the bandwidth B (bytes read + written per second), and a fused step
-that moves b bytes per cell (2·Q·4 in f32: D2Q9 72 B, D3Q19 152 B) can reach at
-most B / b cells per second. Medians over repeated timings.
+array gives the bandwidth B (bytes read + written per second), and a step that
+moves b bytes per cell can reach at most B / b cells per second. Single phase:
+the fused step reads and writes Q populations, 2·Q·4 B (D2Q9 72 B, D3Q19
+152 B). Two fluids (phase field) add per cell the concentration populations
+(i32, read twice: for c and in the step, written once: 3·Qg·4 B), c (written,
+read by the potential and the step: 12 B) and μ (written, read: 8 B): 152 B in
+2D (D2Q9 + D2Q5), 256 B in 3D (D3Q19 + D3Q7). Medians over repeated timings.
 
     python benchmarks/throughput.py [--arch cuda] [--json results.json] [--quick]
 """
@@ -21,11 +25,12 @@ import taichi as ti
 import taichi_fluids as tf
 from taichi_fluids import runtime
 from taichi_fluids.cli import taichi_version
-from taichi_fluids.lbm.lattice import for_dim
+from taichi_fluids.lbm.lattice import for_dim, scalar_for_dim
 
-CASES = [  # (dimension, cells per side, collision)
-    (2, 512, "bgk"), (2, 1024, "bgk"), (3, 128, "bgk"), (2, 512, "trt"), (3, 128, "trt")]
-QUICK = [(2, 64, "bgk"), (3, 16, "bgk")]
+CASES = [  # (fluids, dimension, cells per side, collision)
+    (1, 2, 512, "bgk"), (1, 2, 1024, "bgk"), (1, 3, 128, "bgk"), (1, 2, 512, "trt"),
+    (1, 3, 128, "trt"), (2, 2, 512, "trt"), (2, 3, 128, "trt")]
+QUICK = [(1, 2, 64, "bgk"), (1, 3, 16, "bgk"), (2, 2, 64, "trt")]
 
 
 def timed(fn, reps):
@@ -55,10 +60,26 @@ def bandwidth(n_floats, reps):
     return 2 * 4 * n_floats / timed(copy, reps)
 
 
-def lbm_mlups(dim, n, collision, steps, reps):
-    scene = tf.Scene(size=(1.0,) * dim, fluids=[tf.Fluid("water")],
-                     boundary={a: "periodic" for a in "xyz"[:dim]})
-    sim = tf.simulate(scene, resolution=n, collision=collision, velocity=0.0,
+def bytes_per_cell(fluids, dim):
+    lat, scalar = for_dim(dim), scalar_for_dim(dim)
+    if fluids == 1:
+        return lat.bytes_per_cell
+    return lat.bytes_per_cell + 3 * 4 * scalar.q + 12 + 8
+
+
+def scene(fluids, dim):
+    """A periodic box; with two fluids, a drop of a third of the box's width."""
+    periodic = {a: "periodic" for a in "xyz"[:dim]}
+    if fluids == 1:
+        return tf.Scene(size=(1.0,) * dim, fluids=[tf.Fluid("water")], boundary=periodic)
+    return tf.Scene(size=(1.0,) * dim, fluids=[tf.Fluid("oil", 800.0), tf.Fluid("water")],
+                    fill="water", pairs={("oil", "water"): tf.Immiscible(1e-9)},
+                    regions=[tf.Region("oil", tf.Sphere((0.5,) * dim, 1 / 6))],
+                    boundary=periodic)
+
+
+def lbm_mlups(fluids, dim, n, collision, steps, reps):
+    sim = tf.simulate(scene(fluids, dim), resolution=n, collision=collision, velocity=0.0,
                       check_every=0, verbose=False)
     t = timed(lambda: sim.step(steps), reps)
     return n ** dim * steps / t / 1e6
@@ -78,18 +99,19 @@ def main(argv=None):
     print(f"taichi_fluids {tf.__version__}, Taichi {taichi_version()}, arch {arch}, "
           f"{platform.machine()} {platform.processor() or ''}".rstrip())
     print(f"copy bandwidth {bw / 1e9:.1f} GB/s\n")
-    print(f"{'lattice':8} {'cells':>10} {'coll':>4} {'MLUPS':>9} {'roofline':>9} {'% roof':>7}")
-    for dim, n, collision in cases:
-        lat = for_dim(dim)
+    print(f"{'fluids':>6} {'lattice':12} {'cells':>8} {'coll':>4} {'B/cell':>6} {'MLUPS':>8} "
+          f"{'roofline':>9} {'% roof':>7}")
+    for fluids, dim, n, collision in cases:
+        name = for_dim(dim).name + ("" if fluids == 1 else "+" + scalar_for_dim(dim).name)
         steps = max(2, int(2e7 // n ** dim)) if not args.quick else 5
-        mlups = lbm_mlups(dim, n, collision, steps, args.reps)
-        roof = bw / lat.bytes_per_cell / 1e6
-        rows.append(dict(lattice=lat.name, cells=f"{n}^{dim}", collision=collision.upper(),
-                         precision=runtime.precision(), mlups=mlups,
-                         bytes_per_cell=lat.bytes_per_cell, roofline_mlups=roof,
-                         percent_of_roofline=100 * mlups / roof))
-        print(f"{lat.name:8} {f'{n}^{dim}':>10} {collision.upper():>4} {mlups:9.1f} {roof:9.1f} "
-              f"{100 * mlups / roof:6.1f}%")
+        mlups = lbm_mlups(fluids, dim, n, collision, steps, args.reps)
+        b = bytes_per_cell(fluids, dim)
+        roof = bw / b / 1e6
+        rows.append(dict(fluids=fluids, lattice=name, cells=f"{n}^{dim}", collision=collision.upper(),
+                         precision=runtime.precision(), mlups=mlups, bytes_per_cell=b,
+                         roofline_mlups=roof, percent_of_roofline=100 * mlups / roof))
+        print(f"{fluids:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} {mlups:8.1f} "
+              f"{roof:9.1f} {100 * mlups / roof:6.1f}%")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(dict(

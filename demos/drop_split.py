@@ -59,7 +59,7 @@ def main(argv=None):
     names = [f.name for f in sim.scene.fluids]
     start = sim.amounts()
     cells = int(np.prod(sim.shape))
-    chunk = max(1, steps // max(1, args.snapshots))
+    chunk = max(1, -(-steps // max(1, args.snapshots)))
     history, kernel_time, done = [], 0.0, 0
     wall0 = time.perf_counter()
     print(f"density ratio {args.ratio:g}; {steps} steps of {sim.units.dt:.3g} s")

@@ -56,7 +56,7 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    chunk = max(1, steps // max(1, args.snapshots))
+    chunk = max(1, -(-steps // max(1, args.snapshots)))
     cells = int(np.prod(sim.shape))
     kernel_time, done = 0.0, 0
     while done < steps:
