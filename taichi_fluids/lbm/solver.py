@@ -219,7 +219,9 @@ class LBMSolver:
     def fields(self):
         """Density (kg/m³), velocity (m/s), pressure (Pa, relative to the fill's rest
         state) and the solid mask, as numpy arrays indexed [x, y(, z)]."""
-        f = self.lattice_fields()
+        return self._si(self.lattice_fields())
+
+    def _si(self, f):
         un = self.units
         return {"density": f["rho"] * un.rho0,
                 "velocity": f["u"] * un.dx / un.dt,
@@ -364,10 +366,13 @@ class PhaseFieldSolver(LBMSolver):
         return v
 
     def _initialise(self):
-        c = self._initial_concentration()
-        self.c.from_numpy(c.astype(self.dtype))
+        self._load_concentration(self._initial_concentration(), self._initial_velocity())
+
+    def _load_concentration(self, c, u):
+        """c of the first fluid (0 in solids), its μ, and g at equilibrium with c, μ, u."""
+        self.c.from_numpy(np.where(self.solid_mask(), 0, c).astype(self.dtype))
         self._potential_kernel()
-        self._ch_init_kernel(self.g[self.current], self._initial_velocity())
+        self._ch_init_kernel(self.g[self.current], u)
 
     def _initial_concentration(self):
         """c of the first fluid from the regions: ½(1 - tanh(2d/W)) of the signed distance d."""
@@ -381,9 +386,7 @@ class PhaseFieldSolver(LBMSolver):
         share = {name: 0.5 * (1 - np.tanh(2 * d / width)) for name, d in profile.items()}
         other = second if self.scene.fill == first else first
         c_other = share.get(other, np.zeros(self.shape))
-        c = c_other if other == first else 1 - c_other
-        c[self.solid_mask()] = 0.0
-        return c
+        return c_other if other == first else 1 - c_other
 
     def set_concentration(self, c):
         """Replace the first fluid's concentration (array over the cells) and put the
@@ -391,10 +394,7 @@ class PhaseFieldSolver(LBMSolver):
         c = np.asarray(c, dtype=self.dtype)
         if c.shape != self.shape:
             raise ValueError(f"concentration of shape {c.shape} given; the lattice is {self.shape}")
-        u = self.lattice_fields()["u"]
-        self.c.from_numpy(np.where(self.solid_mask(), 0, c).astype(self.dtype))
-        self._potential_kernel()
-        self._ch_init_kernel(self.g[self.current], u)
+        self._load_concentration(c, self.lattice_fields()["u"])
         self._keep_good()
 
     def describe(self):
@@ -527,8 +527,9 @@ class PhaseFieldSolver(LBMSolver):
 
     def fields(self):
         """As LBMSolver.fields, plus ``concentration``: {fluid name: c} per fluid."""
-        out = super().fields()
-        out["concentration"] = self.lattice_fields()["concentration"]
+        f = self.lattice_fields()
+        out = self._si(f)
+        out["concentration"] = f["concentration"]
         return out
 
     def amounts(self):
