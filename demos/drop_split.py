@@ -83,7 +83,7 @@ def main(argv=None):
     print("\nsummary")
     print(f"  drops over time: " + ", ".join(f"{t * 1e3:.0f} ms: {d}" for t, d in history))
     print(f"  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items())
-          + f" (integer totals {'equal' if end['integer_total'] == start['integer_total'] else 'differ'})")
+          + f" (integer totals {'equal' if end['integer_totals'] == start['integer_totals'] else 'differ'})")
     print(f"  {args.dim}D, density ratio {args.ratio:g}, {cells} cells, {steps} steps on {arch}: "
           f"{cells * steps / kernel_time / 1e6:.1f} MLUPS, wall time {time.perf_counter() - wall0:.1f} s")
     print(f"  snapshots in {out}/")

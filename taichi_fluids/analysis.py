@@ -1,4 +1,4 @@
-"""Diagnostics on numpy arrays: speeds, kinetic energy, drop count, contact angle."""
+"""Diagnostics on numpy arrays: speeds, kinetic energy, drop count, contact and lens angles."""
 import numpy as np
 from scipy import ndimage
 
@@ -36,13 +36,7 @@ def cap_contact_angle(c, floor=0.0, skip=3.0):
         top = y[j] + (c[i, j] - 0.5) / (c[i, j] - c[i, j + 1])
         if top > floor + skip:
             points.append((i + 0.5, top))
-    if len(points) < 3:
-        raise ValueError("no drop cap found: fewer than three contour points above the floor")
-    p = np.array(points)
-    design = np.c_[p, np.ones(len(p))]
-    d, e, f = np.linalg.lstsq(design, -(p ** 2).sum(1), rcond=None)[0]
-    xc, yc = -d / 2, -e / 2
-    radius = float(np.sqrt(xc ** 2 + yc ** 2 - f))
+    (_, yc), radius = _circle(points)
     return float(np.degrees(np.arccos(np.clip(-(yc - floor) / radius, -1, 1)))), radius
 
 
@@ -56,3 +50,44 @@ def count_drops(c, threshold=0.5, min_cells=4, periodic=()):
             labels[labels == b] = a
     sizes = np.bincount(labels.ravel())[1:]
     return int((sizes >= min_cells).sum())
+
+
+def lens_angles(c_lens, level, skip=3.0):
+    """Angles (degrees) at the rim of a lens of concentration ``c_lens`` (2D [x, y],
+    cells) sitting on a flat interface at height ``level``: circles fitted to its
+    upper and lower c = ½ arcs (points more than ``skip`` cells from the interface)
+    meet the interface at φ = arccos(d/R), d the centre's distance across it.
+    Returns (θ inside the lens, θ of the fluid above, θ of the fluid below)."""
+    nx, ny = c_lens.shape
+    y = np.arange(ny) + 0.5
+    upper, lower = [], []
+    for i in range(nx):
+        col = c_lens[i]
+        inside = np.nonzero(col > 0.5)[0]
+        if inside.size == 0:
+            continue
+        top, bottom = inside[-1], inside[0]
+        if top + 1 < ny:
+            yt = y[top] + (col[top] - 0.5) / (col[top] - col[top + 1])
+            if yt > level + skip:
+                upper.append((i + 0.5, yt))
+        if bottom > 0:
+            yb = y[bottom] - (col[bottom] - 0.5) / (col[bottom] - col[bottom - 1])
+            if yb < level - skip:
+                lower.append((i + 0.5, yb))
+    (_, yu), ru = _circle(upper)
+    (_, yl), rl = _circle(lower)
+    up = np.degrees(np.arccos(np.clip((level - yu) / ru, -1, 1)))
+    down = np.degrees(np.arccos(np.clip((yl - level) / rl, -1, 1)))
+    return float(up + down), float(180 - up), float(180 - down)
+
+
+def _circle(points):
+    """Least-squares circle through 2D points: (centre, radius)."""
+    if len(points) < 3:
+        raise ValueError("fewer than three contour points to fit a circle to")
+    p = np.array(points, dtype=float)
+    design = np.c_[p, np.ones(len(p))]
+    d, e, f = np.linalg.lstsq(design, -(p ** 2).sum(1), rcond=None)[0]
+    centre = (-d / 2, -e / 2)
+    return centre, float(np.sqrt(centre[0] ** 2 + centre[1] ** 2 - f))

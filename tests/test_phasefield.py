@@ -57,7 +57,7 @@ def test_amount_of_each_fluid_is_exact_with_walls_and_obstacles():
     before = sim.amounts()
     sim.step(20_000)
     after = sim.amounts()
-    assert after["integer_total"] == before["integer_total"]
+    assert after["integer_totals"] == before["integer_totals"]
     assert abs(after["oil"] / before["oil"] - 1) < 1e-8
     assert max_speed(sim) > 1e-4                     # the oil really moved
 
@@ -200,3 +200,72 @@ def test_contact_angle_on_a_flat_floor(theta, floor):
     sim.step(20_000)
     measured, _ = cap_contact_angle(sim.lattice_fields()["concentration"]["drop"], floor=base)
     assert abs(measured - theta) < 5, measured
+
+
+def _lens_scene(sigma_lens, width=128, height=64, radius=16, lens=True):
+    """A lens of fluid 'lens' on the flat interface between 'bottom' and 'top'."""
+    fluids = [tf.Fluid("lens", RHO, NU), tf.Fluid("bottom", RHO, NU), tf.Fluid("top", RHO, NU)]
+    sigma = sigma_si(0.01, RHO)
+    layer = tf.Box((-1.0, -1.0), (1.0, height / 2 * DX))
+    disc = tf.Circle((width / 2 * DX, height / 2 * DX), radius * DX)
+    regions = [tf.Region("bottom", layer)]
+    if lens:
+        regions = [tf.Region("bottom", tf.SDF(lambda p: np.maximum(layer.sdf(p), -disc.sdf(p)))),
+                   tf.Region("lens", disc)]
+    return tf.Scene(size=(width * DX, height * DX), fluids=fluids, fill="top",
+                    pairs={("top", "bottom"): tf.Immiscible(sigma),
+                           ("top", "lens"): tf.Immiscible(sigma_lens * sigma),
+                           ("bottom", "lens"): tf.Immiscible(sigma_lens * sigma)},
+                    regions=regions, boundary={"x": "periodic"})
+
+
+@pytest.mark.parametrize("sigma_lens", [1.0, 0.7])
+def test_three_fluid_lens_reaches_the_neumann_angles(sigma_lens):
+    """σ_12² = σ_13² + σ_23² + 2σ_13σ_23 cos θ_3 and its two twins: 120° each for equal
+    tensions; 88.8° in the lens and 135.6° either side at σ_lens = 0.7 σ."""
+    from taichi_fluids.analysis import lens_angles
+    sim = tf.simulate(_lens_scene(sigma_lens), resolution=128, velocity=0.0, verbose=False)
+    start = sim.amounts()
+    sim.step(20_000)
+    measured = lens_angles(sim.lattice_fields()["concentration"]["lens"], level=32)
+    s = sigma_lens
+    lens_angle = math.degrees(math.acos((1 - 2 * s * s) / (2 * s * s)))
+    side = (360 - lens_angle) / 2
+    assert np.allclose(measured, (lens_angle, side, side), atol=5), measured
+    assert sim.amounts()["integer_totals"] == start["integer_totals"]
+
+
+def test_absent_third_fluid_stays_absent():
+    sim = tf.simulate(_lens_scene(1.0, lens=False), resolution=128, verbose=False,
+                      velocity=0.0)
+    sim.step(2000)
+    c = sim.lattice_fields()["concentration"]
+    assert np.abs(c["lens"]).max() < 1e-6
+    assert 0.45 < c["bottom"].mean() < 0.55
+
+
+def test_four_fluids_conserve_each_amount():
+    """Four fluids with additive tensions σ_ij = (Σ_i + Σ_j)/2 in a sealed box with a
+    wedge and gravity: every amount is an exact integer invariant, layers settle."""
+    n = 48
+    spread = {"oil": 0.006, "water": 0.01, "heavy": 0.008, "gas": 0.012}
+    names = list(spread)
+    fluids = [tf.Fluid("oil", 800.0, NU), tf.Fluid("water", RHO, NU),
+              tf.Fluid("heavy", 1500.0, NU), tf.Fluid("gas", 200.0, NU)]
+    pairs = {(a, b): tf.Immiscible(sigma_si((spread[a] + spread[b]) / 2, 200.0))
+             for i, a in enumerate(names) for b in names[i + 1:]}
+    scene = tf.Scene(size=(n * DX, n * DX), fluids=fluids, fill="gas", pairs=pairs,
+                     regions=[tf.Region("oil", tf.Circle((12 * DX, 30 * DX), 7 * DX)),
+                              tf.Region("water", tf.Circle((36 * DX, 30 * DX), 7 * DX)),
+                              tf.Region("heavy", tf.Box((0.0, 0.0), (n * DX, 8 * DX)))],
+                     obstacles=[tf.Wedge(tip=(24 * DX, 20 * DX), height=8 * DX, half_angle=25)],
+                     gravity=(0.0, -0.5))
+    sim = tf.simulate(scene, resolution=n, verbose=False)
+    assert "4 fluids" in sim.describe()
+    start = sim.amounts()
+    sim.step(3000)
+    end = sim.amounts()
+    assert end["integer_totals"] == start["integer_totals"]
+    assert abs(end["gas"] / start["gas"] - 1) < 1e-6
+    c = sim.lattice_fields()["concentration"]
+    assert all(np.isfinite(v).all() and v.min() > -0.1 and v.max() < 1.1 for v in c.values())

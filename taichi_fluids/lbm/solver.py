@@ -22,8 +22,8 @@ from .boundary import Boundaries
 from .collision import COLLISIONS, equilibrium
 from .forcing import guo_source
 from .lattice import CS2, for_dim, scalar_for_dim
-from .phasefield import (FIXED_POINT, TAU_G, FreeEnergy, ch_equilibrium, gradient, laplacian,
-                         wetting_ghost)
+from .phasefield import (FIXED_POINT, TAU_G, ConsistentEnergy, FreeEnergy, ch_equilibrium,
+                         gradient, laplacian, wetting_ghost)
 
 SPEED_LIMIT = 0.3   # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
 
@@ -285,37 +285,37 @@ class LBMSolver:
 
 @ti.data_oriented
 class PhaseFieldSolver(LBMSolver):
-    """Two fluids: the Cahn-Hilliard phase field (``phasefield``) coupled to a
+    """N ≥ 2 fluids: the Cahn-Hilliard phase field (``phasefield``) coupled to a
     pressure-based flow lattice that holds density ratios to 1000.
 
     The flow populations sum to p/c_s² (stored as h = f - w, Σh = p/c_s² - 1),
     and the density of the mixture, ρ(c), enters only the momentum part of the
     equilibrium, f_i^eq = w_i [p/c_s² + ρ(c)(e·u/c_s² + (e·u)²/(2c_s⁴) - u²/(2c_s²))],
-    and u = (Σ f e + F/2)/ρ(c) with Guo forcing. F = μ∇c (capillary) + ρ(c)g.
+    and u = (Σ f e + F/2)/ρ(c) with Guo forcing. F = F_s (capillary) + ρ(c)g.
     A total Σf = ρ(c) instead fails between ratios 5 and 10 (REFERENCES §1).
     Where the interface moves, ∇·(ρu) = ρ∇·u + u·∇ρ: the source w_i u·∇ρ added
     after the collision leaves ∂_t(p/c_s²) + ρ∇·u = 0, without which a falling
     drop pumps pressure waves from its front and back.
-    Density is linear in c, the dynamic viscosity its harmonic mean, and
-    τ = ν(c)/c_s² + ½ per cell.
+    Density is linear in the concentrations, the dynamic viscosity their
+    harmonic mean, and τ = ν(c)/c_s² + ½ per cell.
 
+    The first N-1 fluids' concentrations are evolved (one fixed-point D2Q5/D3Q7
+    lattice each), the last is 1 - Σc. Two fluids use ``FreeEnergy`` (immiscible
+    or miscible, wetting), three or more ``ConsistentEnergy`` (immiscible).
     TRT is the default collision here: BGK lets the spurious currents of a static
-    drop at density ratio 1000 grow. ``interface_width`` W is in cells,
-    ``mobility`` M (default: see
-    ``phasefield.FreeEnergy.for_pair``) and ``kappa`` (the gradient
-    energy of a miscible pair) in lattice units. The concentration of the first
-    fluid is evolved, the second is 1 - c.
+    drop at density ratio 1000 grow. ``interface_width`` W is in cells;
+    ``mobility`` (default: half the explicit step's stability limit) and
+    ``kappa`` (the gradient energy of a miscible pair) in lattice units.
     """
 
     def __init__(self, scene, resolution, interface_width=4.0, mobility=None, kappa=None,
                  **options):
-        if len(scene.fluids) != 2:
-            raise NotImplementedError(
-                f"the phase-field solver runs two fluids; this scene has {len(scene.fluids)} "
-                f"({', '.join(f.name for f in scene.fluids)})")
         if not interface_width >= 2:
             raise ValueError(f"interface_width={interface_width} cells is too thin to resolve; "
                              "use 3 to 5 cells")
+        if len(scene.fluids) > 2 and any(t != 90.0 for t in scene.contact_angles.values()):
+            raise NotImplementedError("contact angles with three or more fluids are not modelled "
+                                      "yet; leave Scene.contact_angles empty (90 degrees)")
         self.interface_width = float(interface_width)
         self._mobility = mobility
         self._kappa = kappa
@@ -324,19 +324,25 @@ class PhaseFieldSolver(LBMSolver):
 
     def _allocate(self):
         scene, un = self.scene, self.units
-        first, second = scene.fluids
+        names = [f.name for f in scene.fluids]
+        self.n_evolved = k = len(names) - 1
         self.scalar = scalar_for_dim(scene.dim)
-        self.energy = FreeEnergy.for_pair(scene.pair(first.name, second.name), un,
-                                          self.interface_width, self.lattice, self.scalar,
-                                          self._mobility, self._kappa)
-        self.gamma = self.energy.mobility / (self.scalar.cs2 * (TAU_G - 0.5))
+        if k == 1:
+            self.energy = FreeEnergy.for_pair(scene.pair(*names), un, self.interface_width,
+                                              self.lattice, self.scalar, self._mobility,
+                                              self._kappa)
+        else:
+            self.energy = ConsistentEnergy.for_scene(scene, un, self.interface_width, self.lattice,
+                                                     self.scalar, self._mobility)
+        self.gamma = tuple(m / (self.scalar.cs2 * (TAU_G - 0.5)) for m in self.energy.mobilities)
         self.rho_k = tuple(f.density / un.rho0 for f in scene.fluids)
         self.eta_k = tuple(f.density / un.rho0 * un.viscosity(f.viscosity) for f in scene.fluids)
-        self.g = [populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)]
-        self.c = ti.field(runtime.real(), shape=self.shape)
-        self.mu = ti.field(runtime.real(), shape=self.shape)
+        self.g = [[populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)]
+                  for _ in range(k)]
+        self.c = ti.Vector.field(k, runtime.real(), shape=self.shape)
+        self.mu = ti.Vector.field(k, runtime.real(), shape=self.shape)
         self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid)
-        self.cos_theta = math.cos(math.radians(scene.contact_angle(first.name)))
+        self.cos_theta = math.cos(math.radians(scene.contact_angle(names[0])))
         if self.plan.wetting:
             self.wall_normal = ti.Vector.field(scene.dim, runtime.real(), shape=self.shape)
             self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
@@ -357,69 +363,83 @@ class PhaseFieldSolver(LBMSolver):
 
     @ti.func
     def near(self, x, i: ti.template()):
-        """c at x + e_i for the stencils: across a solid, the wetting ghost value."""
+        """The evolved c at x + e_i for the stencils: across a solid, the wetting ghost."""
         v, inside = self.boundaries.neighbour(self.c, x, i)
         if ti.static(self.plan.wetting):
             if not inside:
                 e_dot_n = ti.Vector(self.lattice.c[i]).cast(self.c.dtype).dot(self.wall_normal[x])
-                v = wetting_ghost(self.c[x], e_dot_n, self.cos_theta, self.interface_width)
+                v[0] = wetting_ghost(self.c[x][0], e_dot_n, self.cos_theta, self.interface_width)
         return v
 
     def _initialise(self):
         self._load_concentration(self._initial_concentration(), self._initial_velocity())
 
     def _load_concentration(self, c, u):
-        """c of the first fluid (0 in solids), its μ, and g at equilibrium with c, μ, u."""
-        self.c.from_numpy(np.where(self.solid_mask(), 0, c).astype(self.dtype))
+        """The evolved fluids' c (cells × N-1, 0 in solids), μ, and g at equilibrium."""
+        c = np.where(self.solid_mask()[..., None], 0, c).astype(self.dtype)
+        self.c.from_numpy(c)
         self._potential_kernel()
-        self._ch_init_kernel(self.g[self.current], u)
+        for k in range(self.n_evolved):
+            self._ch_init_kernel(self.g[k][self.current], u, k)
 
     def _initial_concentration(self):
-        """c of the first fluid from the regions: ½(1 - tanh(2d/W)) of the signed distance d."""
+        """c of every evolved fluid from the regions: ½(1 - tanh(2d/W)) of the signed
+        distance d to that fluid's regions; the fill takes the rest."""
         p = self.cell_centres()
         width = self.interface_width * self.units.dx
-        first, second = (f.name for f in self.scene.fluids)
-        profile = {}
+        names = [f.name for f in self.scene.fluids]
+        distance = {}
         for r in self.scene.regions:
-            d = r.shape.sdf(p)
-            profile[r.fluid] = np.minimum(profile.get(r.fluid, np.inf), d)
-        share = {name: 0.5 * (1 - np.tanh(2 * d / width)) for name, d in profile.items()}
-        other = second if self.scene.fill == first else first
-        c_other = share.get(other, np.zeros(self.shape))
-        return c_other if other == first else 1 - c_other
+            distance[r.fluid] = np.minimum(distance.get(r.fluid, np.inf), r.shape.sdf(p))
+        share = np.zeros(self.shape + (len(names),))
+        for name, d in distance.items():
+            share[..., names.index(name)] = 0.5 * (1 - np.tanh(2 * d / width))
+        fill = names.index(self.scene.fill)
+        others = share.sum(-1) - share[..., fill]
+        share[..., fill] = np.clip(1 - others, 0, None)
+        share /= share.sum(-1, keepdims=True)
+        return share[..., :-1]
 
     def set_concentration(self, c):
-        """Replace the first fluid's concentration (array over the cells) and put the
-        concentration populations at equilibrium with it and the current flow."""
+        """Replace the evolved fluids' concentrations (array over the cells, with a last
+        axis of N-1 entries; for two fluids the first fluid's c alone) and put the
+        concentration populations at equilibrium with them and the current flow."""
         c = np.asarray(c, dtype=self.dtype)
-        if c.shape != self.shape:
-            raise ValueError(f"concentration of shape {c.shape} given; the lattice is {self.shape}")
+        if c.shape == self.shape and self.n_evolved == 1:
+            c = c[..., None]
+        if c.shape != self.shape + (self.n_evolved,):
+            raise ValueError(f"concentration of shape {c.shape} given; expected "
+                             f"{self.shape + (self.n_evolved,)}")
         self._load_concentration(c, self.lattice_fields()["u"])
         self._keep_good()
 
     def describe(self):
         e = self.energy
+        if self.n_evolved == 1:
+            detail = (f"M = {e.mobility:.3g}, σ = {e.surface_tension():.3g}, β = {e.beta:.3g}, "
+                      f"κ = {e.kappa:.3g}")
+        else:
+            detail = (f"M₀ = {e.m0:.3g}, spreading Σ = "
+                      + ", ".join(f"{x:.3g}" for x in e.spread))
         return (super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
-                f"M = {self.energy.mobility:.3g}, σ = {e.surface_tension():.3g}, β = {e.beta:.3g}, "
-                f"κ = {e.kappa:.3g} (lattice); density ratio "
-                f"{max(self.rho_k) / min(self.rho_k):.4g}")
+                f"{detail} (lattice); density ratio {max(self.rho_k) / min(self.rho_k):.4g}")
 
     # ---------------------------------------------------------------- kernels
     @ti.kernel
-    def _ch_init_kernel(self, dst: ti.template(), u: ti.types.ndarray()):
+    def _ch_init_kernel(self, dst: ti.template(), u: ti.types.ndarray(), k: ti.template()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
                 v = ti.Vector([u[x, d] for d in ti.static(range(self.lattice.dim))])
-                total = ti.cast(ti.round(self.c[x] * FIXED_POINT), ti.i32)
-                self._ch_write(dst, x, total, self.c[x], self.mu[x], v)
+                total = ti.cast(ti.round(self.c[x][k] * FIXED_POINT), ti.i32)
+                self._ch_write(dst, x, total, k, self.c[x], self.mu[x], v)
 
     @ti.func
-    def _ch_write(self, dst: ti.template(), x, total, c, mu, u):
-        """Fixed-point g^eq at x; the rest population keeps the integer total exact."""
-        gm = self.gamma * mu
+    def _ch_write(self, dst: ti.template(), x, total, k: ti.template(), c, mu, u):
+        """Fixed-point g^eq of fluid k at x; the rest population keeps the integer total."""
+        gm = self.gamma[k] * mu[k]
         if ti.static(self.plan.fickian):
-            gm += self.gamma * self.energy.mixing_potential(c)
-        geq = ch_equilibrium(self.scalar, c, gm, u)
+            gm += self.gamma[k] * self.energy.mixing_potential(c)[k]
+        geq = ch_equilibrium(self.scalar, total / FIXED_POINT, gm, u)
         moving = 0
         for i in ti.static(range(1, self.scalar.q)):
             gi = ti.cast(ti.round(geq[i] * FIXED_POINT), ti.i32)
@@ -435,20 +455,36 @@ class PhaseFieldSolver(LBMSolver):
         return total
 
     @ti.kernel
-    def _concentration_kernel(self, src: ti.template()):
+    def _concentration_kernel(self, cur: ti.template()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
-                self.c[x] = self._ch_total(src, x) / FIXED_POINT
+                for k in ti.static(range(self.n_evolved)):
+                    self.c[x][k] = self._ch_total(self.g[k][cur], x) / FIXED_POINT
 
     @ti.kernel
     def _potential_kernel(self):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
-                self.mu[x] = self.energy.potential(self.c[x], laplacian(self.lattice, self, x, self.c[x]))
+                self.mu[x] = self.energy.chemical(self.c[x], laplacian(self.lattice, self, x, self.c[x]))
+
+    @ti.func
+    def _mixture(self, c):
+        """ρ, dynamic viscosity η and the density contrasts ρ_k - ρ_N of the local mix."""
+        n = ti.static(self.n_evolved)
+        share = ti.min(ti.max(c, 0.0), 1.0)
+        last = ti.max(1 - share.sum(), 0.0)
+        norm = share.sum() + last
+        rho = self.rho_k[n] * last
+        fluidity = last / self.eta_k[n]
+        for k in ti.static(range(n)):
+            rho += self.rho_k[k] * share[k]
+            fluidity += share[k] / self.eta_k[k]
+        contrast = ti.Vector([self.rho_k[k] - self.rho_k[n] for k in ti.static(range(n))])
+        return rho / norm, norm / fluidity, contrast
 
     @ti.func
     def _flow(self, src: ti.template(), x):
-        """Arriving h, their sum δ = p/c_s² - 1, ρ(c), u, force density F and τ at x."""
+        """Arriving h, their sum δ = p/c_s² - 1, ρ(c), u, force density F, τ and u·∇ρ at x."""
         h = ti.Vector([self.boundaries.pull(src, x, i) for i in ti.static(range(self.lattice.q))])
         delta = h.sum()
         j = ti.Vector([0.0] * self.lattice.dim)
@@ -456,23 +492,21 @@ class PhaseFieldSolver(LBMSolver):
             for d in ti.static(range(self.lattice.dim)):
                 if ti.static(self.lattice.c[i][d] != 0):
                     j[d] += self.lattice.c[i][d] * h[i]
-        c = ti.min(ti.max(self.c[x], 0.0), 1.0)
-        rho = self.rho_k[1] + (self.rho_k[0] - self.rho_k[1]) * c
-        eta = 1.0 / (c / self.eta_k[0] + (1 - c) / self.eta_k[1])
+        rho, eta, contrast = self._mixture(self.c[x])
         tau = eta / rho / CS2 + 0.5
         grad_c = gradient(self.lattice, self, x)
-        force = self.mu[x] * grad_c
+        force = self.energy.capillary(self.mu[x], grad_c)
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
         u = (j + force / 2) / rho
         # u·∇ρ: what ∇·(ρu) adds to ∂_t(p/c_s²) where the interface moves; returned so the
         # step can remove it, leaving ∂_t(p/c_s²) + ρ∇·u = 0
-        u_grad_rho = (self.rho_k[0] - self.rho_k[1]) * u.dot(grad_c)
+        u_grad_rho = (grad_c.transpose() @ contrast).dot(u)
         return h, delta, rho, u, force, tau, u_grad_rho
 
     @ti.kernel
-    def _phase_step_kernel(self, fsrc: ti.template(), fdst: ti.template(),
-                           gsrc: ti.template(), gdst: ti.template()):
+    def _phase_step_kernel(self, cur: ti.template()):
+        fsrc, fdst = ti.static(self.f[cur], self.f[1 - cur])
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
                 h, delta, rho, u, force, tau, u_grad_rho = self._flow(fsrc, x)
@@ -484,8 +518,9 @@ class PhaseFieldSolver(LBMSolver):
                         h[i] += self.lattice.w[i] * u_grad_rho     # source of p/c_s², unscaled
                 for i in ti.static(range(self.lattice.q)):
                     fdst[i, x] = h[i]
-                total = self._ch_total(gsrc, x)
-                self._ch_write(gdst, x, total, total / FIXED_POINT, self.mu[x], u)
+                for k in ti.static(range(self.n_evolved)):
+                    total = self._ch_total(self.g[k][cur], x)
+                    self._ch_write(self.g[k][1 - cur], x, total, k, self.c[x], self.mu[x], u)
 
     @ti.kernel
     def _phase_moments_kernel(self, src: ti.template(), rho: ti.types.ndarray(),
@@ -502,16 +537,15 @@ class PhaseFieldSolver(LBMSolver):
 
     def _refresh(self):
         """c and μ of the current state (read by the step and the read-outs)."""
-        self._concentration_kernel(self.g[self.current])
+        self._concentration_kernel(self.current)
         self._potential_kernel()
 
     def _step_once(self):
         self._refresh()
-        cur, nxt = self.current, 1 - self.current
-        self._phase_step_kernel(self.f[cur], self.f[nxt], self.g[cur], self.g[nxt])
+        self._phase_step_kernel(self.current)
 
     def _state_fields(self):
-        return [self.f, self.g]
+        return [self.f] + self.g
 
     # ---------------------------------------------------------------- read-out
     def lattice_fields(self):
@@ -521,9 +555,11 @@ class PhaseFieldSolver(LBMSolver):
         p = np.zeros(self.shape, self.dtype)
         self._phase_moments_kernel(self.f[self.current], rho, u, p)
         c = self.c.to_numpy()
-        first, second = (f.name for f in self.scene.fluids)
+        names = [f.name for f in self.scene.fluids]
+        concentration = {name: c[..., k] for k, name in enumerate(names[:-1])}
+        concentration[names[-1]] = 1 - c.sum(-1)
         return {"rho": rho, "u": u, "p": p, "solid": self.solid_mask(),
-                "concentration": {first: c, second: 1 - c}, "mu": self.mu.to_numpy()}
+                "concentration": concentration, "mu": self.mu.to_numpy()}
 
     def fields(self):
         """As LBMSolver.fields, plus ``concentration``: {fluid name: c} per fluid."""
@@ -534,13 +570,15 @@ class PhaseFieldSolver(LBMSolver):
 
     def amounts(self):
         """Each fluid's amount Σ c over the fluid cells, from the exact integer totals
-        (the second fluid's as the number of fluid cells minus the first's)."""
-        g = self.g[self.current].to_numpy().astype(np.int64)
+        (the last fluid's as the number of fluid cells minus the others'), and the
+        integer totals of the evolved fluids."""
         fluid = ~self.solid_mask()
-        total = int(g[:, fluid].sum())
-        first, second = (f.name for f in self.scene.fluids)
-        return {first: total / FIXED_POINT, second: fluid.sum() - total / FIXED_POINT,
-                "integer_total": total}
+        totals = [int(g[self.current].to_numpy().astype(np.int64)[:, fluid].sum()) for g in self.g]
+        names = [f.name for f in self.scene.fluids]
+        out = {name: t / FIXED_POINT for name, t in zip(names, totals)}
+        out[names[-1]] = fluid.sum() - sum(totals) / FIXED_POINT
+        out["integer_totals"] = tuple(totals)
+        return out
 
     def diagnostics(self):
         out = super().diagnostics()
