@@ -4,10 +4,11 @@ The roofline is measured in the same run: a Taichi copy kernel over a large f32
 array gives the bandwidth B (bytes read + written per second), and a step that
 moves b bytes per cell can reach at most B / b cells per second. Single phase:
 the fused step reads and writes Q populations, 2·Q·4 B (D2Q9 72 B, D3Q19
-152 B). Two fluids (phase field) add per cell the concentration populations
-(i32, read twice: for c and in the step, written once: 3·Qg·4 B), c (written,
-read by the potential and the step: 12 B) and μ (written, read: 8 B): 152 B in
-2D (D2Q9 + D2Q5), 256 B in 3D (D3Q19 + D3Q7). Medians over repeated timings.
+152 B). N fluids (phase field) add, for each of the N-1 evolved fluids, the
+concentration populations (i32, read twice: for c and in the step, written
+once: 3·Qg·4 B), c (written, read by the potential and the step: 12 B) and μ
+(written, read: 8 B): two fluids 152 B in 2D (D2Q9 + D2Q5), 256 B in 3D
+(D3Q19 + D3Q7); three fluids 232 B and 360 B. Medians over repeated timings.
 
     python benchmarks/throughput.py [--arch cuda] [--json results.json] [--quick]
 """
@@ -29,8 +30,9 @@ from taichi_fluids.lbm.lattice import for_dim, scalar_for_dim
 
 CASES = [  # (fluids, dimension, cells per side, collision)
     (1, 2, 512, "bgk"), (1, 2, 1024, "bgk"), (1, 3, 128, "bgk"), (1, 2, 512, "trt"),
-    (1, 3, 128, "trt"), (2, 2, 512, "trt"), (2, 3, 128, "trt")]
-QUICK = [(1, 2, 64, "bgk"), (1, 3, 16, "bgk"), (2, 2, 64, "trt")]
+    (1, 3, 128, "trt"), (2, 2, 512, "trt"), (2, 3, 128, "trt"), (3, 2, 512, "trt"),
+    (3, 3, 128, "trt")]
+QUICK = [(1, 2, 64, "bgk"), (1, 3, 16, "bgk"), (2, 2, 64, "trt"), (3, 2, 64, "trt")]
 
 
 def timed(fn, reps):
@@ -62,19 +64,20 @@ def bandwidth(n_floats, reps):
 
 def bytes_per_cell(fluids, dim):
     lat, scalar = for_dim(dim), scalar_for_dim(dim)
-    if fluids == 1:
-        return lat.bytes_per_cell
-    return lat.bytes_per_cell + 3 * 4 * scalar.q + 12 + 8
+    return lat.bytes_per_cell + (fluids - 1) * (3 * 4 * scalar.q + 12 + 8)
 
 
 def scene(fluids, dim):
-    """A periodic box; with two fluids, a drop of a third of the box's width."""
+    """A periodic box of water with up to two drops (oil, then a heavier liquid),
+    each a sixth of the box's width across."""
     periodic = {a: "periodic" for a in "xyz"[:dim]}
-    if fluids == 1:
-        return tf.Scene(size=(1.0,) * dim, fluids=[tf.Fluid("water")], boundary=periodic)
-    return tf.Scene(size=(1.0,) * dim, fluids=[tf.Fluid("oil", 800.0), tf.Fluid("water")],
-                    fill="water", pairs={("oil", "water"): tf.Immiscible(1e-9)},
-                    regions=[tf.Region("oil", tf.Sphere((0.5,) * dim, 1 / 6))],
+    drops = [tf.Fluid("oil", 800.0), tf.Fluid("heavy", 1200.0)][:fluids - 1]
+    names = [f.name for f in drops] + ["water"]
+    centres = [(0.3,) + (0.5,) * (dim - 1), (0.7,) + (0.5,) * (dim - 1)]
+    return tf.Scene(size=(1.0,) * dim, fluids=drops + [tf.Fluid("water")], fill="water",
+                    pairs={(a, b): tf.Immiscible(1e-9) for i, a in enumerate(names)
+                           for b in names[i + 1:]},
+                    regions=[tf.Region(f.name, tf.Sphere(c, 1 / 12)) for f, c in zip(drops, centres)],
                     boundary=periodic)
 
 

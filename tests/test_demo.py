@@ -54,3 +54,16 @@ def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
     assert counts[0] == 1 and counts[-1] == 2, history
     drift = r.stdout.split("amount drift:")[1].splitlines()[0]
     assert all(float(v) < 1e-5 for v in drift.split("(")[0].replace(",", " ").split()[1::2]), drift
+
+
+def test_throughput_benchmark_harness(tmp_path):
+    """The benchmark's quick mode runs and reports each row against the roofline."""
+    import json
+    out = tmp_path / "t.json"
+    r = run("benchmarks/throughput.py", "--quick", "--reps", "1", "--json", str(out))
+    assert r.returncode == 0, r.stderr[-3000:]
+    result = json.loads(out.read_text())
+    assert result["bandwidth_gb_s"] > 0
+    assert [row["fluids"] for row in result["rows"]] == [1, 1, 2, 3]
+    assert [row["bytes_per_cell"] for row in result["rows"]] == [72, 152, 152, 232]
+    assert all(row["mlups"] > 0 and 0 < row["percent_of_roofline"] for row in result["rows"])
