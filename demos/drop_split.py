@@ -14,7 +14,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import taichi as ti
 
 import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops
@@ -59,18 +58,10 @@ def main(argv=None):
     names = [f.name for f in sim.scene.fluids]
     start = sim.amounts()
     cells = int(np.prod(sim.shape))
-    chunk = max(1, -(-steps // max(1, args.snapshots)))
-    history, kernel_time, done = [], 0.0, 0
+    history, kernel_time = [], 0.0
     wall0 = time.perf_counter()
     print(f"density ratio {args.ratio:g}; {steps} steps of {sim.units.dt:.3g} s")
-    while done < steps:
-        n = min(chunk, steps - done)
-        ti.sync()
-        t0 = time.perf_counter()
-        sim.step(n)
-        ti.sync()
-        kernel_time += time.perf_counter() - t0
-        done += n
+    for done, kernel_time in sim.chunks(steps, args.snapshots):
         f = sim.fields()
         c = f["concentration"]
         drops = count_drops(c["drop"], periodic=(2,) if args.dim == 3 else ())

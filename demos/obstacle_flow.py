@@ -9,11 +9,9 @@ to --out and prints throughput.
     python demos/obstacle_flow.py --dim 3 --arch gpu
 """
 import argparse
-import time
 from pathlib import Path
 
 import numpy as np
-import taichi as ti
 
 import taichi_fluids as tf
 
@@ -56,23 +54,15 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    chunk = max(1, -(-steps // max(1, args.snapshots)))
     cells = int(np.prod(sim.shape))
-    kernel_time, done = 0.0, 0
-    while done < steps:
-        n = min(chunk, steps - done)
-        ti.sync()
-        t0 = time.perf_counter()
-        sim.step(n)
-        ti.sync()
-        kernel_time += time.perf_counter() - t0
-        done += n
+    kernel_time = 0.0
+    for done, kernel_time in sim.chunks(steps, args.snapshots):
+        f = sim.fields()
         for q, cmap in (("speed", "viridis"), ("vorticity", "coolwarm")):
-            f = sim.fields()
             w = tf.render.quantity(f, q)
             lim = np.percentile(np.abs(w[~f["solid"]]), 99) if q == "vorticity" else None
-            sim.snapshot(out / f"{q}_{done:06d}.png", q, cmap=cmap,
-                         vmin=-lim if lim else None, vmax=lim, scale=2)
+            tf.render.snapshot(w, out / f"{q}_{done:06d}.png", cmap=cmap, mask=f["solid"],
+                               vmin=-lim if lim else None, vmax=lim, scale=2)
         d = sim.diagnostics()
         print(f"step {done:6d}  t = {sim.time:7.3f} s  max speed {d['max_speed_lattice'] * sim.units.dx / sim.units.dt * 100:.2f} cm/s"
               f"  Ma {d['max_mach']:.3f}")

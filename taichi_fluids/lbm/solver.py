@@ -11,6 +11,7 @@ Only what the plan needs is compiled: no gravity, no forcing term; no
 obstacles, no solid mask; no free-slip side, no reflection code.
 """
 import math
+import time
 
 import numpy as np
 import taichi as ti
@@ -188,6 +189,21 @@ class LBMSolver:
     def advance(self, t):
         """Advance ``t`` simulated seconds (rounded to whole steps)."""
         return self.step(self.units.steps(t))
+
+    def chunks(self, steps, count):
+        """Advance ``steps`` steps in ``count`` near-equal chunks, yielding after each the
+        steps done so far and the seconds spent stepping (device synchronised)."""
+        size = max(1, -(-int(steps) // max(1, int(count))))
+        done, seconds = 0, 0.0
+        while done < steps:
+            n = min(size, steps - done)
+            ti.sync()
+            t0 = time.perf_counter()
+            self.step(n)
+            ti.sync()
+            seconds += time.perf_counter() - t0
+            done += n
+            yield done, seconds
 
     @property
     def time(self):
