@@ -592,7 +592,7 @@ class PhaseFieldSolver(LBMSolver):
         totals = [int(g[self.current].to_numpy().astype(np.int64)[:, fluid].sum()) for g in self.g]
         names = [f.name for f in self.scene.fluids]
         out = {name: t / FIXED_POINT for name, t in zip(names, totals)}
-        out[names[-1]] = fluid.sum() - sum(totals) / FIXED_POINT
+        out[names[-1]] = float(fluid.sum() - sum(totals) / FIXED_POINT)
         out["integer_totals"] = tuple(totals)
         return out
 
