@@ -33,6 +33,19 @@ def test_laplace_law_3d(radius, n, tolerance):
     assert max_speed(sim) < 1e-4
 
 
+@pytest.mark.parametrize("radius, n, steps", [(20, 64, 3000), (30, 96, 6000)])
+def test_laplace_law_3d_large_radii(radius, n, steps, arch):
+    """R = 20 and 30 in 3D relax slowly (on two CPU cores: −1.6 % after 2000 steps at
+    R = 20; −0.7 % after 6000 at R = 30, five minutes): a GPU-sized check."""
+    if arch == "cpu":
+        pytest.skip("3D drops of radius 20-30 take minutes on the CPU; run with --arch cuda "
+                    "(benchmarks/gpu_check.sh)")
+    sim = tf.simulate(drop(n, radius, dim=3), resolution=n, velocity=0.0, verbose=False)
+    sim.step(steps)
+    assert abs(pressure_jump(sim) / (2 * sim.energy.surface_tension() / radius) - 1) < 0.05
+    assert max_speed(sim) < 1e-4
+
+
 @pytest.mark.portable
 @pytest.mark.parametrize("ratio", [10.0, 1000.0])
 def test_static_drop_at_density_ratio(ratio):
