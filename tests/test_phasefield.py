@@ -282,3 +282,19 @@ def test_four_fluids_conserve_each_amount():
     assert abs(end["gas"] / start["gas"] - 1) < 1e-6
     c = sim.lattice_fields()["concentration"]
     assert all(np.isfinite(v).all() and v.min() > -0.1 and v.max() < 1.1 for v in c.values())
+
+
+def test_only_what_the_scene_needs_is_built():
+    """One fluid runs the single-phase solver with no concentration fields; two fluids
+    without gravity, walls or wetting skip those terms and say so."""
+    from taichi_fluids.lbm.solver import LBMSolver, PhaseFieldSolver
+    one = tf.simulate(tf.Scene(size=(16 * DX, 16 * DX), fluids=[tf.Fluid("water", RHO, NU)],
+                               boundary={"x": "periodic", "y": "periodic"}),
+                      resolution=16, verbose=False)
+    assert type(one) is LBMSolver and not hasattr(one, "g") and not hasattr(one, "c")
+    two = tf.simulate(drop(32, 8), resolution=32, velocity=0.0, verbose=False)
+    assert type(two) is PhaseFieldSolver and len(two.g) == 1
+    assert not hasattr(two, "wall_normal") and two.solid is None
+    skipped = two.describe().split("skipped: ")[1].splitlines()[0]
+    for term in ("gravity", "obstacles", "walls", "Fickian mixing", "density contrast", "wetting"):
+        assert term in skipped
