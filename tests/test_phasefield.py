@@ -298,3 +298,28 @@ def test_only_what_the_scene_needs_is_built():
     skipped = two.describe().split("skipped: ")[1].splitlines()[0]
     for term in ("gravity", "obstacles", "walls", "Fickian mixing", "density contrast", "wetting"):
         assert term in skipped
+
+
+def test_refusals_name_the_limit():
+    with pytest.raises(ValueError, match=r"mobility=1 makes the Cahn-Hilliard step unstable .* "
+                                         r"use a mobility below 0\.\d+"):
+        tf.simulate(drop(32, 8), resolution=32, mobility=1.0, verbose=False)
+    with pytest.raises(ValueError, match="interface_width=1.0 cells is too thin"):
+        tf.simulate(drop(32, 8), resolution=32, interface_width=1.0, verbose=False)
+    three = [tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU), tf.Fluid("c", RHO, NU)]
+    box = dict(size=(32 * DX, 32 * DX), fluids=three, boundary={"x": "periodic", "y": "periodic"})
+    s = sigma_si(0.01, RHO)
+    mixed = tf.Scene(pairs={("a", "b"): tf.Immiscible(s), ("a", "c"): tf.Immiscible(s),
+                            ("b", "c"): tf.Miscible(1e-9)}, **box)
+    with pytest.raises(NotImplementedError, match=r"miscible pairs \('b', 'c'\) among three"):
+        tf.simulate(mixed, resolution=32, velocity=0.0, verbose=False)
+    spreading = tf.Scene(pairs={("a", "b"): tf.Immiscible(3 * s), ("a", "c"): tf.Immiscible(s),
+                                ("b", "c"): tf.Immiscible(s)}, **box)
+    with pytest.raises(ValueError, match="would spread between the others"):
+        tf.simulate(spreading, resolution=32, velocity=0.0, verbose=False)
+    four = three + [tf.Fluid("d", RHO, NU)]
+    uneven = {(x, y): tf.Immiscible(s * (2 if (x, y) == ("c", "d") else 1)) for x, y in
+              [("a", "b"), ("a", "c"), ("a", "d"), ("b", "c"), ("b", "d"), ("c", "d")]}
+    with pytest.raises(ValueError, match=r"cannot be written as σ_ij = \(Σ_i \+ Σ_j\)/2"):
+        tf.simulate(tf.Scene(pairs=uneven, **dict(box, fluids=four)), resolution=32,
+                    velocity=0.0, verbose=False)

@@ -44,9 +44,17 @@ DEFAULT_GROWTH = 0.5            # default M: half the explicit step's stability 
 MISCIBLE_MOBILITY = 0.05        # default M without gradient energy
 
 
-def checkerboard(lat, weights_times=1.0):
-    """-(Σ_i w_i [φ(x+e_i) - φ(x)]) for φ = (-1)^(x+y+z), the stencil's largest eigenvalue."""
-    return -sum(w * ((-1) ** sum(abs(v) for v in c) - 1) for w, c in zip(lat.w, lat.c)) * weights_times
+def checkerboard(lat, scale=1.0):
+    """-scale Σ_i w_i [φ(x+e_i) - φ(x)] for φ = (-1)^(x+y+z): the largest eigenvalue of
+    that Laplacian stencil."""
+    return -sum(w * ((-1) ** sum(abs(v) for v in c) - 1) for w, c in zip(lat.w, lat.c)) * scale
+
+
+def laplacian_eigenvalues(flow_lattice, scalar_lattice):
+    """λ_g of the concentration lattice's diffusion (Γ = M/(c_s²(τ_g - ½))) and λ_μ of
+    the chemical potential's isotropic Laplacian, at the checkerboard mode."""
+    return (checkerboard(scalar_lattice, 1 / (scalar_lattice.cs2 * (TAU_G - 0.5))),
+            checkerboard(flow_lattice, 2 / flow_lattice.cs2))
 
 
 @dataclass(frozen=True)
@@ -72,8 +80,7 @@ class FreeEnergy:
         else:
             beta, kappa = 0.0, kappa or 0.0
             diffusivity = kind.diffusivity * units.dt / units.dx ** 2
-        lam_g = checkerboard(scalar_lattice, 1 / (scalar_lattice.cs2 * (TAU_G - 0.5)))
-        lam_mu = checkerboard(flow_lattice, 2 / flow_lattice.cs2)
+        lam_g, lam_mu = laplacian_eigenvalues(flow_lattice, scalar_lattice)
         stiffness = lam_g * (2 * beta + kappa * lam_mu)
         if mobility is None:
             mobility = DEFAULT_GROWTH / stiffness if stiffness > 0 else MISCIBLE_MOBILITY
@@ -127,8 +134,8 @@ def spreading_coefficients(sigma):
     misfit = np.abs(a @ spread - b).max() / b.max()
     if misfit > 1e-3:
         raise ValueError(f"the pair surface tensions {b.tolist()} cannot be written as "
-                         "σ_ij = (Σ_i + Σ_j)/2 (off by {:.1%}); with four or more fluids this "
-                         "model needs such additive tensions".format(misfit))
+                         f"σ_ij = (Σ_i + Σ_j)/2 (off by {misfit:.1%}); with four or more fluids "
+                         "this model needs such additive tensions")
     if spread.min() <= 0:
         raise ValueError(f"spreading coefficients {np.round(spread, 6).tolist()}: a fluid with "
                          "σ_jk ≥ σ_ij + σ_ik would spread between the others, which this model "
@@ -155,8 +162,7 @@ class ConsistentEnergy:
                     "yet; make every pair Immiscible or use two fluids")
             i, j = names.index(a), names.index(b)
             sigma[i][j] = sigma[j][i] = units.surface_tension(kind.surface_tension)
-        lam_g = checkerboard(scalar_lattice, 1 / (scalar_lattice.cs2 * (TAU_G - 0.5)))
-        lam_mu = checkerboard(flow_lattice, 2 / flow_lattice.cs2)
+        lam_g, lam_mu = laplacian_eigenvalues(flow_lattice, scalar_lattice)
         stiffness = lam_g * (24 / width + 1.5 * width * lam_mu) / 2
         m0 = DEFAULT_GROWTH / stiffness if mobility is None else float(mobility)
         if not 0 < m0 * stiffness <= 1.0:
