@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # The GPU check in one go (under 5 minutes): the test suite on CUDA and the
 # throughput benchmark on CUDA, results in OUTDIR (default gpu_check/).
-# Wheels in .whl/ (taichi and what the machine lacks) are installed first.
+# Wheels in .whl/ (taichi and what the machine lacks) are installed first; for a
+# Python 3.12 x86-64 machine without taichi (about 56 MB):
+#   python3 -m pip download --no-deps --only-binary=:all: --python-version 3.12 \
+#     --implementation cp --platform manylinux_2_27_x86_64 --platform manylinux2014_x86_64 \
+#     -d .whl taichi==1.7.4 dill meshio
 #   bash benchmarks/gpu_check.sh [OUTDIR]
 set -uo pipefail
 cd "$(dirname "$0")/.."
