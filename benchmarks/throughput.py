@@ -96,6 +96,8 @@ def main(argv=None):
     ap.add_argument("--json", default=None, help="write the results here")
     args = ap.parse_args(argv)
     arch = tf.init(args.arch)
+    if args.arch not in (None, "gpu", arch):
+        sys.exit(f"throughput: --arch {args.arch} asked for, but Taichi runs on {arch}")
     cases = QUICK if args.quick else CASES
     bw = bandwidth(2 ** 20 if args.quick else 2 ** 26, args.reps)
     rows = []
