@@ -63,10 +63,15 @@ def fluids_snapshot(concentrations, path, mask=None, scale=None, colors=None, ba
     """PNG of the fluids in distinct colours (mid-plane z slice in 3D); returns the writer."""
     layers = [mid_slice(c) for c in concentrations]
     m = None if mask is None else mid_slice(mask).astype(bool)
+    return write_png(_upscale(mix(layers, colors, m), scale), path, backend)
+
+
+def _upscale(rgb, scale=None):
+    """Repeat each cell into scale × scale pixels (default: at least MIN_PIXELS along
+    the longer side)."""
     if scale is None:
-        scale = max(1, -(-MIN_PIXELS // max(layers[0].shape)))
-    rgb = mix(layers, colors, m)
-    return write_png(np.repeat(np.repeat(rgb, scale, axis=0), scale, axis=1), path, backend)
+        scale = max(1, -(-MIN_PIXELS // max(rgb.shape[:2])))
+    return np.repeat(np.repeat(rgb, scale, axis=0), scale, axis=1)
 
 
 def mid_slice(values, axis=2):
@@ -131,11 +136,7 @@ def snapshot(values, path, cmap="viridis", vmin=None, vmax=None, mask=None, scal
     """
     v = mid_slice(values)
     m = None if mask is None else mid_slice(mask).astype(bool)
-    if scale is None:
-        scale = max(1, -(-MIN_PIXELS // max(v.shape)))
-    rgb = colorize(v, cmap, vmin, vmax, m)
-    rgb = np.repeat(np.repeat(rgb, scale, axis=0), scale, axis=1)
-    return write_png(rgb, path, backend)
+    return write_png(_upscale(colorize(v, cmap, vmin, vmax, m), scale), path, backend)
 
 
 QUANTITIES = ("speed", "vorticity", "density", "pressure", "ux", "uy", "uz")

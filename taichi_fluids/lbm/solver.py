@@ -135,17 +135,22 @@ class LBMSolver:
 
     # ------------------------------------------------------------------ step
     @ti.func
-    def _arrive(self, src: ti.template(), x):
-        """Populations arriving at cell x, with ρ - 1, ρ, u (Guo: u = (Σ f c + F/2)/ρ)
-        and the body force density F."""
+    def _pull(self, src: ti.template(), x):
+        """Populations arriving at cell x, their sum Σh and first moment Σ h c."""
         h = ti.Vector([self.boundaries.pull(src, x, i) for i in ti.static(range(self.lattice.q))])
-        drho = h.sum()
-        rho = 1 + drho
         j = ti.Vector([0.0] * self.lattice.dim)
         for i in ti.static(range(self.lattice.q)):
             for d in ti.static(range(self.lattice.dim)):
                 if ti.static(self.lattice.c[i][d] != 0):
                     j[d] += self.lattice.c[i][d] * h[i]
+        return h, h.sum(), j
+
+    @ti.func
+    def _arrive(self, src: ti.template(), x):
+        """Populations arriving at cell x, with ρ - 1, ρ, u (Guo: u = (Σ f c + F/2)/ρ)
+        and the body force density F."""
+        h, drho, j = self._pull(src, x)
+        rho = 1 + drho
         force = ti.Vector([0.0] * self.lattice.dim)
         if ti.static(self.plan.gravity):
             force = rho * ti.Vector(self.gravity)
@@ -501,13 +506,7 @@ class PhaseFieldSolver(LBMSolver):
     @ti.func
     def _flow(self, src: ti.template(), x):
         """Arriving h, their sum δ = p/c_s² - 1, ρ(c), u, force density F, τ and u·∇ρ at x."""
-        h = ti.Vector([self.boundaries.pull(src, x, i) for i in ti.static(range(self.lattice.q))])
-        delta = h.sum()
-        j = ti.Vector([0.0] * self.lattice.dim)
-        for i in ti.static(range(self.lattice.q)):
-            for d in ti.static(range(self.lattice.dim)):
-                if ti.static(self.lattice.c[i][d] != 0):
-                    j[d] += self.lattice.c[i][d] * h[i]
+        h, delta, j = self._pull(src, x)
         rho, eta, contrast = self._mixture(self.c[x])
         tau = eta / rho / CS2 + 0.5
         grad_c = gradient(self.lattice, self, x)
