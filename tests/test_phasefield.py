@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import taichi_fluids as tf
+from taichi_fluids.analysis import count_drops
 from phase_scenes import DT, DX, NU, RHO, drop, max_speed, pressure_jump, sigma_si
 from helpers import rel_l2
 
@@ -167,31 +168,58 @@ def test_two_layer_poiseuille_viscosity_ratio_10():
     assert rel_l2(u, expected) < 0.03
 
 
+def falling_drop(ratio, nu_light):
+    """A water drop of radius 10 cells at 75 cells' height in a closed 48×96 box of a
+    light host, gravity 0.01 m/s², and the height of its centre of mass (m)."""
+    water, light = tf.Fluid("water", RHO, NU), tf.Fluid("light", RHO / ratio, nu_light)
+    scene = tf.Scene(size=(48 * DX, 96 * DX), fluids=[water, light], fill="light",
+                     pairs={("water", "light"): tf.Immiscible(sigma_si(0.002, RHO / ratio))},
+                     regions=[tf.Region("water", tf.Circle((24 * DX, 75 * DX), 10 * DX))],
+                     gravity=(0.0, -0.01))
+    sim = tf.simulate(scene, resolution=48, collision="trt", verbose=False)
+    y = (np.arange(96) + 0.5) * DX
+
+    def centre():
+        c = sim.lattice_fields()["concentration"]["water"]
+        return (c * y).sum() / c.sum()
+    return sim, centre
+
+
 @pytest.mark.parametrize("ratio, nu_light", [(100.0, NU), (1000.0, 15 * NU)])
 def test_heavy_drop_falls_at_the_buoyant_rate(ratio, nu_light):
     """Early on a heavy drop in a light host falls as (ρ_h - ρ_l)/(ρ_h + ρ_l) g t²/2
     (buoyancy and the added mass of a cylinder); the run stays finite and the drop
     whole. At ratio 1000 the host has air's viscosity, 15 times water's."""
-    w, h, g = 48, 96, 0.01
-    water, light = tf.Fluid("water", RHO, NU), tf.Fluid("light", RHO / ratio, nu_light)
-    scene = tf.Scene(size=(w * DX, h * DX), fluids=[water, light], fill="light",
-                     pairs={("water", "light"): tf.Immiscible(sigma_si(0.002, RHO / ratio))},
-                     regions=[tf.Region("water", tf.Circle((24 * DX, 75 * DX), 10 * DX))],
-                     gravity=(0.0, -g))
-    sim = tf.simulate(scene, resolution=w, collision="trt", verbose=False)
-    y = (np.arange(h) + 0.5) * DX
-
-    def centre():
-        c = sim.lattice_fields()["concentration"]["water"]
-        return (c * y).sum() / c.sum()
-
+    sim, centre = falling_drop(ratio, nu_light)
     start = centre()
     sim.step(2000)
     fallen = start - centre()
-    expected = (ratio - 1) / (ratio + 1) * g * sim.time ** 2 / 2
+    expected = (ratio - 1) / (ratio + 1) * 0.01 * sim.time ** 2 / 2
     assert 0.85 < fallen / expected < 1.02, fallen / expected
     c = sim.lattice_fields()["concentration"]["water"]
     assert c.min() > -0.05 and c.max() < 1.05
+
+
+def test_drop_at_ratio_1000_falls_to_the_floor_whole():
+    """Water in air (ratio 1000, air's viscosity): the drop falls 64 cells, lands and
+    settles on the floor in one piece. While it falls, the pressure varies by less
+    than the hydrostatic head ρ_h g D it would have at rest (a missing u·∇ρ
+    correction grows a pressure dipole with the fall speed: 7 times that head after
+    2000 steps)."""
+    sim, centre = falling_drop(1000.0, 15 * NU)
+    totals = sim.amounts()["integer_totals"]
+    head = sim.rho_k[0] * abs(sim.gravity[1]) * 20
+    for steps in (2000, 6000, 10000):
+        sim.step(steps - sim.steps_done)
+        p = sim.lattice_fields()["p"]
+        assert p.max() - p.min() < head, (steps, p.max() - p.min(), head)
+    sim.step(6000)
+    f = sim.lattice_fields()
+    c = f["concentration"]["water"]
+    assert np.isfinite(f["p"]).all() and max_speed(sim) < 0.01
+    assert count_drops(c) == 1
+    assert np.argwhere(c > 0.5)[:, 1].min() <= 1           # resting on the floor
+    assert sim.amounts()["integer_totals"] == totals
 
 
 @pytest.mark.parametrize("theta, floor", [(60.0, "wall"), (90.0, "wall"), (120.0, "wall"),

@@ -21,3 +21,13 @@ def guo_source(lat: ti.template(), u, force):
         even[i] = lat.w[i] * (eu * ef / (CS2 * CS2) - uf / CS2)
         odd[i] = lat.w[i] * ef / CS2
     return even, odd
+
+
+@ti.func
+def contrast_source(lat: ti.template(), u, grad_rho):
+    """Even source w_i (e·∇ρ)(e·u)/c_s² of the pressure-based flow lattice where ρ(c)
+    varies: zeroth moment u·∇ρ, second moment c_s²(u∇ρ + ∇ρu + u·∇ρ I)."""
+    s = ti.Vector([u[0] * 0] * lat.q)
+    for i in ti.static(range(lat.q)):
+        s[i] = lat.w[i] * cdot(lat, i, grad_rho) * cdot(lat, i, u) / CS2
+    return s

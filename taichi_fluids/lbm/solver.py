@@ -21,7 +21,7 @@ from ..analysis import kinetic_energy
 from . import units as lbm_units
 from .boundary import Boundaries
 from .collision import COLLISIONS, equilibrium
-from .forcing import guo_source
+from .forcing import contrast_source, guo_source
 from .lattice import CS2, for_dim, scalar_for_dim
 from .phasefield import (FIXED_POINT, TAU_G, ConsistentEnergy, FreeEnergy, ch_equilibrium,
                          gradient, laplacian, wetting_ghost)
@@ -314,11 +314,20 @@ class PhaseFieldSolver(LBMSolver):
     equilibrium, f_i^eq = w_i [p/c_s² + ρ(c)(e·u/c_s² + (e·u)²/(2c_s⁴) - u²/(2c_s²))],
     and u = (Σ f e + F/2)/ρ(c) with Guo forcing. F = F_s (capillary) + ρ(c)g.
     A total Σf = ρ(c) instead fails between ratios 5 and 10 (REFERENCES §1).
-    Where the interface moves, ∇·(ρu) = ρ∇·u + u·∇ρ: the source w_i u·∇ρ added
-    after the collision leaves ∂_t(p/c_s²) + ρ∇·u = 0, without which a falling
-    drop pumps pressure waves from its front and back.
-    Density is linear in the concentrations, the dynamic viscosity their
-    harmonic mean, and τ = ν(c)/c_s² + ½ per cell.
+    Where ρ(c) varies, the moments of f^eq carry u·∇ρ terms the flow must not
+    see: ∂_t(p/c_s²) gets -u·∇ρ from ∇·(ρu), and the viscous stress
+    ν[∇(ρu) + ∇(ρu)ᵀ] gets ν(u∇ρ + ∇ρu + u·∇ρ I). The even source
+    S_i = w_i (e_i·∇ρ)(e_i·u)/c_s² (``forcing.contrast_source``; the leading part
+    of Lee & Lin's (2005) (e_i - u)·∇ρ (Γ_i - w_i)) has exactly those moments,
+    u·∇ρ and c_s²(u∇ρ + ∇ρu + u·∇ρ I), and removes both; half of its zeroth
+    moment enters the equilibrium's p, as Guo's half force enters u. Without it
+    a falling drop at ratio 1000 builds a pressure dipole that grows with its
+    speed (±0.1 lattice after 2000 steps; ±10⁻³ with it).
+    Density is linear in the concentrations and the kinematic viscosity their
+    harmonic mean, τ = ν(c)/c_s² + ½ per cell: exact stress continuity in layered
+    shear of equal densities, and never below the least viscous fluid's τ. (A
+    harmonic dynamic viscosity over the linear ρ drives ν(c) on the light side of
+    a water-air interface to a fraction of either fluid's: τ → ½ there.)
 
     The first N-1 fluids' concentrations are evolved (one fixed-point D2Q5/D3Q7
     lattice each), the last is 1 - Σc. Two fluids use ``FreeEnergy`` (immiscible
@@ -357,7 +366,7 @@ class PhaseFieldSolver(LBMSolver):
                                                      self.scalar, self._mobility)
         self.gamma = tuple(m / (self.scalar.cs2 * (TAU_G - 0.5)) for m in self.energy.mobilities)
         self.rho_k = tuple(f.density / un.rho0 for f in scene.fluids)
-        self.eta_k = tuple(f.density / un.rho0 * un.viscosity(f.viscosity) for f in scene.fluids)
+        self.nu_k = tuple(un.viscosity(f.viscosity) for f in scene.fluids)
         self.g = [[populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)]
                   for _ in range(k)]
         self.c = ti.Vector.field(k, runtime.real(), shape=self.shape)
@@ -490,47 +499,45 @@ class PhaseFieldSolver(LBMSolver):
 
     @ti.func
     def _mixture(self, c):
-        """ρ, dynamic viscosity η and the density contrasts ρ_k - ρ_N of the local mix."""
+        """ρ, kinematic viscosity ν and the density contrasts ρ_k - ρ_N of the local mix."""
         n = ti.static(self.n_evolved)
         share = ti.min(ti.max(c, 0.0), 1.0)
         last = ti.max(1 - share.sum(), 0.0)
         norm = share.sum() + last
         rho = self.rho_k[n] * last
-        fluidity = last / self.eta_k[n]
+        fluidity = last / self.nu_k[n]
         for k in ti.static(range(n)):
             rho += self.rho_k[k] * share[k]
-            fluidity += share[k] / self.eta_k[k]
+            fluidity += share[k] / self.nu_k[k]
         contrast = ti.Vector([self.rho_k[k] - self.rho_k[n] for k in ti.static(range(n))])
         return rho / norm, norm / fluidity, contrast
 
     @ti.func
     def _flow(self, src: ti.template(), x):
-        """Arriving h, their sum δ = p/c_s² - 1, ρ(c), u, force density F, τ and u·∇ρ at x."""
+        """Arriving h, their sum δ = p/c_s² - 1, ρ(c), u, force density F, τ and ∇ρ at x."""
         h, delta, j = self._pull(src, x)
-        rho, eta, contrast = self._mixture(self.c[x])
-        tau = eta / rho / CS2 + 0.5
+        rho, nu, contrast = self._mixture(self.c[x])
+        tau = nu / CS2 + 0.5
         grad_c = gradient(self.lattice, self, x)
         force = self.energy.capillary(self.mu[x], grad_c)
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
         u = (j + force / 2) / rho
-        # u·∇ρ: what ∇·(ρu) adds to ∂_t(p/c_s²) where the interface moves; returned so the
-        # step can remove it, leaving ∂_t(p/c_s²) + ρ∇·u = 0
-        u_grad_rho = (grad_c.transpose() @ contrast).dot(u)
-        return h, delta, rho, u, force, tau, u_grad_rho
+        grad_rho = grad_c.transpose() @ contrast
+        return h, delta, rho, u, force, tau, grad_rho
 
     @ti.kernel
     def _phase_step_kernel(self, cur: ti.template()):
         fsrc, fdst = ti.static(self.f[cur], self.f[1 - cur])
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
-                h, delta, rho, u, force, tau, u_grad_rho = self._flow(fsrc, x)
+                h, delta, rho, u, force, tau, grad_rho = self._flow(fsrc, x)
                 s_even, s_odd = guo_source(self.lattice, u, force)
+                if ti.static(self.plan.density_contrast):
+                    delta += u.dot(grad_rho) / 2
+                    s_even += contrast_source(self.lattice, u, grad_rho)
                 eq_even, eq_odd = equilibrium(self.lattice, delta, rho, u)
                 h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
-                if ti.static(self.plan.density_contrast):
-                    for i in ti.static(range(self.lattice.q)):      # after the collision: a
-                        h[i] += self.lattice.w[i] * u_grad_rho     # source of p/c_s², unscaled
                 for i in ti.static(range(self.lattice.q)):
                     fdst[i, x] = h[i]
                 for k in ti.static(range(self.n_evolved)):
@@ -543,8 +550,10 @@ class PhaseFieldSolver(LBMSolver):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             r, v, pr = 1.0, ti.Vector([0.0] * self.lattice.dim), 0.0
             if self._is_fluid(x):
-                h, delta, r, v, force, tau, u_grad_rho = self._flow(src, x)
+                h, delta, r, v, force, tau, grad_rho = self._flow(src, x)
                 pr = CS2 * delta
+                if ti.static(self.plan.density_contrast):
+                    pr += CS2 * v.dot(grad_rho) / 2
             rho[x] = r
             p[x] = pr
             for d in ti.static(range(self.lattice.dim)):
