@@ -146,6 +146,96 @@ def test_fickian_mixing_layer_follows_erf():
     assert c.sum() == pytest.approx(64.0, abs=1e-6)
 
 
+def ink_water_oil(size, regions, diffusivity, oil_density=800.0, **scene):
+    """Ink mixing with water (D), oil immiscible with both (σ = 0.01 lattice)."""
+    s = sigma_si(0.01, RHO)
+    return tf.Scene(size=size, fluids=[tf.Fluid("ink", RHO, NU), tf.Fluid("oil", oil_density, NU),
+                                       tf.Fluid("water", RHO, NU)], fill="water",
+                    pairs={("ink", "water"): tf.Miscible(diffusivity),
+                           ("ink", "oil"): tf.Immiscible(s), ("oil", "water"): tf.Immiscible(s)},
+                    regions=regions, **scene)
+
+
+@pytest.mark.portable
+def test_ink_follows_erf_in_water_under_oil():
+    """Three fluids, one pair miscible: an ink layer spreads through the water by
+    Fick's law (the erf of the two-fluid test, within 2 %) under a layer of oil,
+    which it does not enter (ink in the oil below 1 % of the layer's); every
+    amount stays an exact integer invariant."""
+    n, width = 128, 4.0
+    diffusivity = 0.05 * DX * DX / DT
+    a_, b_ = 32 * DX, 96 * DX
+    scene = ink_water_oil((n * DX, 48 * DX), [tf.Region("ink", tf.Box((a_, -1.0), (b_, 30 * DX))),
+                                              tf.Region("oil", tf.Box((-1.0, 30 * DX), (1.0, 1.0)))],
+                          diffusivity, boundary={"x": "periodic"})
+    sim = tf.simulate(scene, resolution=n, interface_width=width, velocity=0.0, verbose=False)
+    assert "phases [oil | ink + water]" in sim.describe()
+    totals = sim.amounts()["integer_totals"]
+    sim.step(4000)
+    age = sim.time + (width * DX) ** 2 / (4 * math.pi * diffusivity)
+    x = (np.arange(n) + 0.5) * DX
+    spread = 2 * math.sqrt(diffusivity * age)
+    expected = sum(0.5 * (erf((x - a_ + m * n * DX) / spread) - erf((x - b_ + m * n * DX) / spread))
+                   for m in (-2, -1, 0, 1, 2))
+    c = sim.lattice_fields()["concentration"]
+    assert np.abs(c["ink"][:, 12] - expected).max() < 0.02
+    assert np.abs(c["ink"][c["oil"] > 0.99]).max() < 0.01
+    assert sim.amounts()["integer_totals"] == totals
+
+
+def test_oil_drop_in_inky_water_keeps_laplace_and_composition():
+    """An oil drop (R = 12) in water carrying ink at composition ½: the pressure jump
+    stays within 5 % of σ/R, the ink's share of the water stays uniform (10⁻³), the
+    ink stays out of the drop (below 1 % inside) and the amounts are exact."""
+    n, radius = 64, 12
+    scene = ink_water_oil((n * DX, n * DX), [tf.Region("oil", tf.Circle((n * DX / 2,) * 2,
+                                                                         radius * DX))],
+                          0.05 * DX * DX / DT, oil_density=RHO,
+                          boundary={"x": "periodic", "y": "periodic"})
+    sim = tf.simulate(scene, resolution=n, velocity=0.0, verbose=False)
+    oil = sim.lattice_fields()["concentration"]["oil"]
+    sim.set_concentration(np.stack([0.5 * (1 - oil), oil], -1))
+    totals = sim.amounts()["integer_totals"]
+    sim.step(6000)
+    f = sim.lattice_fields()
+    c = f["concentration"]
+    jump = f["p"][c["oil"] > 0.99].mean() - f["p"][c["oil"] < 0.01].mean()
+    assert jump == pytest.approx(0.01 / radius, rel=0.05)
+    water = c["oil"] < 0.5
+    share = c["ink"][water] / (c["ink"][water] + c["water"][water])
+    assert np.abs(share - 0.5).max() < 1e-3
+    assert np.abs(c["ink"][c["oil"] > 0.99]).max() < 0.01
+    assert sim.amounts()["integer_totals"] == totals
+
+
+def test_three_miscible_fluids_mix_by_fick():
+    """Every pair miscible: one phase, no surface tension, and a red layer spreads as
+    the erf (within 2 %) while blue and water fill in; amounts exact."""
+    n = 128
+    diffusivity = 0.05 * DX * DX / DT
+    fluids = [tf.Fluid(name, RHO, NU) for name in ("red", "blue", "water")]
+    scene = tf.Scene(size=(n * DX, 2 * DX), fluids=fluids, fill="water",
+                     pairs={p: tf.Miscible(diffusivity) for p in
+                            [("red", "blue"), ("red", "water"), ("blue", "water")]},
+                     regions=[tf.Region("red", tf.Box((32 * DX, -1.0), (64 * DX, 1.0))),
+                              tf.Region("blue", tf.Box((64 * DX, -1.0), (96 * DX, 1.0)))],
+                     boundary={"x": "periodic", "y": "periodic"})
+    sim = tf.simulate(scene, resolution=n, interface_width=4.0, velocity=0.0, verbose=False)
+    assert "surface tension" in sim.plan.describe().split("skipped: ")[1]
+    totals = sim.amounts()["integer_totals"]
+    sim.step(2000)
+    age = sim.time + (4 * DX) ** 2 / (4 * math.pi * diffusivity)
+    x = (np.arange(n) + 0.5) * DX
+    spread = 2 * math.sqrt(diffusivity * age)
+    expected = {name: sum(0.5 * (erf((x - a + m * n * DX) / spread) - erf((x - b + m * n * DX) / spread))
+                          for m in (-2, -1, 0, 1, 2))
+                for name, a, b in (("red", 32 * DX, 64 * DX), ("blue", 64 * DX, 96 * DX))}
+    c = sim.lattice_fields()["concentration"]
+    for name, profile in expected.items():
+        assert np.abs(c[name][:, 0] - profile).max() < 0.02, name
+    assert sim.amounts()["integer_totals"] == totals
+
+
 def test_two_layer_poiseuille_viscosity_ratio_10():
     """Layers of dynamic viscosity μ₁ (y < 0) and μ₂ = μ₁/10 between walls at ±h:
     u = G h²/(2μ_k) [-(y/h)² + (μ₁-μ₂)/(μ₁+μ₂) y/h + 2μ_k/(μ₁+μ₂)]."""
@@ -337,10 +427,20 @@ def test_refusals_name_the_limit():
     three = [tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU), tf.Fluid("c", RHO, NU)]
     box = dict(size=(32 * DX, 32 * DX), fluids=three, boundary={"x": "periodic", "y": "periodic"})
     s = sigma_si(0.01, RHO)
-    mixed = tf.Scene(pairs={("a", "b"): tf.Immiscible(s), ("a", "c"): tf.Immiscible(s),
-                            ("b", "c"): tf.Miscible(1e-9)}, **box)
-    with pytest.raises(NotImplementedError, match=r"miscible pairs \('b', 'c'\) among three"):
-        tf.simulate(mixed, resolution=32, velocity=0.0, verbose=False)
+    refused = {
+        r"'a' and 'c' are immiscible but both mix with \['b'\]":
+            {("a", "b"): tf.Miscible(1e-9), ("b", "c"): tf.Miscible(1e-9), ("a", "c"): tf.Immiscible(s)},
+        r"\['b', 'c'\] mix, so they meet \['a'\] with one surface tension":
+            {("a", "b"): tf.Immiscible(s), ("a", "c"): tf.Immiscible(2 * s), ("b", "c"): tf.Miscible(0.0)},
+        r"have different diffusivities":
+            {("a", "b"): tf.Miscible(1e-9), ("b", "c"): tf.Miscible(2e-9), ("a", "c"): tf.Miscible(1e-9)},
+        r"beyond 0.125 \(half the explicit step's limit\): use a smaller time step":
+            {("a", "b"): tf.Immiscible(s), ("a", "c"): tf.Immiscible(s),
+             ("b", "c"): tf.Miscible(0.2 * DX * DX / DT)},
+    }
+    for message, pairs in refused.items():
+        with pytest.raises(ValueError, match=message):
+            tf.simulate(tf.Scene(pairs=pairs, **box), resolution=32, velocity=0.0, verbose=False)
     spreading = tf.Scene(pairs={("a", "b"): tf.Immiscible(3 * s), ("a", "c"): tf.Immiscible(s),
                                 ("b", "c"): tf.Immiscible(s)}, **box)
     with pytest.raises(ValueError, match="would spread between the others"):

@@ -98,3 +98,18 @@ class Boundaries:
         if inside:
             value = phi[s]
         return value, inside
+
+
+@ti.data_oriented
+class Neighbours:
+    """``field`` seen through ``boundaries.neighbour``: the ``near(x, i)`` the stencils
+    of ``phasefield`` read."""
+
+    def __init__(self, field, boundaries):
+        self.field = field
+        self.boundaries = boundaries
+
+    @ti.func
+    def near(self, x, i: ti.template()):
+        value, inside = self.boundaries.neighbour(self.field, x, i)
+        return value

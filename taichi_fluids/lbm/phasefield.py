@@ -57,8 +57,30 @@ def laplacian_eigenvalues(flow_lattice, scalar_lattice):
             checkerboard(flow_lattice, 2 / flow_lattice.cs2))
 
 
+class FluidVariables:
+    """Energies whose evolved variables are the first N-1 fluids' concentrations."""
+
+    @property
+    def transform(self):
+        n = self.n_potentials
+        return tuple(tuple(float(i == j) for j in range(n)) for i in range(n)), (0.0,) * n
+
+    def to_variables(self, c):
+        return c
+
+    @ti.func
+    def fluids(self, v):
+        return v
+
+    @property
+    def fickian(self):
+        return (False,) * self.n_potentials
+
+    drifts = fickian
+
+
 @dataclass(frozen=True)
-class FreeEnergy:
+class FreeEnergy(FluidVariables):
     """Lattice-unit coefficients of one fluid pair's free energy and its mobility."""
     beta: float
     kappa: float
@@ -115,9 +137,17 @@ class FreeEnergy:
         """F_s = μ∇c; ``grad`` holds ∇c as a 1×dim matrix."""
         return grad.transpose() @ mu
 
+    n_potentials = 1
+
+    def describe(self, names):
+        return (f"M = {self.mobility:.3g}, σ = {self.surface_tension():.3g}, β = {self.beta:.3g}, "
+                f"κ = {self.kappa:.3g}")
+
     @ti.func
-    def mixing_potential(self, c):
-        return ti.Vector([-self.mixing * (1 - 2 * c[0])])
+    def potential(self, c, mu):
+        """The potential each concentration lattice diffuses down (M∇² of it): μ plus the
+        Fickian part -(D/2M)(1 - 2c)."""
+        return mu - self.mixing * (1 - 2 * c[0])
 
 
 def spreading_coefficients(sigma):
@@ -144,7 +174,7 @@ def spreading_coefficients(sigma):
 
 
 @dataclass(frozen=True)
-class ConsistentEnergy:
+class ConsistentEnergy(FluidVariables):
     """Boyer-Lapuerta free energy of N ≥ 3 immiscible fluids (see the module text).
     The first N-1 fluids are evolved; the last is 1 - Σ c."""
     spread: tuple        # Σ_i, lattice units, all N fluids
@@ -152,16 +182,8 @@ class ConsistentEnergy:
     m0: float
 
     @classmethod
-    def for_scene(cls, scene, units, width, flow_lattice, scalar_lattice, mobility=None):
-        names = [f.name for f in scene.fluids]
-        sigma = [[0.0] * len(names) for _ in names]
-        for (a, b), kind in scene.pairs.items():
-            if isinstance(kind, Miscible):
-                raise NotImplementedError(
-                    f"miscible pairs ({a!r}, {b!r}) among three or more fluids are not modelled "
-                    "yet; make every pair Immiscible or use two fluids")
-            i, j = names.index(a), names.index(b)
-            sigma[i][j] = sigma[j][i] = units.surface_tension(kind.surface_tension)
+    def for_tensions(cls, sigma, width, flow_lattice, scalar_lattice, mobility=None):
+        """From the symmetric matrix ``sigma`` of pair tensions (lattice units)."""
         lam_g, lam_mu = laplacian_eigenvalues(flow_lattice, scalar_lattice)
         stiffness = lam_g * (24 / width + 1.5 * width * lam_mu) / 2
         m0 = DEFAULT_GROWTH / stiffness if mobility is None else float(mobility)
@@ -201,9 +223,16 @@ class ConsistentEnergy:
             mu_n -= self.spread[n - 1] * mu[k] / self.spread[k]
         return grad.transpose() @ (mu - mu_n)
 
+    @property
+    def n_potentials(self):
+        return len(self.spread) - 1
+
+    def describe(self, names):
+        return f"M₀ = {self.m0:.3g}, spreading Σ = " + ", ".join(f"{x:.3g}" for x in self.spread)
+
     @ti.func
-    def mixing_potential(self, c):
-        return c * 0
+    def potential(self, c, mu):
+        return mu
 
 
 @ti.func
@@ -248,3 +277,265 @@ def ch_equilibrium(lat: ti.template(), c, gamma_mu, u):
         g[i] = lat.w[i] * (gamma_mu + c * eu / lat.cs2)
     g[0] = c - (1 - lat.w[0]) * gamma_mu
     return g
+
+
+def miscible_groups(scene):
+    """The fluids joined by miscible pairs, as tuples of fluid indices in scene order,
+    the last fluid's group last. Refuses a group whose members are not all miscible
+    with each other, members that meet an outside fluid with different tensions,
+    and different diffusivities inside a group."""
+    names = [f.name for f in scene.fluids]
+    n = len(names)
+    group = list(range(n))
+    for (a, b), kind in scene.pairs.items():
+        if isinstance(kind, Miscible):
+            old, new = group[names.index(b)], group[names.index(a)]
+            group = [new if g == old else g for g in group]
+    order = sorted(set(group), key=lambda g: (group[n - 1] == g, group.index(g)))
+    groups = [tuple(i for i in range(n) if group[i] == g) for g in order]
+    for members in groups:
+        inside = [scene.pair(names[i], names[j]) for i in members for j in members if i < j]
+        for i in members:
+            for j in members:
+                if i < j and isinstance(scene.pair(names[i], names[j]), Immiscible):
+                    raise ValueError(
+                        f"{names[i]!r} and {names[j]!r} are immiscible but both mix with "
+                        f"{[names[k] for k in members if k not in (i, j)]}: fluids that mix "
+                        "with a common fluid must mix with each other; make the pair Miscible")
+        if len({k.diffusivity for k in inside}) > 1:
+            raise ValueError(f"the miscible fluids {[names[i] for i in members]} have different "
+                             "diffusivities; one D per group of mixing fluids is modelled")
+    for a, ga in enumerate(groups):
+        for gb in groups[a + 1:]:
+            tensions = {scene.pair(names[i], names[j]).surface_tension for i in ga for j in gb}
+            if max(tensions) > min(tensions) * (1 + 1e-9):
+                mixing, other = (ga, gb) if len(ga) > 1 else (gb, ga)
+                raise ValueError(
+                    f"{[names[i] for i in mixing]} mix, so they meet {[names[j] for j in other]} "
+                    f"with one surface tension; the pairs give {sorted(tensions)} N/m: make "
+                    "them equal")
+    return tuple(groups)
+
+
+@dataclass(frozen=True)
+class GroupedEnergy:
+    """Three or more fluids of which some mix: the fluids joined by miscible pairs form
+    one phase, the phases are immiscible (``ConsistentEnergy`` over the phase
+    fractions φ_A), and inside a phase the fluids mix by Fick's law.
+
+    The evolved variables are the fractions φ_A of every phase but the last (exact
+    Cahn-Hilliard lattices, potential μ_A) and the fractions c_k of every member of a
+    phase but its last-listed one, the carrier, which is φ_A - Σ_(others) c_k. A
+    member moves with the flow and with its phase's Cahn-Hilliard velocity
+    v_A = -M_A∇μ_A/φ_A (φ_A ≥ FLOOR), so the members share the phase's flux by
+    composition, and mixes by Fick's law in composition y_k = c_k/φ_A,
+    J_k = -D_A φ_A ∇y_k, as explicit face fluxes between axis neighbours with the
+    weight min(φ_A, φ_A'): ink at uniform y in water next to oil has no flux into
+    the oil, and none crosses where φ_A vanishes. The face fluxes are antisymmetric
+    integers and every variable's lattice is integer, so each fluid's amount stays
+    exact. Without members this is ``ConsistentEnergy`` over the phases; with every
+    pair miscible there is one phase and Fickian mixing only.
+    """
+    phases: object         # ConsistentEnergy over the phases, or None for one phase
+    groups: tuple          # fluid indices per phase, the carrier last; the last fluid's last
+    members: tuple         # (fluid, phase) of each evolved member, after the G-1 phases
+    diffusivity: tuple     # D_A per phase (lattice units)
+    mobility: tuple        # M_A per phase
+    FLOOR = 1e-6           # φ below which y is taken over FLOOR
+    DRIFT_FLOOR = 0.05     # φ below which v_A is taken over DRIFT_FLOOR
+
+    @classmethod
+    def for_scene(cls, scene, units, width, flow_lattice, scalar_lattice, mobility=None):
+        """Refuses a D past half the explicit face-flux step's limit 1/(2·dim)."""
+        groups = miscible_groups(scene)
+        names = [f.name for f in scene.fluids]
+        phases, mobilities = None, (0.0,)
+        if len(groups) > 1:
+            sigma = [[0.0 if a == b else units.surface_tension(
+                scene.pair(names[ga[0]], names[gb[0]]).surface_tension)
+                for b, gb in enumerate(groups)] for a, ga in enumerate(groups)]
+            phases = ConsistentEnergy.for_tensions(sigma, width, flow_lattice, scalar_lattice,
+                                                   mobility)
+            mobilities = tuple(phases.m0 / s for s in phases.spread)
+        limit = 1 / (4 * scene.dim)
+        diffusivity = []
+        for members in groups:
+            d = 0.0
+            if len(members) > 1:
+                d = scene.pair(names[members[0]], names[members[1]]).diffusivity
+                d *= units.dt / units.dx ** 2
+            if d > limit:
+                raise ValueError(f"the diffusivity of {[names[i] for i in members]} is "
+                                 f"{d:.3g} Δx²/Δt, beyond {limit:.3g} (half the explicit "
+                                 "step's limit): use a smaller time step (a larger velocity=) "
+                                 "or coarser cells")
+            diffusivity.append(d)
+        members = tuple((k, a) for a, g in enumerate(groups) for k in g[:-1])
+        return cls(phases, groups, members, tuple(diffusivity), tuple(mobilities))
+
+    # ------------------------------------------------ variables and fluids
+    @property
+    def n_phases(self):
+        return len(self.groups)
+
+    @property
+    def immiscible(self):
+        """Two or more phases."""
+        return self.n_phases > 1
+
+    @property
+    def n_potentials(self):
+        return max(1, self.n_phases - 1)
+
+    @property
+    def transform(self):
+        """(T, t): the first N-1 fluids' c = T v + t from the evolved variables v."""
+        g, n = self.n_phases, sum(len(m) for m in self.groups)
+        column = {k: g - 1 + j for j, (k, a) in enumerate(self.members)}
+        rows, shift = [], []
+        for fluid in range(n - 1):
+            row, t = [0.0] * (n - 1), 0.0
+            if fluid in column:
+                row[column[fluid]] = 1.0
+            else:
+                a = next(a for a, m in enumerate(self.groups) if m[-1] == fluid)
+                if a < g - 1:
+                    row[a] = 1.0
+                else:
+                    t = 1.0
+                    for b in range(g - 1):
+                        row[b] = -1.0
+                for k in self.groups[a][:-1]:
+                    row[column[k]] = -1.0
+            rows.append(tuple(row))
+            shift.append(t)
+        return tuple(rows), tuple(shift)
+
+    def to_variables(self, c):
+        """Evolved variables from the first N-1 fluids' c (numpy, last axis)."""
+        full = np.concatenate([c, 1 - c.sum(-1, keepdims=True)], axis=-1)
+        phases = [full[..., list(m)].sum(-1) for m in self.groups[:-1]]
+        return np.stack(phases + [full[..., k] for k, a in self.members], axis=-1)
+
+    @ti.func
+    def fluids(self, v):
+        rows, shift = ti.static(self.transform)
+        return ti.Matrix(rows) @ v + ti.Vector(shift)
+
+    @property
+    def mobilities(self):
+        return self.mobility[:self.n_phases - 1] + (0.0,) * len(self.members)
+
+    @property
+    def fickian(self):
+        """Per evolved variable: a member that mixes by Fick's law."""
+        return ((False,) * (self.n_phases - 1)
+                + tuple(self.diffusivity[a] > 0 for k, a in self.members))
+
+    @property
+    def drifts(self):
+        """Per evolved variable: a member that drifts with its phase's v_A."""
+        return (False,) * (self.n_phases - 1) + (self.immiscible,) * len(self.members)
+
+    def describe(self, names):
+        members = [" + ".join(names[k] for k in m) for m in self.groups]
+        d = ", ".join(f"{m}: D = {x:.3g}" for m, x in zip(members, self.diffusivity) if "+" in m)
+        text = f"phases [{' | '.join(members)}], mixing inside ({d})"
+        if self.immiscible:
+            text += "; between them " + self.phases.describe(members)
+        return text
+
+    # ------------------------------------------------------------ kernels
+    @ti.func
+    def _head(self, v):
+        """The phase variables φ_0 .. φ_(G-2) of v."""
+        return ti.Vector([v[a] for a in ti.static(range(self.n_potentials))])
+
+    @ti.func
+    def _phase_all(self, v):
+        """φ of every phase, in [0, 1]."""
+        g = ti.static(self.n_phases)
+        phi = ti.Vector([1.0] * g)
+        if ti.static(self.immiscible):
+            for a in ti.static(range(g - 1)):
+                phi[a] = v[a]
+            phi[g - 1] = 1 - self._head(v).sum()
+        return ti.min(ti.max(phi, 0.0), 1.0)
+
+    @ti.func
+    def _mu_all(self, mu):
+        """μ (or ∇μ) of every phase, the last from Σ_A μ_A/Σ_A = 0."""
+        g = ti.static(self.n_phases)
+        spread = ti.static(self.phases.spread)
+        out = [mu[0] * 0 for _ in ti.static(range(g))]
+        for a in ti.static(range(g - 1)):
+            out[a] = mu[a]
+            out[g - 1] -= spread[g - 1] * mu[a] / spread[a]
+        return out
+
+    @ti.func
+    def chemical(self, v, lap):
+        mu = ti.Vector([0.0] * self.n_potentials)
+        if ti.static(self.immiscible):
+            mu = self.phases.chemical(self._head(v), self._head(lap))
+        return mu
+
+    @ti.func
+    def capillary(self, mu, grad):
+        force = ti.Vector([0.0] * grad.m)
+        if ti.static(self.immiscible):
+            rows = [ti.Vector([grad[a, d] for d in ti.static(range(grad.m))])
+                    for a in ti.static(range(self.n_potentials))]
+            force = self.phases.capillary(mu, ti.Matrix.rows(rows))
+        return force
+
+    @ti.func
+    def potential(self, v, mu):
+        x = v * 0
+        for a in ti.static(range(self.n_phases - 1)):
+            x[a] = mu[a]
+        return x
+
+    @ti.func
+    def drift(self, v, grad_mu, j: ti.template()):
+        """v_A = -M_A ∇μ_A / max(φ_A, DRIFT_FLOOR) of variable j's phase (``grad_mu``: the rows
+        ∇μ_A of the evolved phases)."""
+        k, a = ti.static(self.members[j - self.n_phases + 1])
+        rows = [ti.Vector([grad_mu[b, d] for d in ti.static(range(grad_mu.m))])
+                for b in ti.static(range(self.n_potentials))]
+        return (-self.mobility[a] / ti.max(self._phase_all(v)[a], self.DRIFT_FLOOR)) * self._mu_all(rows)[a]
+
+    @ti.func
+    def composition(self, v):
+        """Per evolved variable: y = c/max(φ_A, FLOOR) and φ_A of a member (0 for the
+        phases), stored per cell so both sides of a face read the same bits."""
+        phi = self._phase_all(v)
+        y, share = v * 0, v * 0
+        for j in ti.static(range(self.n_phases - 1, len(v))):
+            a = ti.static(self.members[j - self.n_phases + 1][1])
+            share[j] = phi[a]
+            y[j] = v[j] / ti.max(phi[a], self.FLOOR)
+        return y, share
+
+    @ti.func
+    def face_flux(self, y, share, y_near, share_near, j: ti.template()):
+        """D_A min(φ_A, φ_A') (y_j' - y_j): member j's Fickian flux into a cell from its
+        neighbour, exactly antisymmetric in the two cells' stored values."""
+        a = ti.static(self.members[j - self.n_phases + 1][1])
+        return self.diffusivity[a] * ti.min(share[j], share_near[j]) * (y_near[j] - y[j])
+
+
+def energy_for(scene, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
+    """The free energy a scene needs: ``FreeEnergy`` for two fluids, ``ConsistentEnergy``
+    for three or more immiscible ones, ``GroupedEnergy`` when some of three or more mix."""
+    names = [f.name for f in scene.fluids]
+    if len(names) == 2:
+        return FreeEnergy.for_pair(scene.pair(*names), units, width, flow_lattice,
+                                   scalar_lattice, mobility, kappa)
+    if any(isinstance(k, Miscible) for k in scene.pairs.values()):
+        return GroupedEnergy.for_scene(scene, units, width, flow_lattice, scalar_lattice, mobility)
+    sigma = [[0.0] * len(names) for _ in names]
+    for (a, b), kind in scene.pairs.items():
+        i, j = names.index(a), names.index(b)
+        sigma[i][j] = sigma[j][i] = units.surface_tension(kind.surface_tension)
+    return ConsistentEnergy.for_tensions(sigma, width, flow_lattice, scalar_lattice, mobility)

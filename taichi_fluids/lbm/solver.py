@@ -19,12 +19,12 @@ import taichi as ti
 from .. import physics, render, runtime
 from ..analysis import kinetic_energy
 from . import units as lbm_units
-from .boundary import Boundaries
+from .boundary import Boundaries, Neighbours
 from .collision import COLLISIONS, equilibrium
 from .forcing import contrast_source, guo_source
 from .lattice import CS2, for_dim, scalar_for_dim
-from .phasefield import (FIXED_POINT, TAU_G, ConsistentEnergy, FreeEnergy, ch_equilibrium,
-                         gradient, laplacian, wetting_ghost)
+from .phasefield import (FIXED_POINT, TAU_G, FreeEnergy, ch_equilibrium, energy_for, gradient,
+                         laplacian, wetting_ghost)
 
 SPEED_LIMIT = 0.3   # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
 
@@ -357,20 +357,25 @@ class PhaseFieldSolver(LBMSolver):
         names = [f.name for f in scene.fluids]
         self.n_evolved = k = len(names) - 1
         self.scalar = scalar_for_dim(scene.dim)
-        if k == 1:
-            self.energy = FreeEnergy.for_pair(scene.pair(*names), un, self.interface_width,
-                                              self.lattice, self.scalar, self._mobility,
-                                              self._kappa)
-        else:
-            self.energy = ConsistentEnergy.for_scene(scene, un, self.interface_width, self.lattice,
-                                                     self.scalar, self._mobility)
+        self.energy = energy_for(scene, un, self.interface_width, self.lattice, self.scalar,
+                                 self._mobility, self._kappa)
         self.gamma = tuple(m / (self.scalar.cs2 * (TAU_G - 0.5)) for m in self.energy.mobilities)
         self.rho_k = tuple(f.density / un.rho0 for f in scene.fluids)
         self.nu_k = tuple(un.viscosity(f.viscosity) for f in scene.fluids)
         self.g = [[populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)]
                   for _ in range(k)]
         self.c = ti.Vector.field(k, runtime.real(), shape=self.shape)
-        self.mu = ti.Vector.field(k, runtime.real(), shape=self.shape)
+        self.mu = ti.Vector.field(self.energy.n_potentials, runtime.real(), shape=self.shape)
+        rows, shift = self.energy.transform
+        contrast = [self.rho_k[f] - self.rho_k[k] for f in range(k)]
+        self.contrast = tuple(sum(rows[f][j] * contrast[f] for f in range(k)) for j in range(k))
+        self.drifting = any(self.energy.drifts)
+        if self.drifting:
+            self.mu_near = Neighbours(self.mu, self.boundaries)
+        self.face_fluxes = any(self.energy.fickian)
+        if self.face_fluxes:
+            self.y = ti.Vector.field(k, runtime.real(), shape=self.shape)
+            self.share = ti.Vector.field(k, runtime.real(), shape=self.shape)
         self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid)
         self.cos_theta = math.cos(math.radians(scene.contact_angle(names[0])))
         if self.plan.wetting:
@@ -405,7 +410,9 @@ class PhaseFieldSolver(LBMSolver):
         self._load_concentration(self._initial_concentration(), self._initial_velocity())
 
     def _load_concentration(self, c, u):
-        """The evolved fluids' c (cells × N-1, 0 in solids), μ, and g at equilibrium."""
+        """The first N-1 fluids' c (cells × N-1; 0 in solids) as the evolved variables,
+        μ, and g at equilibrium."""
+        c = self.energy.to_variables(c)
         c = np.where(self.solid_mask()[..., None], 0, c).astype(self.dtype)
         self.c.from_numpy(c)
         self._potential_kernel()
@@ -413,7 +420,7 @@ class PhaseFieldSolver(LBMSolver):
             self._ch_init_kernel(self.g[k][self.current], u, k)
 
     def _initial_concentration(self):
-        """c of every evolved fluid from the regions: ½(1 - tanh(2d/W)) of the signed
+        """c of the first N-1 fluids from the regions: ½(1 - tanh(2d/W)) of the signed
         distance d to that fluid's regions; the fill takes the rest."""
         p = self.cell_centres()
         width = self.interface_width * self.units.dx
@@ -431,7 +438,7 @@ class PhaseFieldSolver(LBMSolver):
         return share[..., :-1]
 
     def set_concentration(self, c):
-        """Replace the evolved fluids' concentrations (array over the cells, with a last
+        """Replace the first N-1 fluids' concentrations (array over the cells, with a last
         axis of N-1 entries; for two fluids the first fluid's c alone) and put the
         concentration populations at equilibrium with them and the current flow."""
         c = np.asarray(c, dtype=self.dtype)
@@ -444,15 +451,10 @@ class PhaseFieldSolver(LBMSolver):
         self._keep_good()
 
     def describe(self):
-        e = self.energy
-        if self.n_evolved == 1:
-            detail = (f"M = {e.mobility:.3g}, σ = {e.surface_tension():.3g}, β = {e.beta:.3g}, "
-                      f"κ = {e.kappa:.3g}")
-        else:
-            detail = (f"M₀ = {e.m0:.3g}, spreading Σ = "
-                      + ", ".join(f"{x:.3g}" for x in e.spread))
+        names = [f.name for f in self.scene.fluids]
         return (super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
-                f"{detail} (lattice); density ratio {max(self.rho_k) / min(self.rho_k):.4g}")
+                f"{self.energy.describe(names)} (lattice); "
+                f"density ratio {max(self.rho_k) / min(self.rho_k):.4g}")
 
     # ---------------------------------------------------------------- kernels
     @ti.kernel
@@ -466,9 +468,7 @@ class PhaseFieldSolver(LBMSolver):
     @ti.func
     def _ch_write(self, dst: ti.template(), x, total, k: ti.template(), c, mu, u):
         """Fixed-point g^eq of fluid k at x; the rest population keeps the integer total."""
-        gm = self.gamma[k] * mu[k]
-        if ti.static(self.plan.fickian):
-            gm += self.gamma[k] * self.energy.mixing_potential(c)[k]
+        gm = self.gamma[k] * self.energy.potential(c, mu)[k]
         geq = ch_equilibrium(self.scalar, total / FIXED_POINT, gm, u)
         moving = 0
         for i in ti.static(range(1, self.scalar.q)):
@@ -478,28 +478,42 @@ class PhaseFieldSolver(LBMSolver):
         dst[0, x] = total - moving
 
     @ti.func
-    def _ch_total(self, src: ti.template(), x):
-        total = 0
-        for i in ti.static(range(self.scalar.q)):
-            total += self.scalar_boundaries.pull(src, x, i)
-        return total
+    def _fick(self, x, k: ti.template()):
+        """Integer amount of fluid k that Fick's law brings into x from its axis
+        neighbours in one step (``GroupedEnergy.face_flux``); each face's flux is the
+        exact negative of its neighbour's, so the amount stays an integer invariant."""
+        inflow = 0
+        for i in ti.static(range(1, self.scalar.q)):
+            y, inside = self.scalar_boundaries.neighbour(self.y, x, i)
+            share, _ = self.scalar_boundaries.neighbour(self.share, x, i)
+            if inside:
+                flux = self.energy.face_flux(self.y[x], self.share[x], y, share, k)
+                inflow += ti.cast(flux * FIXED_POINT, ti.i32)
+        return inflow
+
+    @ti.func
+    def _ch_pull(self, src: ti.template(), x):
+        """The integer populations of a concentration lattice arriving at x."""
+        return ti.Vector([self.scalar_boundaries.pull(src, x, i) for i in ti.static(range(self.scalar.q))])
 
     @ti.kernel
     def _concentration_kernel(self, cur: ti.template()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
                 for k in ti.static(range(self.n_evolved)):
-                    self.c[x][k] = self._ch_total(self.g[k][cur], x) / FIXED_POINT
+                    self.c[x][k] = self._ch_pull(self.g[k][cur], x).sum() / FIXED_POINT
 
     @ti.kernel
     def _potential_kernel(self):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
                 self.mu[x] = self.energy.chemical(self.c[x], laplacian(self.lattice, self, x, self.c[x]))
+                if ti.static(self.face_fluxes):
+                    self.y[x], self.share[x] = self.energy.composition(self.c[x])
 
     @ti.func
     def _mixture(self, c):
-        """ρ, kinematic viscosity ν and the density contrasts ρ_k - ρ_N of the local mix."""
+        """ρ and kinematic viscosity ν of the local mix of the first N-1 fluids' c."""
         n = ti.static(self.n_evolved)
         share = ti.min(ti.max(c, 0.0), 1.0)
         last = ti.max(1 - share.sum(), 0.0)
@@ -509,21 +523,20 @@ class PhaseFieldSolver(LBMSolver):
         for k in ti.static(range(n)):
             rho += self.rho_k[k] * share[k]
             fluidity += share[k] / self.nu_k[k]
-        contrast = ti.Vector([self.rho_k[k] - self.rho_k[n] for k in ti.static(range(n))])
-        return rho / norm, norm / fluidity, contrast
+        return rho / norm, norm / fluidity
 
     @ti.func
     def _flow(self, src: ti.template(), x):
         """Arriving h, their sum δ = p/c_s² - 1, ρ(c), u, force density F, τ and ∇ρ at x."""
         h, delta, j = self._pull(src, x)
-        rho, nu, contrast = self._mixture(self.c[x])
+        rho, nu = self._mixture(self.energy.fluids(self.c[x]))
         tau = nu / CS2 + 0.5
         grad_c = gradient(self.lattice, self, x)
         force = self.energy.capillary(self.mu[x], grad_c)
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
         u = (j + force / 2) / rho
-        grad_rho = grad_c.transpose() @ contrast
+        grad_rho = grad_c.transpose() @ ti.Vector(self.contrast)
         return h, delta, rho, u, force, tau, grad_rho
 
     @ti.kernel
@@ -540,9 +553,17 @@ class PhaseFieldSolver(LBMSolver):
                 h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
                 for i in ti.static(range(self.lattice.q)):
                     fdst[i, x] = h[i]
+                grad_mu = ti.Matrix.zero(float, self.energy.n_potentials, self.lattice.dim)
+                if ti.static(self.drifting):
+                    grad_mu = gradient(self.lattice, self.mu_near, x)
                 for k in ti.static(range(self.n_evolved)):
-                    total = self._ch_total(self.g[k][cur], x)
-                    self._ch_write(self.g[k][1 - cur], x, total, k, self.c[x], self.mu[x], u)
+                    total = self._ch_pull(self.g[k][cur], x).sum()
+                    if ti.static(self.energy.fickian[k]):
+                        total += self._fick(x, k)
+                    uk = u
+                    if ti.static(self.energy.drifts[k]):
+                        uk += self.energy.drift(self.c[x], grad_mu, k)
+                    self._ch_write(self.g[k][1 - cur], x, total, k, self.c[x], self.mu[x], uk)
 
     @ti.kernel
     def _phase_moments_kernel(self, src: ti.template(), rho: ti.types.ndarray(),
@@ -578,7 +599,8 @@ class PhaseFieldSolver(LBMSolver):
         u = np.zeros(self.shape + (self.lattice.dim,), self.dtype)
         p = np.zeros(self.shape, self.dtype)
         self._phase_moments_kernel(self.f[self.current], rho, u, p)
-        c = self.c.to_numpy()
+        rows, shift = self.energy.transform
+        c = self.c.to_numpy() @ np.array(rows, self.dtype).T + np.array(shift, self.dtype)
         names = [f.name for f in self.scene.fluids]
         concentration = {name: c[..., k] for k, name in enumerate(names[:-1])}
         concentration[names[-1]] = 1 - c.sum(-1)
@@ -594,13 +616,17 @@ class PhaseFieldSolver(LBMSolver):
 
     def amounts(self):
         """Each fluid's amount Σ c over the fluid cells, from the exact integer totals
-        (the last fluid's as the number of fluid cells minus the others'), and the
-        integer totals of the evolved fluids."""
+        of the evolved variables (the last fluid's as the number of fluid cells minus
+        the others'), and those integer totals."""
         fluid = ~self.solid_mask()
         totals = [int(g[self.current].to_numpy().astype(np.int64)[:, fluid].sum()) for g in self.g]
+        cells = int(fluid.sum()) * FIXED_POINT
+        rows, shift = self.energy.transform
+        amounts = [sum(int(r) * t for r, t in zip(row, totals)) + int(t0) * cells
+                   for row, t0 in zip(rows, shift)]
         names = [f.name for f in self.scene.fluids]
-        out = {name: t / FIXED_POINT for name, t in zip(names, totals)}
-        out[names[-1]] = float(fluid.sum() - sum(totals) / FIXED_POINT)
+        out = {name: a / FIXED_POINT for name, a in zip(names, amounts)}
+        out[names[-1]] = (cells - sum(amounts)) / FIXED_POINT
         out["integer_totals"] = tuple(totals)
         return out
 
