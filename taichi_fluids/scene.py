@@ -72,6 +72,8 @@ class Scene:
     ``pairs`` maps every pair of fluid names to Immiscible(σ) or Miscible(D).
     ``contact_angles`` maps a fluid to its equilibrium contact angle in degrees,
     measured inside that fluid, on every solid (walls and obstacles); 90 when unset.
+    With three or more fluids each angle is against the fill, and Young's law
+    gives the angles between the other fluids.
     ``boundary`` maps an axis ('x') or a side ('x-', 'x+') to 'periodic', 'wall'
     (no-slip) or 'free_slip'; unnamed sides are walls. ``velocity`` optionally
     gives the initial velocity, ``velocity(points) -> (..., dim)`` in m/s.

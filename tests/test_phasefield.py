@@ -333,6 +333,31 @@ def test_contact_angle_on_a_flat_floor(theta, floor):
     assert abs(measured - theta) < 5, measured
 
 
+@pytest.mark.parametrize("ink", [False, True])
+def test_contact_angles_with_three_fluids(ink):
+    """Three fluids on a floor, angles against the host: drop a at 60° and drop b at
+    120° (within 5°); with b mixing into the host instead, a's 60° is unchanged."""
+    from taichi_fluids.analysis import cap_contact_angle
+    w, h, r = 160, 48, 16
+    s = sigma_si(0.01, RHO)
+    fluids = [tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU), tf.Fluid("host", RHO, NU)]
+    pairs = {("a", "b"): tf.Immiscible(s), ("a", "host"): tf.Immiscible(s),
+             ("b", "host"): tf.Miscible(0.02 * DX * DX / DT) if ink else tf.Immiscible(s)}
+    b = tf.Box((100 * DX, 30 * DX), (140 * DX, 44 * DX)) if ink else tf.Circle((120 * DX, 0.0), r * DX)
+    scene = tf.Scene(size=(w * DX, h * DX), fluids=fluids, fill="host", pairs=pairs,
+                     regions=[tf.Region("a", tf.Circle((40 * DX, 0.0), r * DX)), tf.Region("b", b)],
+                     boundary={"x": "periodic"},
+                     contact_angles={"a": 60.0} if ink else {"a": 60.0, "b": 120.0})
+    sim = tf.simulate(scene, resolution=w, velocity=0.0, verbose=False)
+    totals = sim.amounts()["integer_totals"]
+    sim.step(20_000)
+    c = sim.lattice_fields()["concentration"]
+    assert abs(cap_contact_angle(c["a"])[0] - 60) < 5
+    if not ink:
+        assert abs(cap_contact_angle(c["b"])[0] - 120) < 5
+    assert sim.amounts()["integer_totals"] == totals
+
+
 def _lens_scene(sigma_lens, width=128, height=64, radius=16, lens=True):
     """A lens of fluid 'lens' on the flat interface between 'bottom' and 'top'."""
     fluids = [tf.Fluid("lens", RHO, NU), tf.Fluid("bottom", RHO, NU), tf.Fluid("top", RHO, NU)]
@@ -441,6 +466,13 @@ def test_refusals_name_the_limit():
     for message, pairs in refused.items():
         with pytest.raises(ValueError, match=message):
             tf.simulate(tf.Scene(pairs=pairs, **box), resolution=32, velocity=0.0, verbose=False)
+    walls = dict(box, boundary={"x": "periodic"})
+    immiscible = {("a", "b"): tf.Immiscible(s), ("a", "c"): tf.Immiscible(s), ("b", "c"): tf.Immiscible(s)}
+    for angles, message in (({"a": 60.0}, "measured against the fill 'a'; leave out \\['a'\\]"),
+                            ({"b": 10.0, "c": 170.0}, "no equilibrium angle")):
+        with pytest.raises(ValueError, match=message):
+            tf.simulate(tf.Scene(pairs=immiscible, fill="a", contact_angles=angles, **walls),
+                        resolution=32, velocity=0.0, verbose=False)
     spreading = tf.Scene(pairs={("a", "b"): tf.Immiscible(3 * s), ("a", "c"): tf.Immiscible(s),
                                 ("b", "c"): tf.Immiscible(s)}, **box)
     with pytest.raises(ValueError, match="would spread between the others"):

@@ -78,6 +78,16 @@ class FluidVariables:
 
     drifts = fickian
 
+    @property
+    def phase_groups(self):
+        """The fluids of each phase: here every fluid is its own phase."""
+        return tuple((k,) for k in range(self.n_potentials + 1))
+
+    @ti.func
+    def phases_of(self, v):
+        """Every phase's fraction; the evolved variables are the first N-1 of them."""
+        return ti.Vector([v[k] for k in ti.static(range(self.n_potentials))] + [1 - v.sum()])
+
 
 @dataclass(frozen=True)
 class FreeEnergy(FluidVariables):
@@ -258,11 +268,62 @@ def laplacian(lat: ti.template(), field: ti.template(), x, centre):
     return 2 * s / lat.cs2
 
 
+def wall_cosines(scene, groups):
+    """cos θ_AB of every pair of phases on the solids (θ_AB measured in A against B).
+
+    Two fluids: θ of the first fluid (``Scene.contact_angle``). Three or more: the
+    angles are measured against the fill, so each phase A has the wall energy
+    γ_A = -σ_(A,fill) cos θ_A (γ_fill = 0) and Young's law gives every other pair,
+    cos θ_AB = (γ_B - γ_A)/σ_AB; refused where that has no angle (|cos| > 1).
+    """
+    names = [f.name for f in scene.fluids]
+    if len(names) == 2:
+        c = np.cos(np.radians(scene.contact_angle(names[0])))
+        return ((0.0, c), (-c, 0.0))
+    fill = next(a for a, g in enumerate(groups) if names.index(scene.fill) in g)
+    gamma = []
+    for a, g in enumerate(groups):
+        angles = {scene.contact_angles.get(names[k], 90.0) for k in g}
+        if len(angles) > 1:
+            raise ValueError(f"the mixing fluids {[names[k] for k in g]} have different contact "
+                             "angles; give them one angle")
+        theta = angles.pop()
+        if a == fill:
+            if theta != 90.0:
+                raise ValueError(f"with three or more fluids the contact angles are measured "
+                                 f"against the fill {scene.fill!r}; leave out "
+                                 f"{[names[k] for k in g]}")
+            gamma.append(0.0)
+        else:
+            sigma = scene.pair(names[g[0]], scene.fill).surface_tension
+            gamma.append(-sigma * np.cos(np.radians(theta)))
+    out = [[0.0] * len(groups) for _ in groups]
+    for a, ga in enumerate(groups):
+        for b, gb in enumerate(groups):
+            if a != b:
+                cos = (gamma[b] - gamma[a]) / scene.pair(names[ga[0]], names[gb[0]]).surface_tension
+                if abs(cos) > 1:
+                    raise ValueError(
+                        f"the contact angles give {names[ga[0]]!r} against {names[gb[0]]!r} "
+                        f"cos θ = {cos:.3g} by Young's law: no equilibrium angle (one would "
+                        "spread over the wall); bring the angles closer to 90 degrees")
+                out[a][b] = float(cos)
+    return tuple(tuple(row) for row in out)
+
+
 @ti.func
-def wetting_ghost(c, e_dot_n, cos_theta, width):
-    """c beyond a wall from n·∇c = -(4/W) cos θ c(1-c) (n into the fluid, θ measured
-    in the fluid of concentration c): c(x + e) ≈ c(x) + (e·n)(n·∇c)."""
-    return c - e_dot_n * cos_theta * (4 / width) * c * (1 - c)
+def wetting_ghosts(v, phases, n: ti.template(), e_dot_n, cosines: ti.template(), width):
+    """The first ``n`` variables (the evolved phases, of fractions ``phases``) beyond a
+    wall from n·∇c_A = -(4/W) Σ_B cos θ_AB c_A c_B (n into the fluid), which is the
+    two-fluid -(4/W) cos θ c(1-c) at each pair's interface: c_A(x + e) ≈ c_A + (e·n)(n·∇c_A)."""
+    out = v
+    for a in ti.static(range(n)):
+        s = v[a] * 0
+        for b in ti.static(range(len(cosines))):
+            if ti.static(cosines[a][b] != 0):
+                s += cosines[a][b] * phases[b]
+        out[a] = v[a] - e_dot_n * (4 / width) * v[a] * s
+    return out
 
 
 @ti.func
@@ -451,16 +512,25 @@ class GroupedEnergy:
         """The phase variables φ_0 .. φ_(G-2) of v."""
         return ti.Vector([v[a] for a in ti.static(range(self.n_potentials))])
 
+    @property
+    def phase_groups(self):
+        return self.groups
+
     @ti.func
-    def _phase_all(self, v):
-        """φ of every phase, in [0, 1]."""
+    def phases_of(self, v):
+        """Every phase's fraction; the evolved variables start with the first G-1."""
         g = ti.static(self.n_phases)
         phi = ti.Vector([1.0] * g)
         if ti.static(self.immiscible):
             for a in ti.static(range(g - 1)):
                 phi[a] = v[a]
             phi[g - 1] = 1 - self._head(v).sum()
-        return ti.min(ti.max(phi, 0.0), 1.0)
+        return phi
+
+    @ti.func
+    def _phase_all(self, v):
+        """φ of every phase, in [0, 1]."""
+        return ti.min(ti.max(self.phases_of(v), 0.0), 1.0)
 
     @ti.func
     def _mu_all(self, mu):

@@ -24,7 +24,7 @@ from .collision import COLLISIONS, equilibrium
 from .forcing import contrast_source, guo_source
 from .lattice import CS2, for_dim, scalar_for_dim
 from .phasefield import (FIXED_POINT, TAU_G, FreeEnergy, ch_equilibrium, energy_for, gradient,
-                         laplacian, wetting_ghost)
+                         laplacian, wall_cosines, wetting_ghosts)
 
 SPEED_LIMIT = 0.3   # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
 
@@ -343,9 +343,6 @@ class PhaseFieldSolver(LBMSolver):
         if not interface_width >= 2:
             raise ValueError(f"interface_width={interface_width} cells is too thin to resolve; "
                              "use 3 to 5 cells")
-        if len(scene.fluids) > 2 and any(t != 90.0 for t in scene.contact_angles.values()):
-            raise NotImplementedError("contact angles with three or more fluids are not modelled "
-                                      "yet; leave Scene.contact_angles empty (90 degrees)")
         self.interface_width = float(interface_width)
         self._mobility = mobility
         self._kappa = kappa
@@ -377,8 +374,9 @@ class PhaseFieldSolver(LBMSolver):
             self.y = ti.Vector.field(k, runtime.real(), shape=self.shape)
             self.share = ti.Vector.field(k, runtime.real(), shape=self.shape)
         self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid)
-        self.cos_theta = math.cos(math.radians(scene.contact_angle(names[0])))
         if self.plan.wetting:
+            self.cosines = wall_cosines(scene, self.energy.phase_groups)
+            self.wetted = len(self.energy.phase_groups) - 1     # evolved phase variables
             self.wall_normal = ti.Vector.field(scene.dim, runtime.real(), shape=self.shape)
             self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
 
@@ -403,7 +401,9 @@ class PhaseFieldSolver(LBMSolver):
         if ti.static(self.plan.wetting):
             if not inside:
                 e_dot_n = ti.Vector(self.lattice.c[i]).cast(self.c.dtype).dot(self.wall_normal[x])
-                v[0] = wetting_ghost(self.c[x][0], e_dot_n, self.cos_theta, self.interface_width)
+                v = wetting_ghosts(self.c[x], self.energy.phases_of(self.c[x]),
+                                   self.wetted, e_dot_n, self.cosines,
+                                   self.interface_width)
         return v
 
     def _initialise(self):
