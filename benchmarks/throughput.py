@@ -8,7 +8,11 @@ the fused step reads and writes Q populations, 2·Q·4 B (D2Q9 72 B, D3Q19
 concentration populations (i32, read twice: for c and in the step, written
 once: 3·Qg·4 B), c (written, read by the potential and the step: 12 B) and μ
 (written, read: 8 B): two fluids 152 B in 2D (D2Q9 + D2Q5), 256 B in 3D
-(D3Q19 + D3Q7); three fluids 232 B and 360 B. Medians over repeated timings.
+(D3Q19 + D3Q7); three fluids 232 B and 360 B. Three fluids of which two mix
+("3 mix": the heavy liquid dissolves in the water, oil apart) have one phase
+potential μ (8 B, read once more for the members' drift: 4 B) and add each
+evolved variable's composition y and phase share (written, read: 16 B each):
+260 B and 388 B. Medians over repeated timings.
 
     python benchmarks/throughput.py [--arch cuda] [--json results.json] [--quick]
 """
@@ -28,11 +32,13 @@ from taichi_fluids import runtime
 from taichi_fluids.cli import taichi_version
 from taichi_fluids.lbm.lattice import for_dim, scalar_for_dim
 
-CASES = [  # (fluids, dimension, cells per side, collision)
-    (1, 2, 512, "bgk"), (1, 2, 1024, "bgk"), (1, 3, 128, "bgk"), (1, 2, 512, "trt"),
-    (1, 3, 128, "trt"), (2, 2, 512, "trt"), (2, 3, 128, "trt"), (3, 2, 512, "trt"),
-    (3, 3, 128, "trt")]
-QUICK = [(1, 2, 64, "bgk"), (1, 3, 16, "bgk"), (2, 2, 64, "trt"), (3, 2, 64, "trt")]
+CASES = [  # (fluids, dimension, cells per side, collision, two of the fluids mix)
+    (1, 2, 512, "bgk", False), (1, 2, 1024, "bgk", False), (1, 3, 128, "bgk", False),
+    (1, 2, 512, "trt", False), (1, 3, 128, "trt", False), (2, 2, 512, "trt", False),
+    (2, 3, 128, "trt", False), (3, 2, 512, "trt", False), (3, 3, 128, "trt", False),
+    (3, 2, 512, "trt", True), (3, 3, 128, "trt", True)]
+QUICK = [(1, 2, 64, "bgk", False), (1, 3, 16, "bgk", False), (2, 2, 64, "trt", False),
+         (3, 2, 64, "trt", False), (3, 2, 64, "trt", True)]
 
 
 def timed(fn, reps):
@@ -62,27 +68,34 @@ def bandwidth(n_floats, reps):
     return 2 * 4 * n_floats / timed(copy, reps)
 
 
-def bytes_per_cell(fluids, dim):
+def bytes_per_cell(fluids, dim, mix=False):
     lat, scalar = for_dim(dim), scalar_for_dim(dim)
-    return lat.bytes_per_cell + (fluids - 1) * (3 * 4 * scalar.q + 12 + 8)
+    evolved = fluids - 1
+    if not mix:
+        return lat.bytes_per_cell + evolved * (3 * 4 * scalar.q + 12 + 8)
+    phases = fluids - 1
+    return (lat.bytes_per_cell + evolved * (3 * 4 * scalar.q + 12 + 16) + (phases - 1) * (8 + 4))
 
 
-def scene(fluids, dim):
+def scene(fluids, dim, mix=False):
     """A periodic box of water with up to two drops (oil, then a heavier liquid),
-    each a sixth of the box's width across."""
+    each a sixth of the box's width across; with ``mix`` the heavier liquid
+    dissolves in the water (D = 10⁻⁹ m²/s)."""
     periodic = {a: "periodic" for a in "xyz"[:dim]}
     drops = [tf.Fluid("oil", 800.0), tf.Fluid("heavy", 1200.0)][:fluids - 1]
     names = [f.name for f in drops] + ["water"]
     centres = [(0.3,) + (0.5,) * (dim - 1), (0.7,) + (0.5,) * (dim - 1)]
+    pairs = {(a, b): tf.Immiscible(1e-9) for i, a in enumerate(names) for b in names[i + 1:]}
+    if mix:
+        pairs[("heavy", "water")] = tf.Miscible(1e-9)
     return tf.Scene(size=(1.0,) * dim, fluids=drops + [tf.Fluid("water")], fill="water",
-                    pairs={(a, b): tf.Immiscible(1e-9) for i, a in enumerate(names)
-                           for b in names[i + 1:]},
+                    pairs=pairs,
                     regions=[tf.Region(f.name, tf.Sphere(c, 1 / 12)) for f, c in zip(drops, centres)],
                     boundary=periodic)
 
 
-def lbm_mlups(fluids, dim, n, collision, steps, reps):
-    sim = tf.simulate(scene(fluids, dim), resolution=n, collision=collision, velocity=0.0,
+def lbm_mlups(fluids, dim, n, collision, mix, steps, reps):
+    sim = tf.simulate(scene(fluids, dim, mix), resolution=n, collision=collision, velocity=0.0,
                       check_every=0, verbose=False)
     t = timed(lambda: sim.step(steps), reps)
     return n ** dim * steps / t / 1e6
@@ -106,16 +119,18 @@ def main(argv=None):
     print(f"copy bandwidth {bw / 1e9:.1f} GB/s\n")
     print(f"{'fluids':>6} {'lattice':12} {'cells':>8} {'coll':>4} {'B/cell':>6} {'MLUPS':>8} "
           f"{'roofline':>9} {'% roof':>7}")
-    for fluids, dim, n, collision in cases:
+    for fluids, dim, n, collision, mix in cases:
         name = for_dim(dim).name + ("" if fluids == 1 else "+" + scalar_for_dim(dim).name)
         steps = max(2, int(2e7 // n ** dim)) if not args.quick else 5
-        mlups = lbm_mlups(fluids, dim, n, collision, steps, args.reps)
-        b = bytes_per_cell(fluids, dim)
+        mlups = lbm_mlups(fluids, dim, n, collision, mix, steps, args.reps)
+        b = bytes_per_cell(fluids, dim, mix)
         roof = bw / b / 1e6
-        rows.append(dict(fluids=fluids, lattice=name, cells=f"{n}^{dim}", collision=collision.upper(),
-                         precision=runtime.precision(), mlups=mlups, bytes_per_cell=b,
-                         roofline_mlups=roof, percent_of_roofline=100 * mlups / roof))
-        print(f"{fluids:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} {mlups:8.1f} "
+        label = f"{fluids} mix" if mix else str(fluids)
+        rows.append(dict(fluids=fluids, mixing=mix, lattice=name, cells=f"{n}^{dim}",
+                         collision=collision.upper(), precision=runtime.precision(), mlups=mlups,
+                         bytes_per_cell=b, roofline_mlups=roof,
+                         percent_of_roofline=100 * mlups / roof))
+        print(f"{label:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} {mlups:8.1f} "
               f"{roof:9.1f} {100 * mlups / roof:6.1f}%")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)

@@ -1,7 +1,7 @@
 """A drop falls through a lighter fluid onto a sharp wedge and splits in two.
 
 Two immiscible fluids on the lattice (Cahn-Hilliard phase field): a water-like
-drop (surface tension 0.072 N/m, ten times the light fluid's density by
+drop (surface tension 0.072 N/m, a hundred times the light fluid's density by
 default) released above a wedge in a closed box. Prints the number of drops
 over time (connected regions where the drop's concentration exceeds ½), each
 fluid's amount drift, throughput and wall time; writes PNG snapshots.
@@ -44,7 +44,7 @@ def main(argv=None):
                     "or $TAICHI_FLUIDS_ARCH)")
     ap.add_argument("--resolution", type=int, default=None, help="cells along x (2D 128, 3D 96)")
     ap.add_argument("--steps", type=int, default=None, help="time steps (default: 0.09 s simulated)")
-    ap.add_argument("--ratio", type=float, default=10.0, help="density ratio drop/light fluid")
+    ap.add_argument("--ratio", type=float, default=100.0, help="density ratio drop/light fluid")
     ap.add_argument("--snapshots", type=int, default=8)
     ap.add_argument("--out", default="out/drop_split")
     args = ap.parse_args(argv)

@@ -64,6 +64,7 @@ def test_throughput_benchmark_harness(tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     result = json.loads(out.read_text())
     assert result["bandwidth_gb_s"] > 0
-    assert [row["fluids"] for row in result["rows"]] == [1, 1, 2, 3]
-    assert [row["bytes_per_cell"] for row in result["rows"]] == [72, 152, 152, 232]
+    assert [row["fluids"] for row in result["rows"]] == [1, 1, 2, 3, 3]
+    assert [row["mixing"] for row in result["rows"]] == [False] * 4 + [True]
+    assert [row["bytes_per_cell"] for row in result["rows"]] == [72, 152, 152, 232, 260]
     assert all(row["mlups"] > 0 and 0 < row["percent_of_roofline"] for row in result["rows"])

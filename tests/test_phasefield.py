@@ -34,13 +34,15 @@ def test_laplace_law_3d(radius, n, tolerance):
     assert max_speed(sim) < 1e-4
 
 
-@pytest.mark.parametrize("radius, n, steps", [(20, 64, 3000), (30, 96, 6000)])
+@pytest.mark.slow
+@pytest.mark.parametrize("radius, n, steps", [(20, 64, 2000), (30, 96, 6000)])
 def test_laplace_law_3d_large_radii(radius, n, steps, arch):
-    """R = 20 and 30 in 3D relax slowly (on two CPU cores: −1.6 % after 2000 steps at
-    R = 20; −0.7 % after 6000 at R = 30, five minutes): a GPU-sized check."""
-    if arch == "cpu":
-        pytest.skip("3D drops of radius 20-30 take minutes on the CPU; run with --arch cuda "
-                    "(benchmarks/gpu_check.sh)")
+    """R = 20 and 30 in 3D relax slowly: R = 20 (64³, 2000 steps) runs everywhere;
+    R = 30 (96³, 6000 steps, −0.7 %) takes five minutes on two CPU cores and runs on
+    GPU backends."""
+    if arch == "cpu" and radius == 30:
+        pytest.skip("a 3D drop of radius 30 takes five minutes on the CPU; run with --arch "
+                    "cuda (benchmarks/gpu_check.sh)")
     sim = tf.simulate(drop(n, radius, dim=3), resolution=n, velocity=0.0, verbose=False)
     sim.step(steps)
     assert abs(pressure_jump(sim) / (2 * sim.energy.surface_tension() / radius) - 1) < 0.05
