@@ -363,9 +363,6 @@ class PhaseFieldSolver(LBMSolver):
                   for _ in range(k)]
         self.c = ti.Vector.field(k, runtime.real(), shape=self.shape)
         self.mu = ti.Vector.field(self.energy.n_potentials, runtime.real(), shape=self.shape)
-        rows, shift = self.energy.transform
-        contrast = [self.rho_k[f] - self.rho_k[k] for f in range(k)]
-        self.contrast = tuple(sum(rows[f][j] * contrast[f] for f in range(k)) for j in range(k))
         self.drifting = any(self.energy.drifts)
         if self.drifting:
             self.mu_near = Neighbours(self.mu, self.boundaries)
@@ -536,7 +533,13 @@ class PhaseFieldSolver(LBMSolver):
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
         u = (j + force / 2) / rho
-        grad_rho = grad_c.transpose() @ ti.Vector(self.contrast)
+        grad_rho = ti.Vector([0.0] * self.lattice.dim)     # of the ρ(c) the momentum uses
+        for i in ti.static(range(1, self.lattice.q)):
+            rho_i, _ = self._mixture(self.energy.fluids(self.near(x, i)))
+            for d in ti.static(range(self.lattice.dim)):
+                if ti.static(self.lattice.c[i][d] != 0):
+                    grad_rho[d] += self.lattice.w[i] * self.lattice.c[i][d] * rho_i
+        grad_rho /= CS2
         return h, delta, rho, u, force, tau, grad_rho
 
     @ti.kernel
