@@ -11,15 +11,19 @@ from .lbm.solver import SimulationDiverged
 
 __version__ = "0.1.0"
 
-METHODS = ("lbm",)
+METHODS = ("lbm", "sph")
 
 
 def simulate(scene, method="lbm", **options):
     """Build the solver for ``scene``: ``method='lbm'`` with ``resolution=`` cells along x
-    (the single-phase solver for one fluid, the phase field for two)."""
+    (the single-phase solver for one fluid, the phase field for several), or
+    ``method='sph'`` with a particle ``spacing=`` in metres."""
     if method == "lbm":
         from .lbm.solver import LBMSolver, PhaseFieldSolver
         return (LBMSolver if len(scene.fluids) == 1 else PhaseFieldSolver)(scene, **options)
+    if method == "sph":
+        from .sph.solver import SPHSolver
+        return SPHSolver(scene, **options)
     raise ValueError(f"method={method!r} is not available; choose one of {METHODS}")
 
 

@@ -1,0 +1,42 @@
+"""Particle sampling of a scene: fluid particles on a regular lattice, and boundary
+particles (Akinci et al. 2012) in the layers behind walls and inside obstacles.
+
+The lattice has one spacing per axis, the given spacing adjusted so that a whole
+number of particles fills each side. Boundary particles continue the lattice for
+``layers`` rows beyond each wall (as deep as the kernel support) and fill
+obstacles to that depth below their surface, so each has the rest volume V_0 of
+a fluid particle: Akinci's V_b = 1/Σ_b' W_bb' is for a single sampled layer.
+"""
+import numpy as np
+
+
+def lattice(scene, spacing, layers):
+    """Positions and the per-axis spacing: fluid points (inside the domain, outside
+    obstacles) with the index of their fluid, and boundary points."""
+    n = [max(1, round(s / spacing)) for s in scene.size]
+    dx = np.array([s / k for s, k in zip(scene.size, n)])
+    axes = []
+    for d in range(scene.dim):
+        pad = 0 if scene.periodic(d) else layers
+        axes.append((np.arange(-pad, n[d] + pad) + 0.5) * dx[d])
+    p = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, scene.dim)
+    outside = np.zeros(len(p), bool)
+    for d in range(scene.dim):
+        if not scene.periodic(d):
+            outside |= (p[:, d] < 0) | (p[:, d] > scene.size[d])
+    solid = np.full(len(p), np.inf)
+    for o in scene.obstacles:
+        solid = np.minimum(solid, o.sdf(p))
+    depth = layers * dx.max()
+    fluid = ~outside & (solid >= 0)
+    boundary = outside | ((solid < 0) & (solid >= -depth))
+    return p[fluid], fluid_index(scene, p[fluid]), p[boundary], dx
+
+
+def fluid_index(scene, points):
+    """The fluid each point starts in: the region containing it, else the fill."""
+    names = [f.name for f in scene.fluids]
+    index = np.full(len(points), names.index(scene.fill), np.int32)
+    for r in scene.regions:
+        index[r.shape.inside(points)] = names.index(r.fluid)
+    return index

@@ -1,0 +1,143 @@
+"""Uniform-grid neighbour search rebuilt each step by a counting sort.
+
+Cells at least the support radius h wide, so a particle's neighbours lie in the
+3^dim cells around its own. Each rebuild counts particles per cell (integer
+atomics), turns the counts into cell starts with a blocked exclusive prefix sum
+(portable: no backend scan primitive), scatters particle indices into cell order
+and sorts each cell's few indices, so the order (and every sum over neighbours)
+is the same from run to run. Periodic axes wrap cells and distances (minimum
+image); they need at least three cells.
+"""
+import math
+
+import taichi as ti
+
+BLOCK = 256
+
+
+@ti.data_oriented
+class NeighbourGrid:
+    """``lo``, ``hi``: the box the particles stay in; ``periodic``: per axis."""
+
+    def __init__(self, lo, hi, h, periodic, capacity):
+        self.dim = len(lo)
+        self.h = float(h)
+        self.lo = tuple(float(a) for a in lo)
+        self.span = tuple(float(b - a) for a, b in zip(lo, hi))
+        self.periodic = tuple(bool(p) for p in periodic)
+        shape = []
+        for d in range(self.dim):
+            n = max(1, int(math.floor(self.span[d] / self.h)))
+            if self.periodic[d] and n < 3:
+                raise ValueError(f"a periodic axis {self.span[d]:.3g} m long holds fewer than three "
+                                 f"kernel supports ({self.h:.3g} m): enlarge it or use a finer spacing")
+            shape.append(n)
+        self.shape = tuple(shape)
+        self.cell_size = tuple(s / n for s, n in zip(self.span, self.shape))
+        self.strides = tuple(int(math.prod(self.shape[d + 1:])) for d in range(self.dim))
+        self.n_cells = int(math.prod(self.shape))
+        self.n_blocks = -(-self.n_cells // BLOCK)
+        self.count = ti.field(ti.i32, self.n_cells)
+        self.start = ti.field(ti.i32, self.n_cells)
+        self.cursor = ti.field(ti.i32, self.n_cells)
+        self.block_total = ti.field(ti.i32, self.n_blocks)
+        self.cell = ti.field(ti.i32, capacity)
+        self.order = ti.field(ti.i32, capacity)
+
+    # ------------------------------------------------------------ rebuild
+    def build(self, x, n):
+        """Sort the first ``n`` positions of the vector field ``x`` into cells."""
+        self._build_kernel(x, n)
+
+    @ti.kernel
+    def _build_kernel(self, x: ti.template(), n: ti.i32):
+        self.rebuild(x, n)
+
+    @ti.func
+    def rebuild(self, x: ti.template(), n):
+        """``build`` inside a caller's kernel: its loops run one after another."""
+        for c in self.count:
+            self.count[c] = 0
+            self.cursor[c] = 0
+        for i in range(n):
+            c = self.flat(self.cell_index(x[i]))
+            self.cell[i] = c
+            ti.atomic_add(self.count[c], 1)
+        for b in range(self.n_blocks):
+            s = 0
+            for k in range(b * BLOCK, ti.min((b + 1) * BLOCK, self.n_cells)):
+                self.start[k] = s
+                s += self.count[k]
+            self.block_total[b] = s
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            s = 0
+            for k in range(self.n_blocks):
+                t = self.block_total[k]
+                self.block_total[k] = s
+                s += t
+        for k in range(self.n_cells):
+            self.start[k] += self.block_total[k // BLOCK]
+        for i in range(n):
+            c = self.cell[i]
+            self.order[self.start[c] + ti.atomic_add(self.cursor[c], 1)] = i
+        for c in range(self.n_cells):
+            a, b = self.start[c], self.start[c] + self.count[c]
+            for k in range(a + 1, b):
+                v = self.order[k]
+                m = k - 1
+                while m >= a and self.order[m] > v:
+                    self.order[m + 1] = self.order[m]
+                    m -= 1
+                self.order[m + 1] = v
+
+    @ti.func
+    def cell_index(self, p):
+        """The (clamped) cell coordinates of position p."""
+        idx = ti.Vector([0] * self.dim)
+        for d in ti.static(range(self.dim)):
+            k = ti.cast(ti.floor((p[d] - self.lo[d]) / self.cell_size[d]), ti.i32)
+            idx[d] = ti.min(ti.max(k, 0), self.shape[d] - 1)
+        return idx
+
+    @ti.func
+    def flat(self, idx):
+        c = 0
+        for d in ti.static(range(self.dim)):
+            c += idx[d] * self.strides[d]
+        return c
+
+    # ------------------------------------------------------------- queries
+    @ti.func
+    def neighbour_cell(self, base, offset):
+        """Flat index of cell base + offset (wrapped on periodic axes), or -1 outside."""
+        idx = base + offset
+        inside = True
+        for d in ti.static(range(self.dim)):
+            if ti.static(self.periodic[d]):
+                idx[d] = (idx[d] + self.shape[d]) % self.shape[d]
+            elif idx[d] < 0 or idx[d] >= self.shape[d]:
+                inside = False
+        out = -1
+        if inside:
+            out = self.flat(idx)
+        return out
+
+    @ti.func
+    def separation(self, a, b):
+        """a - b, by the minimum image on periodic axes."""
+        r = a - b
+        for d in ti.static(range(self.dim)):
+            if ti.static(self.periodic[d]):
+                if r[d] > 0.5 * self.span[d]:
+                    r[d] -= self.span[d]
+                elif r[d] < -0.5 * self.span[d]:
+                    r[d] += self.span[d]
+        return r
+
+    def offsets(self):
+        """The 3^dim cell offsets of a neighbourhood, for ``ti.static`` loops."""
+        out = [()]
+        for _ in range(self.dim):
+            out = [o + (k,) for o in out for k in (-1, 0, 1)]
+        return out

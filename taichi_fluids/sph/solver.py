@@ -1,0 +1,286 @@
+"""Weakly compressible SPH for a ``Scene``: N fluids sharing one particle spacing.
+
+Every step: sort the particles into the neighbour grid (``grid``), gather each
+fluid particle's density variable and Tait pressure, gather its pressure,
+viscous and body forces (``formulations``: SP08 density contrast, or the
+standard MCG03 / Mon92 baselines), choose the time step and integrate
+(symplectic Euler). All sums are gathers over neighbours: no float atomics.
+
+Time step: the smallest of the acoustic 0.4 Δx/(c_eff + |v|max), force
+0.25 √(Δx/|a|max) and viscous 0.125 Δx²/ν limits (REFERENCES §2), chosen on the
+device each step; the active one is reported. The sound speed c is ten times
+the expected speed (free fall across the walled height, or ``speed=``), for
+density errors near 1 %. With unequal rest densities a light particle beside
+heavy ones feels the heavy fluid's stiffness, c√(ρmax/ρmin); c_eff is twice that
+(once that kept a ratio-100 tank at rest on 20 particles across but not on 16).
+"""
+import math
+
+import numpy as np
+import taichi as ti
+
+from .. import physics, runtime
+from .boundary import lattice
+from .formulations import FORMULATIONS, harmonic, tait
+from .grid import NeighbourGrid
+
+LIMITS = ("acoustic", "force", "viscous")
+
+
+@ti.data_oriented
+class SPHSolver:
+    """``spacing``: particle spacing in metres; ``formulation``: 'sp08' (default),
+    'mon92' or 'mcg03'; ``support``: kernel support in spacings; ``speed``: the
+    flow speed (m/s) the sound speed is set from; ``damping`` (1/s): a drag
+    -damping·v for settling. ``damping`` and ``gravity_scale`` (a factor on
+    gravity, to ramp it up while a layered scene settles) may change between steps."""
+
+    def __init__(self, scene, spacing, formulation="sp08", support=2.0, speed=None, damping=0.0,
+                 verbose=True):
+        if formulation not in FORMULATIONS:
+            raise ValueError(f"formulation={formulation!r} is unknown; choose one of "
+                             f"{sorted(FORMULATIONS)}")
+        if not spacing > 0:
+            raise ValueError(f"spacing={spacing} must be a positive length in metres")
+        runtime.require()
+        self.scene = scene
+        self.plan = physics.plan(scene)
+        self.dim = dim = scene.dim
+        layers = int(math.ceil(support))
+        xf, fluid, xb, dx = lattice(scene, spacing, layers)
+        if len(xf) == 0:
+            raise ValueError("no fluid particle fits in the domain: use a finer spacing")
+        self.spacing = float(dx.max())
+        self.h = support * float(dx.min())
+        probe = self._lattice_sum(dx, support)
+        self.formulation = FORMULATIONS[formulation](dim, self.h, 1.0 / probe["cubic"])
+        self.rest_sum = probe["poly6"] if formulation == "mcg03" else probe["cubic"]
+        self.n_fluid, self.n = len(xf), len(xf) + len(xb)
+        self.speed = float(speed) if speed is not None else self._expected_speed()
+        self.sound = 10 * max(self.speed, 1e-12)
+        self.damping = float(damping)
+        self.gravity_scale = 1.0
+        rho0 = np.array([f.density for f in scene.fluids])
+        nu = np.array([f.viscosity for f in scene.fluids])
+        contrast = float(rho0.max() / rho0.min())
+        self.stiffening = 2 * math.sqrt(contrast) if contrast > 1 else 1.0
+        self.nu_max = float(nu.max())
+        real = runtime.real()
+        self.dtype = np.float32 if real == ti.f32 else np.float64
+        self.x = ti.Vector.field(dim, real, self.n)
+        self.v = ti.Vector.field(dim, real, self.n)
+        self.a = ti.Vector.field(dim, real, self.n)
+        self.d = ti.field(real, self.n)          # density variable: δ (SP08) or ρ
+        self.p = ti.field(real, self.n)
+        self.kind = ti.field(ti.i32, self.n)     # fluid index, -1 for boundary
+        self.extremes = ti.Vector.field(2, real, shape=())
+        self.dt_field = ti.field(real, shape=())
+        self.limit_index = ti.field(ti.i32, shape=())
+        self.rho0 = tuple(float(r) for r in rho0)
+        self.mass = tuple(float(r / self.rest_sum) for r in rho0) if formulation == "mcg03" \
+            else tuple(float(r * self.formulation.v0) for r in rho0)
+        self.tait_b = tuple(float(r * self.sound ** 2 / 7) for r in rho0)
+        self.mu = tuple(float(r * n) for r, n in zip(rho0, nu))
+        self.gravity = tuple(float(g) for g in scene.gravity)
+        self.x.from_numpy(np.concatenate([xf, xb]).astype(self.dtype))
+        self.kind.from_numpy(np.concatenate([fluid, np.full(len(xb), -1, np.int32)]))
+        self.v.fill(0)
+        lo = [0.0 if scene.periodic(d) else -layers * dx[d] for d in range(dim)]
+        hi = [s if scene.periodic(d) else s + layers * dx[d] for d, s in enumerate(scene.size)]
+        self.grid = NeighbourGrid(lo, hi, self.h, [scene.periodic(d) for d in range(dim)], self.n)
+        self.steps_done, self.time, self.dt = 0, 0.0, 0.0
+        if verbose:
+            print(f"taichi_fluids: {self.describe()}")
+
+    # ----------------------------------------------------------------- set-up
+    def _lattice_sum(self, dx, support):
+        """Kernel sums over a full lattice neighbourhood: 1/V_0 for the cubic spline,
+        the poly6 sum for MCG03's mass."""
+        from .kernels import CubicSpline, Poly6
+        h = support * dx.min()
+        k = int(math.ceil(support * dx.min() / dx.min())) + 1
+        offsets = np.stack(np.meshgrid(*[np.arange(-k, k + 1) * dx[d] for d in range(self.dim)],
+                                       indexing="ij"), -1).reshape(-1, self.dim)
+        r = np.linalg.norm(offsets, axis=1)
+        q = r / h
+        cubic = CubicSpline(self.dim, h).sigma * np.where(
+            q <= 0.5, 6 * (q ** 3 - q ** 2) + 1, np.where(q < 1, 2 * (1 - q) ** 3, 0.0))
+        poly6 = Poly6(self.dim, h).sigma * np.where(r < h, (h * h - r * r) ** 3, 0.0)
+        return {"cubic": float(cubic.sum()), "poly6": float(poly6.sum())}
+
+    def _expected_speed(self):
+        """Free fall across the walled extent along gravity: √(2|g|L)."""
+        g = np.array(self.scene.gravity)
+        if not np.any(g):
+            return 0.0
+        extent = max((s for d, s in enumerate(self.scene.size)
+                      if g[d] != 0 and not self.scene.periodic(d)), default=max(self.scene.size))
+        return math.sqrt(2 * np.linalg.norm(g) * extent)
+
+    def describe(self):
+        names = [f.name for f in self.scene.fluids]
+        fluid = self.kind.to_numpy()[:self.n_fluid]
+        counts = ", ".join(f"{n} {int((fluid == k).sum())}" for k, n in enumerate(names))
+        return (f"{self.plan.describe('SPH')}\n  {self.formulation.name}, {self.dim}D, "
+                f"{self.n_fluid} fluid particles ({counts}) and {self.n - self.n_fluid} boundary "
+                f"particles, spacing {self.spacing:.3g} m, support {self.h:.3g} m "
+                f"({runtime.arch()}, {runtime.precision()}); sound speed {self.sound:.3g} m/s")
+
+    # ---------------------------------------------------------------- kernels
+    @ti.func
+    def _densities(self):
+        """The density variable (δ or ρ) and the Tait pressure of every fluid particle."""
+        h2 = self.h * self.h
+        for i in range(self.n_fluid):
+            k_i = self.kind[i]
+            rho0_i = self._per_fluid(self.rho0, k_i)
+            s = 0.0
+            base = self.grid.cell_index(self.x[i])
+            for o in ti.static(self.grid.offsets()):
+                c = self.grid.neighbour_cell(base, ti.Vector(o))
+                if c >= 0:
+                    for k in range(self.grid.start[c], self.grid.start[c] + self.grid.count[c]):
+                        j = self.grid.order[k]
+                        x = self.grid.separation(self.x[i], self.x[j])
+                        if x.norm_sqr() < h2:
+                            r = x.norm()
+                            if j < self.n_fluid:
+                                s += self.formulation.w_fluid(self._per_fluid(self.mass, self.kind[j]), r)
+                            else:
+                                s += self.formulation.w_boundary(rho0_i, self.formulation.v0, r)
+            self.d[i] = s
+            rho = self.formulation.density(self._per_fluid(self.mass, k_i), s)
+            self.p[i] = tait(rho, rho0_i, self._per_fluid(self.tait_b, k_i))
+
+    @ti.func
+    def _forces(self, damping, gravity):
+        """Accelerations of the fluid particles, and the largest |a| and |v| (one
+        reduction each, for the time step)."""
+        h2 = self.h * self.h
+        self.extremes[None] = ti.Vector([0.0, 0.0])
+        for i in range(self.n_fluid):
+            k_i = self.kind[i]
+            m_i = self._per_fluid(self.mass, k_i)
+            rho0_i = self._per_fluid(self.rho0, k_i)
+            mu_i = self._per_fluid(self.mu, k_i)
+            d_i, p_i, v_i = self.d[i], self.p[i], self.v[i]
+            rho_i = self.formulation.density(m_i, d_i)
+            acc = gravity * ti.Vector(self.gravity) - damping * v_i
+            base = self.grid.cell_index(self.x[i])
+            for o in ti.static(self.grid.offsets()):
+                c = self.grid.neighbour_cell(base, ti.Vector(o))
+                if c >= 0:
+                    for k in range(self.grid.start[c], self.grid.start[c] + self.grid.count[c]):
+                        j = self.grid.order[k]
+                        x = self.grid.separation(self.x[i], self.x[j])
+                        if j != i and x.norm_sqr() < h2:
+                            r = x.norm()
+                            if j < self.n_fluid:
+                                k_j = self.kind[j]
+                                m_j = self._per_fluid(self.mass, k_j)
+                                d_j = self.d[j]
+                                rho_j = self.formulation.density(m_j, d_j)
+                                mu = harmonic(mu_i, self._per_fluid(self.mu, k_j))
+                                acc += self.formulation.pressure_pair(x, r, m_i, d_i, p_i, m_j, d_j, self.p[j],
+                                                       rho_i, rho_j)
+                                acc += self.formulation.viscous_pair(x, r, v_i - self.v[j], m_i, d_i, m_j, d_j,
+                                                      mu, rho_i, rho_j)
+                            else:
+                                acc += self.formulation.pressure_wall(x, r, m_i, d_i, p_i, rho0_i, self.formulation.v0)
+                                if ti.static(self.no_slip):
+                                    acc += self.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i,
+                                                          self.formulation.v0)
+            self.a[i] = acc
+            ti.atomic_max(self.extremes[None][0], acc.norm())
+            ti.atomic_max(self.extremes[None][1], v_i.norm())
+
+    @ti.func
+    def _time_step(self):
+        """dt from the limits, and which one is active (an index into LIMITS)."""
+        for _ in range(1):
+            a_max, v_max = self.extremes[None][0], self.extremes[None][1]
+            limits = ti.Vector([0.4 * self.spacing / (self.sound * self.stiffening + v_max),
+                                0.25 * ti.sqrt(self.spacing / ti.max(a_max, 1e-30)),
+                                0.125 * self.spacing ** 2 / self.nu_max])
+            k = 0
+            for j in ti.static(range(1, 3)):
+                if limits[j] < limits[k]:
+                    k = j
+            self.dt_field[None] = limits[k]
+            self.limit_index[None] = k
+
+    @ti.kernel
+    def _step_kernel(self, damping: float, gravity: float) -> float:
+        """One time step: sort, densities, forces, time step, symplectic Euler."""
+        self.grid.rebuild(self.x, self.n)
+        self._densities()
+        self._forces(damping, gravity)
+        self._time_step()
+        for i in range(self.n_fluid):
+            dt = self.dt_field[None]
+            self.v[i] += dt * self.a[i]
+            x = self.x[i] + dt * self.v[i]
+            for d in ti.static(range(self.dim)):
+                if ti.static(self.grid.periodic[d]):
+                    x[d] -= ti.floor(x[d] / self.grid.span[d]) * self.grid.span[d]
+            self.x[i] = x
+        return self.dt_field[None]
+
+    @ti.func
+    def _per_fluid(self, values: ti.template(), k):
+        """values[k] for a fluid index k known only at run time."""
+        out = values[0]
+        for n in ti.static(range(1, len(values))):
+            if k == n:
+                out = values[n]
+        return out
+
+    # ------------------------------------------------------------------ step
+    @property
+    def no_slip(self):
+        return any(k == "wall" for side in self.plan.sides for k in side) or bool(self.scene.obstacles)
+
+    def step(self, n=1):
+        """Advance ``n`` adaptive time steps."""
+        for _ in range(int(n)):
+            self.dt = self._step_kernel(self.damping, self.gravity_scale)
+            self.time += self.dt
+            self.steps_done += 1
+        return self
+
+    @property
+    def limit(self):
+        """The time-step limit active in the last step: 'acoustic', 'force' or 'viscous'."""
+        return LIMITS[self.limit_index[None]] if self.steps_done else None
+
+    def advance(self, t):
+        """Advance ``t`` simulated seconds (the last step ends at or past it)."""
+        end = self.time + t
+        while self.time < end:
+            self.step()
+        return self
+
+    # ------------------------------------------------------------- read-out
+    def fields(self):
+        """Fluid particles as numpy arrays: position (m), velocity (m/s), density
+        (kg/m³), pressure (Pa), fluid index."""
+        n = self.n_fluid
+        kind = self.kind.to_numpy()[:n]
+        d = self.d.to_numpy()[:n].astype(np.float64)
+        mass = np.array(self.mass)[kind]
+        density = mass * d if self.formulation.key == "sp08" else d
+        return {"position": self.x.to_numpy()[:n], "velocity": self.v.to_numpy()[:n],
+                "density": density, "pressure": self.p.to_numpy()[:n], "fluid": kind}
+
+    def amounts(self):
+        """Particle count and mass of each fluid."""
+        kind = self.kind.to_numpy()[:self.n_fluid]
+        return {f.name: {"particles": int((kind == k).sum()),
+                         "mass": float((kind == k).sum() * self.mass[k])}
+                for k, f in enumerate(self.scene.fluids)}
+
+    def diagnostics(self):
+        f = self.fields()
+        speed = np.linalg.norm(f["velocity"], axis=1)
+        return {"step": self.steps_done, "time": self.time, "dt": self.dt, "limit": self.limit,
+                "max_speed": float(speed.max()), "amounts": self.amounts()}

@@ -1,0 +1,183 @@
+"""SPH: kernels, the neighbour grid, and the two-layer tank across density ratios
+(REFERENCES §2), for the density-contrast formulation and the standard baselines."""
+import itertools
+
+import numpy as np
+import pytest
+import taichi as ti
+
+import taichi_fluids as tf
+from taichi_fluids.sph.grid import NeighbourGrid
+from taichi_fluids.sph.kernels import CubicSpline, Poly6, Spiky
+
+
+@ti.kernel
+def _kernel_values(k: ti.template(), x: ti.types.ndarray(), w: ti.types.ndarray(),
+                   g: ti.types.ndarray(), dim: ti.template()):
+    for i in range(x.shape[0]):
+        v = ti.Vector([x[i, d] for d in ti.static(range(dim))])
+        if ti.static(hasattr(k, "w")):
+            w[i] = k.w(v.norm())
+        if ti.static(hasattr(k, "grad")):
+            grad = k.grad(v, v.norm())
+            for d in ti.static(range(dim)):
+                g[i, d] = grad[d]
+
+
+def _evaluate(kernel, x):
+    w, g = np.zeros(len(x), np.float32), np.zeros_like(x)
+    _kernel_values(kernel, x, w, g, x.shape[1])
+    return w, g
+
+
+@pytest.mark.portable
+@pytest.mark.parametrize("dim", [2, 3])
+def test_kernels_normalise_and_reproduce_gradients(dim):
+    """∫W = 1 (midpoint rule, 10⁻⁴); on a lattice of spacing h/2 the gradient sum
+    vanishes and Σ_j V (x_j - x_i) ⊗ ∇W_ij = I within 2.5 % for the cubic spline
+    (1.2 % in 2D, 2.0 % in 3D) and 12 % for the spiky kernel (11.4 %, 4.4 %)."""
+    n = 60 if dim == 2 else 30
+    axis = (np.arange(-n, n) + 0.5) / n
+    points = np.stack(np.meshgrid(*[axis] * dim, indexing="ij"), -1).reshape(-1, dim)
+    for kernel in (CubicSpline(dim, 1.0), Poly6(dim, 1.0)):
+        w, _ = _evaluate(kernel, points.astype(np.float32))
+        assert abs(w.sum() / n ** dim - 1) < 1e-4, type(kernel).__name__
+    lattice = 0.5 * np.array(list(itertools.product(range(-3, 4), repeat=dim)), np.float32)
+    volume = 1 / _evaluate(CubicSpline(dim, 1.0), lattice)[0].sum()
+    for kernel, tolerance in ((CubicSpline(dim, 1.0), 0.025), (Spiky(dim, 1.0), 0.12)):
+        _, grad = _evaluate(kernel, -lattice)
+        assert np.abs(grad.sum(0)).max() < 1e-5
+        moment = volume * np.einsum("ka,kb->ab", lattice, grad)
+        assert np.abs(moment - np.eye(dim)).max() < tolerance, (type(kernel).__name__, moment)
+
+
+@ti.kernel
+def _grid_neighbours(grid: ti.template(), x: ti.template(), n: ti.i32, h: float,
+                     out: ti.types.ndarray()):
+    for i in range(n):
+        base = grid.cell_index(x[i])
+        count, total, squares = 0, 0, 0
+        for o in ti.static(grid.offsets()):
+            c = grid.neighbour_cell(base, ti.Vector(o))
+            if c >= 0:
+                for k in range(grid.start[c], grid.start[c] + grid.count[c]):
+                    j = grid.order[k]
+                    if grid.separation(x[i], x[j]).norm_sqr() < h * h:
+                        count += 1
+                        total += j
+                        squares += j * j
+        out[i, 0], out[i, 1], out[i, 2] = count, total, squares
+
+
+@pytest.mark.portable
+@pytest.mark.parametrize("dim", [2, 3])
+def test_neighbour_grid_matches_brute_force(dim):
+    """Random particles, a quarter of them exactly on cell borders, one periodic axis:
+    each particle's neighbour set (count, Σ j, Σ j²) equals a brute-force search, and
+    each cell's particles are listed in index order."""
+    rng = np.random.default_rng(1)
+    n, h = 600 if dim == 2 else 900, 0.1
+    lo, hi = np.zeros(dim), np.array([1.0, 0.8, 0.6][:dim])
+    x = rng.uniform(lo, hi, (n, dim))
+    on_border = rng.random(n) < 0.25
+    x[on_border, 0] = np.round(x[on_border, 0] / h) * h % hi[0]
+    periodic = [True] + [False] * (dim - 1)
+    grid = NeighbourGrid(lo, hi, h, periodic, n)
+    field = ti.Vector.field(dim, ti.f32, n)
+    field.from_numpy(x.astype(np.float32))
+    grid.build(field, n)
+    got = np.zeros((n, 3), np.int64)
+    _grid_neighbours(grid, field, n, h, got)
+    xf = field.to_numpy().astype(np.float64)
+    r = xf[:, None, :] - xf[None, :, :]
+    r[..., 0] -= hi[0] * np.round(r[..., 0] / hi[0])
+    near = (r ** 2).sum(-1) < h * h
+    index = np.arange(n)
+    expected = np.stack([near.sum(1), near @ index, near @ index ** 2], 1)
+    assert (got == expected).all()
+    order, start, count = grid.order.to_numpy(), grid.start.to_numpy(), grid.count.to_numpy()
+    assert count.sum() == n and sorted(order[:n]) == list(range(n))
+    assert all((np.diff(order[s:s + c]) > 0).all() for s, c in zip(start, count))
+
+
+def tank(ratio, formulation, n=20):
+    """Two layers in a 0.1 m box (walls below and above, periodic in x): ρ_bottom =
+    1000, ρ_top = 1000/ratio, ν = 10⁻³ m²/s; gravity ramped up over 0.3 s with a
+    drag of 20/s, held 0.2 s, then 0.5 s undamped. Returns the pressure error (L2,
+    over ρ_bottom g H, up to a constant), the gap across the interface (in
+    spacings), the largest speed in the undamped window, whether every particle
+    stayed in the box, and the solver; None for the first three after a blow-up
+    (a particle out of the box or faster than 10 m/s)."""
+    size, g = 0.1, 9.81
+    top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
+    scene = tf.Scene(size=(size, size), fluids=[top, bottom], fill="top",
+                     pairs={("top", "bottom"): tf.Immiscible(1e-9)},
+                     regions=[tf.Region("bottom", tf.Box((-1, -1), (1, size / 2)))],
+                     boundary={"x": "periodic"}, gravity=(0, -g))
+    sim = tf.simulate(scene, method="sph", spacing=size / n, formulation=formulation,
+                      damping=20.0, verbose=False)
+
+    def state():
+        f = sim.fields()
+        inside = bool((f["position"][:, 1] > 0).all() and (f["position"][:, 1] < size).all())
+        return f, inside, float(np.linalg.norm(f["velocity"], axis=1).max())
+
+    fastest = 0.0
+    while sim.time < 1.0:
+        end = sim.time + 0.05
+        while sim.time < end:
+            sim.gravity_scale = min(1.0, sim.time / 0.3)
+            sim.damping = 20.0 if sim.time < 0.5 else 0.0
+            sim.step(10)
+        f, inside, speed = state()
+        if not inside or speed > 10:
+            return None, None, None, False, sim
+        if sim.time > 0.5:
+            fastest = max(fastest, speed)
+    y, p, kind = f["position"][:, 1], f["pressure"], f["fluid"]
+    exact = np.where(y > size / 2, 1000 / ratio * g * (size - y),
+                     1000 / ratio * g * size / 2 + 1000 * g * (size / 2 - y))
+    error = np.sqrt(((p - exact - (p - exact).mean()) ** 2).mean()) / (1000 * g * size)
+    column = np.floor(f["position"][:, 0] / sim.spacing).astype(int)
+    gap = np.mean([y[(kind == 0) & (column == c)].min() - y[(kind == 1) & (column == c)].max()
+                   for c in range(n)]) / sim.spacing
+    return float(error), float(gap), fastest, inside, sim
+
+
+def test_two_layer_tank_is_hydrostatic():
+    """Density ratio 10, density contrast: the pressure after settling is within 5 %
+    of ρ_bottom g H of the two-layer hydrostatic profile; particle count and each
+    fluid's mass are unchanged and every particle stays in the box."""
+    error, gap, fastest, inside, sim = tank(10.0, "sp08")
+    assert inside and error < 0.05, error
+    assert sim.amounts() == {"top": {"particles": 200, "mass": 200 * sim.mass[0]},
+                             "bottom": {"particles": 200, "mass": 200 * sim.mass[1]}}
+    assert sim.limit == "acoustic"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ratio", [2.0, 10.0, 100.0, 1000.0])
+def test_density_contrast_holds_the_tank_at_every_ratio(ratio):
+    """SP08 stays at rest and closed: the spacing across the interface within 15 % of
+    the bulk spacing and the pressure error under 3 % up to ratio 10; at 100 and
+    1000 no blow-up, the gap within 70 % and every speed below 0.05 m/s (3.5 % of
+    the free-fall speed √(2gH))."""
+    error, gap, fastest, inside, sim = tank(ratio, "sp08", n=16 if ratio > 100 else 20)
+    assert inside
+    if ratio <= 10:
+        assert abs(gap - 1) < 0.15 and error < 0.03, (gap, error)
+    else:
+        assert abs(gap - 1) < 0.7 and fastest < 0.05, (gap, fastest)
+
+
+@pytest.mark.parametrize("formulation, ratio", [("mon92", 2.0), ("mon92", 10.0),
+                                                ("mcg03", 2.0), ("mcg03", 10.0)])
+def test_standard_formulations_open_a_gap_or_blow_up(formulation, ratio):
+    """Standard density summation smears the density across the interface: with the
+    Mon92 forces a gap over 20 % of the spacing opens at ratio 2 and the tank blows
+    up at 10; with the MCG03 forces it blows up from ratio 2."""
+    error, gap, fastest, inside, sim = tank(ratio, formulation)
+    if formulation == "mon92" and ratio == 2.0:
+        assert inside and gap > 1.2, gap
+    else:
+        assert not inside or fastest > 1.0, (gap, fastest)
