@@ -6,6 +6,8 @@ prints itself as "modelling: ...; skipped: ...".
 """
 from dataclasses import dataclass
 
+import numpy as np
+
 from .scene import Immiscible
 
 
@@ -63,3 +65,26 @@ def plan(scene):
                 density_contrast=len({f.density for f in scene.fluids}) > 1,
                 viscosity_contrast=len(dynamic) > 1 or len({f.viscosity for f in scene.fluids}) > 1,
                 wetting=any(t != 90.0 for t in scene.contact_angles.values()))
+
+
+def spreading_coefficients(sigma):
+    """Σ_i with σ_ij = (Σ_i + Σ_j)/2 for the symmetric matrix ``sigma`` of pair
+    tensions (least squares); refuses non-additive tensions (four or more fluids)
+    and a fluid that spreads between two others (Σ_i ≤ 0)."""
+    n = len(sigma)
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    a = np.zeros((len(pairs), n))
+    for row, (i, j) in enumerate(pairs):
+        a[row, [i, j]] = 0.5
+    b = np.array([sigma[i][j] for i, j in pairs])
+    spread = np.linalg.lstsq(a, b, rcond=None)[0]
+    misfit = np.abs(a @ spread - b).max() / b.max()
+    if misfit > 1e-3:
+        raise ValueError(f"the pair surface tensions {b.tolist()} cannot be written as "
+                         f"σ_ij = (Σ_i + Σ_j)/2 (off by {misfit:.1%}); with four or more fluids "
+                         "this model needs such additive tensions")
+    if spread.min() <= 0:
+        raise ValueError(f"spreading coefficients {np.round(spread, 6).tolist()}: a fluid with "
+                         "σ_jk ≥ σ_ij + σ_ik would spread between the others, which this model "
+                         "does not handle; raise that fluid's tensions")
+    return tuple(float(x) for x in spread)

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
+from ..physics import spreading_coefficients
 from ..scene import Immiscible, Miscible
 
 FIXED_POINT = 2 ** 28          # i32 populations: |g| < 8, resolution 3.7e-9
@@ -158,29 +159,6 @@ class FreeEnergy(FluidVariables):
         """The potential each concentration lattice diffuses down (M∇² of it): μ plus the
         Fickian part -(D/2M)(1 - 2c)."""
         return mu - self.mixing * (1 - 2 * c[0])
-
-
-def spreading_coefficients(sigma):
-    """Σ_i with σ_ij = (Σ_i + Σ_j)/2 for the symmetric matrix ``sigma`` of pair
-    tensions (least squares); refuses non-additive tensions (four or more fluids)
-    and a fluid that spreads between two others (Σ_i ≤ 0)."""
-    n = len(sigma)
-    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
-    a = np.zeros((len(pairs), n))
-    for row, (i, j) in enumerate(pairs):
-        a[row, [i, j]] = 0.5
-    b = np.array([sigma[i][j] for i, j in pairs])
-    spread = np.linalg.lstsq(a, b, rcond=None)[0]
-    misfit = np.abs(a @ spread - b).max() / b.max()
-    if misfit > 1e-3:
-        raise ValueError(f"the pair surface tensions {b.tolist()} cannot be written as "
-                         f"σ_ij = (Σ_i + Σ_j)/2 (off by {misfit:.1%}); with four or more fluids "
-                         "this model needs such additive tensions")
-    if spread.min() <= 0:
-        raise ValueError(f"spreading coefficients {np.round(spread, 6).tolist()}: a fluid with "
-                         "σ_jk ≥ σ_ij + σ_ik would spread between the others, which this model "
-                         "does not handle; raise that fluid's tensions")
-    return tuple(float(x) for x in spread)
 
 
 @dataclass(frozen=True)

@@ -65,6 +65,10 @@ class SP08:
         return m_i * d
 
     @ti.func
+    def volume(self, m_i, d):
+        return 1 / d
+
+    @ti.func
     def pressure_pair(self, x, r, m_i, d_i, p_i, m_j, d_j, p_j, rho_i, rho_j):
         return -(p_i / (d_i * d_i) + p_j / (d_j * d_j)) / m_i * self.kernel.grad(x, r)
 
@@ -105,6 +109,10 @@ class MON92:
     @ti.func
     def density(self, m_i, d):
         return d
+
+    @ti.func
+    def volume(self, m_i, d):
+        return m_i / d
 
     @ti.func
     def pressure_pair(self, x, r, m_i, d_i, p_i, m_j, d_j, p_j, rho_i, rho_j):
@@ -155,6 +163,10 @@ class MCG03:
     @ti.func
     def density(self, m_i, d):
         return d
+
+    @ti.func
+    def volume(self, m_i, d):
+        return m_i / d
 
     @ti.func
     def pressure_pair(self, x, r, m_i, d_i, p_i, m_j, d_j, p_j, rho_i, rho_j):

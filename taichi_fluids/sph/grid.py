@@ -124,6 +124,15 @@ class NeighbourGrid:
         return out
 
     @ti.func
+    def cell_range(self, base, offset: ti.template()):
+        """The slice [a, b) of ``order`` holding cell base + offset (empty outside)."""
+        c = self.neighbour_cell(base, ti.Vector(offset))
+        a, b = 0, 0
+        if c >= 0:
+            a, b = self.start[c], self.start[c] + self.count[c]
+        return a, b
+
+    @ti.func
     def separation(self, a, b):
         """a - b, by the minimum image on periodic axes."""
         r = a - b

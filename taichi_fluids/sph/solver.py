@@ -21,10 +21,14 @@ import taichi as ti
 
 from .. import physics, runtime
 from .boundary import lattice
+from ..physics import spreading_coefficients
+from ..scene import Immiscible
 from .formulations import FORMULATIONS, harmonic, tait
 from .grid import NeighbourGrid
+from .kernels import CubicSpline
+from .tension import THRESHOLD
 
-LIMITS = ("acoustic", "force", "viscous")
+LIMITS = ("acoustic", "force", "viscous", "capillary")
 
 
 @ti.data_oriented
@@ -75,6 +79,17 @@ class SPHSolver:
         self.kind = ti.field(ti.i32, self.n)     # fluid index, -1 for boundary
         self.extremes = ti.Vector.field(2, real, shape=())
         self.dt_field = ti.field(real, shape=())
+        self.spread = self._spreading()
+        self.tension = any(x > 0 for x in self.spread)
+        self.capillary_dt = (0.25 * math.sqrt(rho0.min() * self.spacing ** 3 / (2 * math.pi * max(self.spread)))
+                             if self.tension else 1e30)
+        if self.tension:
+            nf = len(scene.fluids)
+            self.colour = ti.Vector.field(nf, real, self.n_fluid)
+            self.shepard = ti.field(real, self.n_fluid)
+            self.normal = ti.Matrix.field(nf, dim, real, self.n_fluid)
+            self.curvature = ti.Vector.field(nf, real, self.n_fluid)
+            self.tension_kernel = CubicSpline(dim, self.h)
         self.limit_index = ti.field(ti.i32, shape=())
         self.rho0 = tuple(float(r) for r in rho0)
         self.mass = tuple(float(r / self.rest_sum) for r in rho0) if formulation == "mcg03" \
@@ -109,13 +124,32 @@ class SPHSolver:
         return {"cubic": float(cubic.sum()), "poly6": float(poly6.sum())}
 
     def _expected_speed(self):
-        """Free fall across the walled extent along gravity: √(2|g|L)."""
+        """Free fall across the walled extent along gravity, √(2|g|L), or the capillary
+        speed √(σ/(ρ L)) over a tenth of the domain, whichever is larger."""
         g = np.array(self.scene.gravity)
-        if not np.any(g):
-            return 0.0
-        extent = max((s for d, s in enumerate(self.scene.size)
-                      if g[d] != 0 and not self.scene.periodic(d)), default=max(self.scene.size))
-        return math.sqrt(2 * np.linalg.norm(g) * extent)
+        fall = 0.0
+        if np.any(g):
+            extent = max((s for d, s in enumerate(self.scene.size)
+                          if g[d] != 0 and not self.scene.periodic(d)), default=max(self.scene.size))
+            fall = math.sqrt(2 * np.linalg.norm(g) * extent)
+        sigma = max([k.surface_tension for k in self.scene.pairs.values()
+                     if isinstance(k, Immiscible)], default=0.0)
+        rho = min(f.density for f in self.scene.fluids)
+        return max(fall, math.sqrt(sigma / (rho * min(self.scene.size) / 10)))
+
+    def _spreading(self):
+        """Σ_k of each fluid, σ_ij = (Σ_i + Σ_j)/2 (two fluids: Σ = σ; miscible pairs 0)."""
+        names = [f.name for f in self.scene.fluids]
+        sigma = [[0.0] * len(names) for _ in names]
+        for (a, b), kind in self.scene.pairs.items():
+            if isinstance(kind, Immiscible):
+                i, j = names.index(a), names.index(b)
+                sigma[i][j] = sigma[j][i] = kind.surface_tension
+        if len(names) == 2:
+            return (sigma[0][1],) * 2
+        if len(names) == 1 or not any(map(any, sigma)):
+            return (0.0,) * len(names)
+        return spreading_coefficients(sigma)
 
     def describe(self):
         names = [f.name for f in self.scene.fluids]
@@ -137,20 +171,115 @@ class SPHSolver:
             s = 0.0
             base = self.grid.cell_index(self.x[i])
             for o in ti.static(self.grid.offsets()):
-                c = self.grid.neighbour_cell(base, ti.Vector(o))
-                if c >= 0:
-                    for k in range(self.grid.start[c], self.grid.start[c] + self.grid.count[c]):
-                        j = self.grid.order[k]
-                        x = self.grid.separation(self.x[i], self.x[j])
-                        if x.norm_sqr() < h2:
-                            r = x.norm()
-                            if j < self.n_fluid:
-                                s += self.formulation.w_fluid(self._per_fluid(self.mass, self.kind[j]), r)
-                            else:
-                                s += self.formulation.w_boundary(rho0_i, self.formulation.v0, r)
+                lo, hi = self.grid.cell_range(base, o)
+                for n in range(lo, hi):
+                    j = self.grid.order[n]
+                    x = self.grid.separation(self.x[i], self.x[j])
+                    if x.norm_sqr() < h2:
+                        r = x.norm()
+                        if j < self.n_fluid:
+                            s += self.formulation.w_fluid(self._per_fluid(self.mass, self.kind[j]), r)
+                        else:
+                            s += self.formulation.w_boundary(rho0_i, self.formulation.v0, r)
             self.d[i] = s
             rho = self.formulation.density(self._per_fluid(self.mass, k_i), s)
             self.p[i] = tait(rho, rho0_i, self._per_fluid(self.tait_b, k_i))
+
+    @ti.func
+    def _fluid_volume(self, j):
+        return self.formulation.volume(self._per_fluid(self.mass, self.kind[j]), self.d[j])
+
+    @ti.func
+    def _colours(self):
+        """⟨c^k⟩ of every fluid k at each fluid particle, and Σ_j V_j W_ij (``tension``)."""
+        h2 = self.h * self.h
+        for i in range(self.n_fluid):
+            nf = ti.static(len(self.scene.fluids))
+            num, den = ti.Vector([0.0] * nf), 0.0
+            base = self.grid.cell_index(self.x[i])
+            for o in ti.static(self.grid.offsets()):
+                lo, hi = self.grid.cell_range(base, o)
+                for n in range(lo, hi):
+                    j = self.grid.order[n]
+                    x = self.grid.separation(self.x[i], self.x[j])
+                    if j < self.n_fluid and x.norm_sqr() < h2:
+                        vw = self._fluid_volume(j) * self.tension_kernel.w(x.norm())
+                        den += vw
+                        for k in ti.static(range(nf)):
+                            if self.kind[j] == k:
+                                num[k] += vw
+            self.colour[i] = num / den
+            self.shepard[i] = den
+
+    @ti.func
+    def _normals(self):
+        """n^k_i = Σ_j V_j (⟨c^k⟩_j - ⟨c^k⟩_i) ∇W_ij."""
+        h2 = self.h * self.h
+        for i in range(self.n_fluid):
+            normal = self.normal[i] * 0
+            base = self.grid.cell_index(self.x[i])
+            for o in ti.static(self.grid.offsets()):
+                lo, hi = self.grid.cell_range(base, o)
+                for n in range(lo, hi):
+                    j = self.grid.order[n]
+                    x = self.grid.separation(self.x[i], self.x[j])
+                    if j < self.n_fluid and j != i and x.norm_sqr() < h2:
+                        grad = self.tension_kernel.grad(x, x.norm())
+                        normal += self._fluid_volume(j) * (self.colour[j] - self.colour[i]).outer_product(grad)
+            self.normal[i] = normal
+
+    @ti.func
+    def _unit_normals(self, i):
+        """n̂^k at particle i (zero where |n^k| is below THRESHOLD/h)."""
+        out = self.normal[i] * 0
+        for k in ti.static(range(len(self.scene.fluids))):
+            row = ti.Vector([self.normal[i][k, d] for d in ti.static(range(self.dim))])
+            norm = row.norm()
+            if norm > THRESHOLD / self.h:
+                for d in ti.static(range(self.dim)):
+                    out[k, d] = row[d] / norm
+        return out
+
+    @ti.func
+    def _curvatures(self):
+        """κ^k_i = -Σ_j V_j (n̂^k_j - n̂^k_i)·∇W_ij / Σ_j V_j W_ij over the neighbours j
+        whose n^k passes the threshold (Morris 2000)."""
+        h2 = self.h * self.h
+        nf = ti.static(len(self.scene.fluids))
+        for i in range(self.n_fluid):
+            unit_i = self._unit_normals(i)
+            kappa, den = self.curvature[i] * 0, self.curvature[i] * 0
+            base = self.grid.cell_index(self.x[i])
+            for o in ti.static(self.grid.offsets()):
+                lo, hi = self.grid.cell_range(base, o)
+                for n in range(lo, hi):
+                    j = self.grid.order[n]
+                    x = self.grid.separation(self.x[i], self.x[j])
+                    if j < self.n_fluid and x.norm_sqr() < h2:
+                        r = x.norm()
+                        vj = self._fluid_volume(j)
+                        unit_j = self._unit_normals(j)
+                        grad = self.tension_kernel.grad(x, r)
+                        for k in ti.static(range(nf)):
+                            row = ti.Vector([unit_j[k, d] - unit_i[k, d] for d in ti.static(range(self.dim))])
+                            if unit_j[k, 0] != 0 or unit_j[k, 1] != 0:
+                                kappa[k] -= vj * row.dot(grad)
+                                den[k] += vj * self.tension_kernel.w(r)
+            for k in ti.static(range(nf)):
+                if den[k] > 0:
+                    kappa[k] /= den[k]
+            self.curvature[i] = kappa
+
+    @ti.func
+    def _tension_force(self, i, m_i, d_i):
+        """V_i/m_i Σ_k (Σ_k/2) κ^k n^k over the fluids whose |n^k| passes THRESHOLD/h."""
+        acc = ti.Vector([0.0] * self.dim)
+        for k in ti.static(range(len(self.scene.fluids))):
+            if ti.static(self.spread[k] > 0):
+                row = ti.Vector([self.normal[i][k, d] for d in ti.static(range(self.dim))])
+                if row.norm() > THRESHOLD / self.h:
+                    acc += (self.spread[k] / 2 * self.curvature[i][k]) * row
+        return self.formulation.volume(m_i, d_i) / m_i * acc
 
     @ti.func
     def _forces(self, damping, gravity):
@@ -166,30 +295,31 @@ class SPHSolver:
             d_i, p_i, v_i = self.d[i], self.p[i], self.v[i]
             rho_i = self.formulation.density(m_i, d_i)
             acc = gravity * ti.Vector(self.gravity) - damping * v_i
+            if ti.static(self.tension):
+                acc += self._tension_force(i, m_i, d_i)
             base = self.grid.cell_index(self.x[i])
             for o in ti.static(self.grid.offsets()):
-                c = self.grid.neighbour_cell(base, ti.Vector(o))
-                if c >= 0:
-                    for k in range(self.grid.start[c], self.grid.start[c] + self.grid.count[c]):
-                        j = self.grid.order[k]
-                        x = self.grid.separation(self.x[i], self.x[j])
-                        if j != i and x.norm_sqr() < h2:
-                            r = x.norm()
-                            if j < self.n_fluid:
-                                k_j = self.kind[j]
-                                m_j = self._per_fluid(self.mass, k_j)
-                                d_j = self.d[j]
-                                rho_j = self.formulation.density(m_j, d_j)
-                                mu = harmonic(mu_i, self._per_fluid(self.mu, k_j))
-                                acc += self.formulation.pressure_pair(x, r, m_i, d_i, p_i, m_j, d_j, self.p[j],
-                                                       rho_i, rho_j)
-                                acc += self.formulation.viscous_pair(x, r, v_i - self.v[j], m_i, d_i, m_j, d_j,
-                                                      mu, rho_i, rho_j)
-                            else:
-                                acc += self.formulation.pressure_wall(x, r, m_i, d_i, p_i, rho0_i, self.formulation.v0)
-                                if ti.static(self.no_slip):
-                                    acc += self.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i,
-                                                          self.formulation.v0)
+                lo, hi = self.grid.cell_range(base, o)
+                for n in range(lo, hi):
+                    j = self.grid.order[n]
+                    x = self.grid.separation(self.x[i], self.x[j])
+                    if j != i and x.norm_sqr() < h2:
+                        r = x.norm()
+                        if j < self.n_fluid:
+                            k_j = self.kind[j]
+                            m_j = self._per_fluid(self.mass, k_j)
+                            d_j = self.d[j]
+                            rho_j = self.formulation.density(m_j, d_j)
+                            mu = harmonic(mu_i, self._per_fluid(self.mu, k_j))
+                            acc += self.formulation.pressure_pair(x, r, m_i, d_i, p_i, m_j, d_j, self.p[j],
+                                                   rho_i, rho_j)
+                            acc += self.formulation.viscous_pair(x, r, v_i - self.v[j], m_i, d_i, m_j, d_j,
+                                                  mu, rho_i, rho_j)
+                        else:
+                            acc += self.formulation.pressure_wall(x, r, m_i, d_i, p_i, rho0_i, self.formulation.v0)
+                            if ti.static(self.no_slip):
+                                acc += self.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i,
+                                                      self.formulation.v0)
             self.a[i] = acc
             ti.atomic_max(self.extremes[None][0], acc.norm())
             ti.atomic_max(self.extremes[None][1], v_i.norm())
@@ -201,9 +331,9 @@ class SPHSolver:
             a_max, v_max = self.extremes[None][0], self.extremes[None][1]
             limits = ti.Vector([0.4 * self.spacing / (self.sound * self.stiffening + v_max),
                                 0.25 * ti.sqrt(self.spacing / ti.max(a_max, 1e-30)),
-                                0.125 * self.spacing ** 2 / self.nu_max])
+                                0.125 * self.spacing ** 2 / self.nu_max, self.capillary_dt])
             k = 0
-            for j in ti.static(range(1, 3)):
+            for j in ti.static(range(1, 4)):
                 if limits[j] < limits[k]:
                     k = j
             self.dt_field[None] = limits[k]
@@ -214,6 +344,10 @@ class SPHSolver:
         """One time step: sort, densities, forces, time step, symplectic Euler."""
         self.grid.rebuild(self.x, self.n)
         self._densities()
+        if ti.static(self.tension):
+            self._colours()
+            self._normals()
+            self._curvatures()
         self._forces(damping, gravity)
         self._time_step()
         for i in range(self.n_fluid):
