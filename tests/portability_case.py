@@ -23,12 +23,24 @@ def cases():
         dict(resolution=24, collision="trt"), 100)
 
 
+def sph_tank():
+    """Two SPH fluids (ratio 10) with interface tension settling under gravity."""
+    top, bottom = tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
+    return tf.Scene(size=(0.1, 0.1), fluids=[top, bottom], fill="top",
+                    pairs={("top", "bottom"): tf.Immiscible(0.01)},
+                    regions=[tf.Region("bottom", tf.Circle((0.05, 0.03), 0.02))],
+                    boundary={"x": "periodic"}, gravity=(0.0, -9.81))
+
+
 def run():
     out = {}
     for name, scene, options, steps in cases():
         sim = tf.simulate(scene, verbose=False, **options)
         sim.step(steps)
         out[name] = sim.populations()
+    sim = tf.simulate(sph_tank(), method="sph", spacing=0.005, verbose=False)
+    sim.step(100)
+    out["sph_velocity"] = sim.fields()["velocity"]
     return out
 
 

@@ -1,7 +1,10 @@
 """The same kernels on two backends give the same populations to f32 round-off.
 
 In a CPU session the other backend is Vulkan (skipped without a Vulkan device);
-in any other session (``--arch vulkan``, ``--arch cuda``) it is the CPU.
+in any other session (``--arch vulkan``, ``--arch cuda``) it is the CPU. SPH
+velocities agree to 10⁻²: the Tait pressure B((ρ/ρ0)^7 - 1) near rest turns the
+backends' f32 rounding of the power (10⁻⁷) into pressure noise of order 7B·10⁻⁷,
+2.5·10⁻³ of the velocity after 100 steps here.
 """
 import subprocess
 import sys
@@ -28,4 +31,4 @@ def test_backends_agree(arch, tmp_path):
         scale = np.abs(ours).max()
         assert scale > 1e-4, name                                   # something happened
         err = np.abs(ours - theirs[name]).max() / scale
-        assert err < 2e-5, (name, err)
+        assert err < (1e-2 if name.startswith("sph") else 2e-5), (name, err)
