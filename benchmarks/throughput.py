@@ -1,4 +1,5 @@
-"""Lattice Boltzmann throughput (MLUPS) beside the memory-bandwidth roofline.
+"""Lattice Boltzmann throughput (MLUPS) beside the memory-bandwidth roofline, and
+SPH throughput in particle-steps per second.
 
 The roofline is measured in the same run: a Taichi copy kernel over a large f32
 array gives the bandwidth B (bytes read + written per second), and a step that
@@ -12,7 +13,9 @@ once: 3·Qg·4 B), c (written, read by the potential and the step: 12 B) and μ
 ("3 mix": the heavy liquid dissolves in the water, oil apart) have one phase
 potential μ (8 B, read once more for the members' drift: 4 B) and add each
 evolved variable's composition y and phase share (written, read: 16 B each):
-260 B and 388 B. Medians over repeated timings.
+260 B and 388 B. SPH: a two-layer tank (ratio 10, density contrast, gravity) of
+about 10⁴ and 10⁵ particles in 2D and 3D, every step a full sort, density,
+force and integration pass. Medians over repeated timings.
 
     python benchmarks/throughput.py [--arch cuda] [--json results.json] [--quick]
 """
@@ -39,6 +42,8 @@ CASES = [  # (fluids, dimension, cells per side, collision, two of the fluids mi
     (3, 2, 512, "trt", True), (3, 3, 128, "trt", True)]
 QUICK = [(1, 2, 64, "bgk", False), (1, 3, 16, "bgk", False), (2, 2, 64, "trt", False),
          (3, 2, 64, "trt", False), (3, 2, 64, "trt", True)]
+SPH_CASES = [(2, 100), (2, 316), (3, 22), (3, 46)]     # (dimension, particles per side)
+SPH_QUICK = [(2, 20)]
 
 
 def timed(fn, reps):
@@ -101,6 +106,17 @@ def lbm_mlups(fluids, dim, n, collision, mix, steps, reps):
     return n ** dim * steps / t / 1e6
 
 
+def sph_rate(dim, n, steps, reps):
+    """Particle-steps per second of the SP08 step in a two-layer tank, n particles a side."""
+    size = (1.0,) * dim
+    scene = tf.Scene(size=size, fluids=[tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)],
+                     fill="top", pairs={("top", "bottom"): tf.Immiscible(1e-9)},
+                     regions=[tf.Region("bottom", tf.Box((-1.0,) * dim, (2.0,) * (dim - 1) + (0.5,)))],
+                     boundary={"x": "periodic"}, gravity=(0.0,) * (dim - 1) + (-9.81,))
+    sim = tf.simulate(scene, method="sph", spacing=1.0 / n, verbose=False)
+    return sim.n_fluid, sim.n_fluid * steps / timed(lambda: sim.step(steps), reps)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--arch", default=None)
@@ -132,12 +148,18 @@ def main(argv=None):
                          percent_of_roofline=100 * mlups / roof))
         print(f"{label:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} {mlups:8.1f} "
               f"{roof:9.1f} {100 * mlups / roof:6.1f}%")
+    print(f"\n{'SPH':>6} {'particles':>10} {'M particle-steps/s':>19}")
+    sph = []
+    for dim, n in SPH_QUICK if args.quick else SPH_CASES:
+        particles, rate = sph_rate(dim, n, 3 if args.quick else 20, args.reps)
+        sph.append(dict(dim=dim, particles=particles, particle_steps_per_s=rate))
+        print(f"{f'{dim}D':>6} {particles:>10} {rate / 1e6:19.2f}")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(dict(
             arch=arch, taichi=taichi_version(), version=tf.__version__, machine=platform.machine(),
             python=sys.version.split()[0], date=time.strftime("%Y-%m-%d"), reps=args.reps,
-            bandwidth_gb_s=bw / 1e9, rows=rows), indent=2))
+            bandwidth_gb_s=bw / 1e9, rows=rows, sph=sph), indent=2))
     return rows
 
 
