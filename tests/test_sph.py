@@ -100,9 +100,9 @@ def test_neighbour_grid_matches_brute_force(dim):
     assert all((np.diff(order[s:s + c]) > 0).all() for s, c in zip(start, count))
 
 
-def tank(ratio, formulation, n=20):
-    """Two layers in a 0.1 m box (walls below and above, periodic in x): ρ_bottom =
-    1000, ρ_top = 1000/ratio, ν = 10⁻³ m²/s; gravity ramped up over 0.3 s with a
+def tank(ratio, formulation, n=20, duration=1.0):
+    """Two layers in a 0.1 m box (walls below and above, periodic in x), without
+    interface tension or diffusion: ρ_bottom = 1000, ρ_top = 1000/ratio, ν = 10⁻³ m²/s; gravity ramped up over 0.3 s with a
     drag of 20/s, held 0.2 s, then 0.5 s undamped. Returns the pressure error (L2,
     over ρ_bottom g H, up to a constant), the gap across the interface (in
     spacings), the largest speed in the undamped window, whether every particle
@@ -111,7 +111,7 @@ def tank(ratio, formulation, n=20):
     size, g = 0.1, 9.81
     top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
     scene = tf.Scene(size=(size, size), fluids=[top, bottom], fill="top",
-                     pairs={("top", "bottom"): tf.Immiscible(1e-9)},
+                     pairs={("top", "bottom"): tf.Miscible(0.0)},
                      regions=[tf.Region("bottom", tf.Box((-1, -1), (1, size / 2)))],
                      boundary={"x": "periodic"}, gravity=(0, -g))
     sim = tf.simulate(scene, method="sph", spacing=size / n, formulation=formulation,
@@ -123,16 +123,15 @@ def tank(ratio, formulation, n=20):
         return f, inside, float(np.linalg.norm(f["velocity"], axis=1).max())
 
     fastest = 0.0
-    while sim.time < 1.0:
-        end = sim.time + 0.05
-        while sim.time < end:
-            sim.gravity_scale = min(1.0, sim.time / 0.3)
-            sim.damping = 20.0 if sim.time < 0.5 else 0.0
+    while sim.time < duration:
+        for _ in range(20):
+            sim.gravity_scale = min(1.0, sim.time / (0.3 * duration))
+            sim.damping = 20.0 if sim.time < 0.5 * duration else 0.0
             sim.step(10)
         f, inside, speed = state()
         if not inside or speed > 10:
             return None, None, None, False, sim
-        if sim.time > 0.5:
+        if sim.time > 0.5 * duration:
             fastest = max(fastest, speed)
     y, p, kind = f["position"][:, 1], f["pressure"], f["fluid"]
     exact = np.where(y > size / 2, 1000 / ratio * g * (size - y),
@@ -160,9 +159,9 @@ def test_two_layer_tank_is_hydrostatic():
 def test_density_contrast_holds_the_tank_at_every_ratio(ratio):
     """SP08 stays at rest and closed: the spacing across the interface within 15 % of
     the bulk spacing and the pressure error under 3 % up to ratio 10; at 100 and
-    1000 no blow-up, the gap within 70 % and every speed below 0.05 m/s (3.5 % of
-    the free-fall speed √(2gH))."""
-    error, gap, fastest, inside, sim = tank(ratio, "sp08", n=16 if ratio > 100 else 20)
+    1000 (16 particles across, for time) no blow-up, the gap within 70 % and every
+    speed below 0.05 m/s (3.5 % of the free-fall speed √(2gH))."""
+    error, gap, fastest, inside, sim = tank(ratio, "sp08", n=16 if ratio > 10 else 20)
     assert inside
     if ratio <= 10:
         assert abs(gap - 1) < 0.15 and error < 0.03, (gap, error)
