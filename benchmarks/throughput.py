@@ -110,7 +110,7 @@ def sph_rate(dim, n, steps, reps):
     """Particle-steps per second of the SP08 step in a two-layer tank, n particles a side."""
     size = (1.0,) * dim
     scene = tf.Scene(size=size, fluids=[tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)],
-                     fill="top", pairs={("top", "bottom"): tf.Immiscible(1e-9)},
+                     fill="top", pairs={("top", "bottom"): tf.Miscible(0.0)},
                      regions=[tf.Region("bottom", tf.Box((-1.0,) * dim, (2.0,) * (dim - 1) + (0.5,)))],
                      boundary={"x": "periodic"}, gravity=(0.0,) * (dim - 1) + (-9.81,))
     sim = tf.simulate(scene, method="sph", spacing=1.0 / n, verbose=False)

@@ -124,9 +124,16 @@ class NeighbourGrid:
         return out
 
     @ti.func
-    def cell_range(self, base, offset: ti.template()):
-        """The slice [a, b) of ``order`` holding cell base + offset (empty outside)."""
-        c = self.neighbour_cell(base, ti.Vector(offset))
+    def cell_range(self, base, k):
+        """The slice [a, b) of ``order`` holding the k-th of the 3^dim cells around
+        cell ``base`` (empty outside); k is a run-time index, so neighbour loops stay
+        small when compiled."""
+        offset = ti.Vector([0] * self.dim)
+        rest = k
+        for d in ti.static(range(self.dim)):
+            offset[d] = rest % 3 - 1
+            rest //= 3
+        c = self.neighbour_cell(base, offset)
         a, b = 0, 0
         if c >= 0:
             a, b = self.start[c], self.start[c] + self.count[c]
@@ -144,9 +151,7 @@ class NeighbourGrid:
                     r[d] += self.span[d]
         return r
 
-    def offsets(self):
-        """The 3^dim cell offsets of a neighbourhood, for ``ti.static`` loops."""
-        out = [()]
-        for _ in range(self.dim):
-            out = [o + (k,) for o in out for k in (-1, 0, 1)]
-        return out
+    @property
+    def n_offsets(self):
+        """3^dim: the cells of a neighbourhood, for ``cell_range``."""
+        return 3 ** self.dim

@@ -170,7 +170,7 @@ class SPHSolver:
             rho0_i = self._per_fluid(self.rho0, k_i)
             s = 0.0
             base = self.grid.cell_index(self.x[i])
-            for o in ti.static(self.grid.offsets()):
+            for o in range(self.grid.n_offsets):
                 lo, hi = self.grid.cell_range(base, o)
                 for n in range(lo, hi):
                     j = self.grid.order[n]
@@ -197,7 +197,7 @@ class SPHSolver:
             nf = ti.static(len(self.scene.fluids))
             num, den = ti.Vector([0.0] * nf), 0.0
             base = self.grid.cell_index(self.x[i])
-            for o in ti.static(self.grid.offsets()):
+            for o in range(self.grid.n_offsets):
                 lo, hi = self.grid.cell_range(base, o)
                 for n in range(lo, hi):
                     j = self.grid.order[n]
@@ -218,7 +218,7 @@ class SPHSolver:
         for i in range(self.n_fluid):
             normal = self.normal[i] * 0
             base = self.grid.cell_index(self.x[i])
-            for o in ti.static(self.grid.offsets()):
+            for o in range(self.grid.n_offsets):
                 lo, hi = self.grid.cell_range(base, o)
                 for n in range(lo, hi):
                     j = self.grid.order[n]
@@ -250,7 +250,7 @@ class SPHSolver:
             unit_i = self._unit_normals(i)
             kappa, den = self.curvature[i] * 0, self.curvature[i] * 0
             base = self.grid.cell_index(self.x[i])
-            for o in ti.static(self.grid.offsets()):
+            for o in range(self.grid.n_offsets):
                 lo, hi = self.grid.cell_range(base, o)
                 for n in range(lo, hi):
                     j = self.grid.order[n]
@@ -298,7 +298,7 @@ class SPHSolver:
             if ti.static(self.tension):
                 acc += self._tension_force(i, m_i, d_i)
             base = self.grid.cell_index(self.x[i])
-            for o in ti.static(self.grid.offsets()):
+            for o in range(self.grid.n_offsets):
                 lo, hi = self.grid.cell_range(base, o)
                 for n in range(lo, hi):
                     j = self.grid.order[n]
