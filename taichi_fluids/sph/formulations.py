@@ -1,18 +1,18 @@
 """The three SPH formulations, compared on the same scenes (REFERENCES §2).
 
 Particle i has mass m_i, rest density ρ0_i and Tait coefficient B_i; j runs over
-fluid neighbours, b over boundary particles of volume V_b (Akinci et al. 2012),
-which take the phase of the fluid particle they meet (ρ0_i; pressure and
-density mirrored from i). x_ij = x_i - x_j, v_ij = v_i - v_j.
+fluid neighbours, b over boundary particles (Akinci et al. 2012) of the rest
+volume V_0 (``boundary``), which take the phase of the fluid particle they meet
+(ρ0_i; pressure and density mirrored from i). x_ij = x_i - x_j, v_ij = v_i - v_j.
 
-- ``MCG03`` (Müller, Charypar, Gross 2003): ρ_i = Σ_j m_j W_ij + Σ_b ρ0_i V_b W_ib
+- ``MCG03`` (Müller, Charypar, Gross 2003): ρ_i = Σ_j m_j W_ij + Σ_b ρ0_i V_0 W_ib
   with the poly6 kernel, f_p = -Σ_j m_j (p_i + p_j)/(2ρ_j) ∇W_ij (spiky gradient),
   viscosity f_v = μ Σ_j m_j v_ji/ρ_j ∇²W_ij (viscosity kernel), a = f/ρ_i.
 - ``MON92`` (Monaghan 1992): the same density sum with the cubic spline,
   a_p = -Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij, and Morris's (1997) laminar
   viscosity a_v = Σ_j m_j 2μ̄_ij/(ρ_iρ_j) (x_ij·∇W_ij)/(r² + 0.01h²) v_ij.
 - ``SP08`` (Solenthaler & Pajarola 2008): number density δ_i = Σ_j W_ij +
-  Σ_b (V_b/V_0) W_ib (V_0 the rest volume of a particle), ρ_i = m_i δ_i,
+  Σ_b W_ib, ρ_i = m_i δ_i,
   a_p = -(1/m_i) Σ_j (p_i/δ_i² + p_j/δ_j²) ∇W_ij and
   a_v = (1/m_i) Σ_j 2μ̄_ij/(δ_iδ_j) (x_ij·∇W_ij)/(r² + 0.01h²) v_ij:
   the density of a particle no longer smears across an interface of unequal masses.
@@ -57,8 +57,8 @@ class SP08:
         return self.kernel.w(r)
 
     @ti.func
-    def w_boundary(self, rho0_i, vb, r):
-        return vb / self.v0 * self.kernel.w(r)
+    def w_boundary(self, rho0_i, r):
+        return self.kernel.w(r)
 
     @ti.func
     def density(self, m_i, d):
@@ -73,8 +73,8 @@ class SP08:
         return -(p_i / (d_i * d_i) + p_j / (d_j * d_j)) / m_i * self.kernel.grad(x, r)
 
     @ti.func
-    def pressure_wall(self, x, r, m_i, d_i, p_i, rho0_i, vb):
-        return -(vb / self.v0) * 2 * p_i / (d_i * d_i) / m_i * self.kernel.grad(x, r)
+    def pressure_wall(self, x, r, m_i, d_i, p_i, rho0_i):
+        return -2 * p_i / (d_i * d_i) / m_i * self.kernel.grad(x, r)
 
     @ti.func
     def viscous_pair(self, x, r, v, m_i, d_i, m_j, d_j, mu, rho_i, rho_j):
@@ -82,29 +82,24 @@ class SP08:
                 / (r * r + 0.01 * self.h * self.h)) * v
 
     @ti.func
-    def viscous_wall(self, x, r, v, m_i, d_i, mu, rho0_i, vb):
-        return (vb / self.v0) * self.viscous_pair(x, r, v, m_i, d_i, m_i, d_i, mu, 0.0, 0.0)
+    def viscous_wall(self, x, r, v, m_i, d_i, mu, rho0_i):
+        return self.viscous_pair(x, r, v, m_i, d_i, m_i, d_i, mu, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
-class MON92:
+class StandardSummation:
+    """What MON92 and MCG03 share: ρ_i = Σ_j m_j W_ij + Σ_b ρ0_i V_0 W_ib, V = m/ρ."""
     dim: int
     h: float
     v0: float
-    name = "standard, Mon92 forces"
-    key = "mon92"
-
-    @property
-    def kernel(self):
-        return CubicSpline(self.dim, self.h)
 
     @ti.func
     def w_fluid(self, m_j, r):
         return m_j * self.kernel.w(r)
 
     @ti.func
-    def w_boundary(self, rho0_i, vb, r):
-        return rho0_i * vb * self.kernel.w(r)
+    def w_boundary(self, rho0_i, r):
+        return rho0_i * self.v0 * self.kernel.w(r)
 
     @ti.func
     def density(self, m_i, d):
@@ -115,28 +110,35 @@ class MON92:
         return m_i / d
 
     @ti.func
+    def viscous_wall(self, x, r, v, m_i, d_i, mu, rho0_i):
+        return self.viscous_pair(x, r, v, m_i, d_i, rho0_i * self.v0, d_i, mu, d_i, d_i)
+
+
+@dataclass(frozen=True)
+class MON92(StandardSummation):
+    name = "standard, Mon92 forces"
+    key = "mon92"
+
+    @property
+    def kernel(self):
+        return CubicSpline(self.dim, self.h)
+
+    @ti.func
     def pressure_pair(self, x, r, m_i, d_i, p_i, m_j, d_j, p_j, rho_i, rho_j):
         return -m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)) * self.kernel.grad(x, r)
 
     @ti.func
-    def pressure_wall(self, x, r, m_i, d_i, p_i, rho0_i, vb):
-        return -rho0_i * vb * 2 * p_i / (d_i * d_i) * self.kernel.grad(x, r)
+    def pressure_wall(self, x, r, m_i, d_i, p_i, rho0_i):
+        return -rho0_i * self.v0 * 2 * p_i / (d_i * d_i) * self.kernel.grad(x, r)
 
     @ti.func
     def viscous_pair(self, x, r, v, m_i, d_i, m_j, d_j, mu, rho_i, rho_j):
         return (2 * m_j * mu / (rho_i * rho_j) * x.dot(self.kernel.grad(x, r))
                 / (r * r + 0.01 * self.h * self.h)) * v
 
-    @ti.func
-    def viscous_wall(self, x, r, v, m_i, d_i, mu, rho0_i, vb):
-        return self.viscous_pair(x, r, v, m_i, d_i, rho0_i * vb, d_i, mu, d_i, d_i)
-
 
 @dataclass(frozen=True)
-class MCG03:
-    dim: int
-    h: float
-    v0: float
+class MCG03(StandardSummation):
     name = "standard, MCG03 forces"
     key = "mcg03"
 
@@ -153,36 +155,16 @@ class MCG03:
         return Viscosity(self.dim, self.h)
 
     @ti.func
-    def w_fluid(self, m_j, r):
-        return m_j * self.kernel.w(r)
-
-    @ti.func
-    def w_boundary(self, rho0_i, vb, r):
-        return rho0_i * vb * self.kernel.w(r)
-
-    @ti.func
-    def density(self, m_i, d):
-        return d
-
-    @ti.func
-    def volume(self, m_i, d):
-        return m_i / d
-
-    @ti.func
     def pressure_pair(self, x, r, m_i, d_i, p_i, m_j, d_j, p_j, rho_i, rho_j):
         return -m_j * (p_i + p_j) / (2 * rho_j) / rho_i * self.spiky.grad(x, r)
 
     @ti.func
-    def pressure_wall(self, x, r, m_i, d_i, p_i, rho0_i, vb):
-        return -rho0_i * vb * p_i / d_i / d_i * self.spiky.grad(x, r)
+    def pressure_wall(self, x, r, m_i, d_i, p_i, rho0_i):
+        return -rho0_i * self.v0 * p_i / d_i / d_i * self.spiky.grad(x, r)
 
     @ti.func
     def viscous_pair(self, x, r, v, m_i, d_i, m_j, d_j, mu, rho_i, rho_j):
         return -mu * m_j / (rho_j * rho_i) * self.viscosity.laplacian(r) * v
-
-    @ti.func
-    def viscous_wall(self, x, r, v, m_i, d_i, mu, rho0_i, vb):
-        return self.viscous_pair(x, r, v, m_i, d_i, rho0_i * vb, d_i, mu, d_i, d_i)
 
 
 FORMULATIONS = {f.key: f for f in (SP08, MON92, MCG03)}

@@ -25,7 +25,7 @@ from ..physics import spreading_coefficients
 from ..scene import Immiscible
 from .formulations import FORMULATIONS, harmonic, tait
 from .grid import NeighbourGrid
-from .kernels import CubicSpline
+from .kernels import CubicSpline, Poly6
 from .tension import THRESHOLD
 
 LIMITS = ("acoustic", "force", "viscous", "capillary")
@@ -88,12 +88,12 @@ class SPHSolver:
             self.colour = ti.Vector.field(nf, real, self.n_fluid)
             self.shepard = ti.field(real, self.n_fluid)
             self.normal = ti.Matrix.field(nf, dim, real, self.n_fluid)
+            self.unit_normal = ti.Matrix.field(nf, dim, real, self.n_fluid)
             self.curvature = ti.Vector.field(nf, real, self.n_fluid)
             self.tension_kernel = CubicSpline(dim, self.h)
         self.limit_index = ti.field(ti.i32, shape=())
         self.rho0 = tuple(float(r) for r in rho0)
-        self.mass = tuple(float(r / self.rest_sum) for r in rho0) if formulation == "mcg03" \
-            else tuple(float(r * self.formulation.v0) for r in rho0)
+        self.mass = tuple(float(r * (1.0 / self.rest_sum)) for r in rho0)
         self.tait_b = tuple(float(r * self.sound ** 2 / 7) for r in rho0)
         self.mu = tuple(float(r * n) for r, n in zip(rho0, nu))
         self.gravity = tuple(float(g) for g in scene.gravity)
@@ -110,10 +110,9 @@ class SPHSolver:
     # ----------------------------------------------------------------- set-up
     def _lattice_sum(self, dx, support):
         """Kernel sums over a full lattice neighbourhood: 1/V_0 for the cubic spline,
-        the poly6 sum for MCG03's mass."""
-        from .kernels import CubicSpline, Poly6
+        the poly6 sum for MCG03 (each formulation's mass is ρ0 over its sum)."""
         h = support * dx.min()
-        k = int(math.ceil(support * dx.min() / dx.min())) + 1
+        k = int(math.ceil(support)) + 1
         offsets = np.stack(np.meshgrid(*[np.arange(-k, k + 1) * dx[d] for d in range(self.dim)],
                                        indexing="ij"), -1).reshape(-1, self.dim)
         r = np.linalg.norm(offsets, axis=1)
@@ -180,7 +179,7 @@ class SPHSolver:
                         if j < self.n_fluid:
                             s += self.formulation.w_fluid(self._per_fluid(self.mass, self.kind[j]), r)
                         else:
-                            s += self.formulation.w_boundary(rho0_i, self.formulation.v0, r)
+                            s += self.formulation.w_boundary(rho0_i, r)
             self.d[i] = s
             rho = self.formulation.density(self._per_fluid(self.mass, k_i), s)
             self.p[i] = tait(rho, rho0_i, self._per_fluid(self.tait_b, k_i))
@@ -227,13 +226,14 @@ class SPHSolver:
                         grad = self.tension_kernel.grad(x, x.norm())
                         normal += self._fluid_volume(j) * (self.colour[j] - self.colour[i]).outer_product(grad)
             self.normal[i] = normal
+            self.unit_normal[i] = self._unit(normal)
 
     @ti.func
-    def _unit_normals(self, i):
-        """n̂^k at particle i (zero where |n^k| is below THRESHOLD/h)."""
-        out = self.normal[i] * 0
+    def _unit(self, normal):
+        """n̂^k from the rows n^k (zero rows where |n^k| is below THRESHOLD/h)."""
+        out = normal * 0
         for k in ti.static(range(len(self.scene.fluids))):
-            row = ti.Vector([self.normal[i][k, d] for d in ti.static(range(self.dim))])
+            row = ti.Vector([normal[k, d] for d in ti.static(range(self.dim))])
             norm = row.norm()
             if norm > THRESHOLD / self.h:
                 for d in ti.static(range(self.dim)):
@@ -247,7 +247,7 @@ class SPHSolver:
         h2 = self.h * self.h
         nf = ti.static(len(self.scene.fluids))
         for i in range(self.n_fluid):
-            unit_i = self._unit_normals(i)
+            unit_i = self.unit_normal[i]
             kappa, den = self.curvature[i] * 0, self.curvature[i] * 0
             base = self.grid.cell_index(self.x[i])
             for o in range(self.grid.n_offsets):
@@ -258,11 +258,12 @@ class SPHSolver:
                     if j < self.n_fluid and x.norm_sqr() < h2:
                         r = x.norm()
                         vj = self._fluid_volume(j)
-                        unit_j = self._unit_normals(j)
+                        unit_j = self.unit_normal[j]
                         grad = self.tension_kernel.grad(x, r)
                         for k in ti.static(range(nf)):
+                            valid = ti.Vector([unit_j[k, d] for d in ti.static(range(self.dim))]).norm_sqr() > 0
                             row = ti.Vector([unit_j[k, d] - unit_i[k, d] for d in ti.static(range(self.dim))])
-                            if unit_j[k, 0] != 0 or unit_j[k, 1] != 0:
+                            if valid:
                                 kappa[k] -= vj * row.dot(grad)
                                 den[k] += vj * self.tension_kernel.w(r)
             for k in ti.static(range(nf)):
@@ -316,10 +317,9 @@ class SPHSolver:
                             acc += self.formulation.viscous_pair(x, r, v_i - self.v[j], m_i, d_i, m_j, d_j,
                                                   mu, rho_i, rho_j)
                         else:
-                            acc += self.formulation.pressure_wall(x, r, m_i, d_i, p_i, rho0_i, self.formulation.v0)
+                            acc += self.formulation.pressure_wall(x, r, m_i, d_i, p_i, rho0_i)
                             if ti.static(self.no_slip):
-                                acc += self.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i,
-                                                      self.formulation.v0)
+                                acc += self.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i)
             self.a[i] = acc
             ti.atomic_max(self.extremes[None][0], acc.norm())
             ti.atomic_max(self.extremes[None][1], v_i.norm())
