@@ -205,11 +205,16 @@ class ConsistentEnergy(FluidVariables):
     def capillary(self, mu, grad):
         """Σ_i μ_i ∇c_i over all N fluids = Σ_k (μ_k - μ_N) ∇c_k, with μ_N from
         Σ_i μ_i/Σ_i = 0."""
+        return grad.transpose() @ (mu - self.last_potential(mu))
+
+    @ti.func
+    def last_potential(self, mu):
+        """μ_N from Σ_i μ_i/Σ_i = 0, for μ (or ∇μ: a list of rows) of the first N-1."""
         n = ti.static(len(self.spread))
-        mu_n = 0.0
+        mu_n = mu[0] * 0
         for k in ti.static(range(n - 1)):
             mu_n -= self.spread[n - 1] * mu[k] / self.spread[k]
-        return grad.transpose() @ (mu - mu_n)
+        return mu_n
 
     @property
     def n_potentials(self):
@@ -511,15 +516,15 @@ class GroupedEnergy:
         return ti.min(ti.max(self.phases_of(v), 0.0), 1.0)
 
     @ti.func
+    def _phase_rows(self, m):
+        """The rows of the evolved phases (the first G-1) of a matrix over the variables."""
+        return [ti.Vector([m[a, d] for d in ti.static(range(m.m))])
+                for a in ti.static(range(self.n_potentials))]
+
+    @ti.func
     def _mu_all(self, mu):
         """μ (or ∇μ) of every phase, the last from Σ_A μ_A/Σ_A = 0."""
-        g = ti.static(self.n_phases)
-        spread = ti.static(self.phases.spread)
-        out = [mu[0] * 0 for _ in ti.static(range(g))]
-        for a in ti.static(range(g - 1)):
-            out[a] = mu[a]
-            out[g - 1] -= spread[g - 1] * mu[a] / spread[a]
-        return out
+        return [mu[a] for a in ti.static(range(self.n_phases - 1))] + [self.phases.last_potential(mu)]
 
     @ti.func
     def chemical(self, v, lap):
@@ -532,9 +537,7 @@ class GroupedEnergy:
     def capillary(self, mu, grad):
         force = ti.Vector([0.0] * grad.m)
         if ti.static(self.immiscible):
-            rows = [ti.Vector([grad[a, d] for d in ti.static(range(grad.m))])
-                    for a in ti.static(range(self.n_potentials))]
-            force = self.phases.capillary(mu, ti.Matrix.rows(rows))
+            force = self.phases.capillary(mu, ti.Matrix.rows(self._phase_rows(grad)))
         return force
 
     @ti.func
@@ -549,9 +552,8 @@ class GroupedEnergy:
         """v_A = -M_A ∇μ_A / max(φ_A, DRIFT_FLOOR) of variable j's phase (``grad_mu``: the rows
         ∇μ_A of the evolved phases)."""
         k, a = ti.static(self.members[j - self.n_phases + 1])
-        rows = [ti.Vector([grad_mu[b, d] for d in ti.static(range(grad_mu.m))])
-                for b in ti.static(range(self.n_potentials))]
-        return (-self.mobility[a] / ti.max(self._phase_all(v)[a], self.DRIFT_FLOOR)) * self._mu_all(rows)[a]
+        return ((-self.mobility[a] / ti.max(self._phase_all(v)[a], self.DRIFT_FLOOR))
+                * self._mu_all(self._phase_rows(grad_mu))[a])
 
     @ti.func
     def composition(self, v):
