@@ -1,13 +1,15 @@
 """A drop falls through a lighter fluid onto a sharp wedge and splits in two.
 
-Two immiscible fluids on the lattice (Cahn-Hilliard phase field): a water-like
-drop (surface tension 0.072 N/m, a hundred times the light fluid's density by
-default) released above a wedge in a closed box. Prints the number of drops
-over time (connected regions where the drop's concentration exceeds ½), each
+Two immiscible fluids, a water-like drop (surface tension 0.072 N/m, a hundred
+times the light fluid's density by default, ten times with particles) released above a wedge in a closed
+box, on the lattice (Cahn-Hilliard phase field, the default) or with particles
+(density-contrast SPH). Prints the number of drops over time (connected regions
+where the drop's concentration, or its share of the particles, exceeds ½), each
 fluid's amount drift, throughput and wall time; writes PNG snapshots.
 
     python demos/drop_split.py                   # 2D, CPU, under two minutes
     python demos/drop_split.py --dim 3 --arch gpu
+    python demos/drop_split.py --method sph      # particles, 2D, CPU
 """
 import argparse
 import time
@@ -16,11 +18,16 @@ from pathlib import Path
 import numpy as np
 
 import taichi_fluids as tf
-from taichi_fluids.analysis import count_drops
+from taichi_fluids.analysis import count_drops, particle_fractions
 
 WIDTH, HEIGHT = 0.016, 0.024          # m
 RADIUS = 0.0025                      # m
 NU = 1.0e-5                          # m²/s, both fluids (a syrupy drop keeps the lattice stable)
+DURATION = 0.09                      # s
+RESOLUTION = {("lbm", 2): 128, ("lbm", 3): 96, ("sph", 2): 48, ("sph", 3): 32}
+# SPH at ratio 100: a light particle caught between the landing drop and the wedge
+# or floor is pressed into the solid (about 66 ms in, at 48 and 64 particles across)
+RATIO = {"lbm": 100.0, "sph": 10.0}
 
 
 def scene(dim, ratio):
@@ -37,46 +44,83 @@ def scene(dim, ratio):
                     boundary=boundary, gravity=(0.0, -9.81) + ((0.0,) if dim == 3 else ()))
 
 
+def lattice_run(sc, args, resolution):
+    """The phase-field solver, its chunks of steps, the fluids' concentrations and
+    solid mask, and the cells it updates each step."""
+    sim = tf.simulate(sc, resolution=resolution)
+    steps = args.steps if args.steps is not None else sim.units.steps(DURATION)
+    print(f"density ratio {args.ratio:g}; {steps} steps of {sim.units.dt:.3g} s")
+
+    def concentrations():
+        f = sim.fields()
+        return [f["concentration"][k.name] for k in sc.fluids], f["solid"]
+    return sim, sim.chunks(steps, args.snapshots), concentrations, int(np.prod(sim.shape)), "MLUPS"
+
+
+def particle_run(sc, args, resolution):
+    """The SPH solver, its chunks of time, each fluid's share of the particles per cell
+    and the obstacle mask, and the fluid particles it moves each step."""
+    sim = tf.simulate(sc, method="sph", spacing=WIDTH / resolution)
+    print(f"density ratio {args.ratio:g}; {DURATION:g} s in adaptive steps"
+          + (f" (at most {args.steps})" if args.steps is not None else ""))
+
+    def concentrations():
+        f = sim.fields()
+        return particle_fractions(sc, f["position"], f["fluid"], sim.spacing)
+    return (sim, sim.chunks(DURATION, args.snapshots, max_steps=args.steps), concentrations,
+            sim.n_fluid, "M particle-steps/s")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dim", type=int, choices=(2, 3), default=2)
+    ap.add_argument("--method", choices=tf.METHODS, default="lbm",
+                    help="lbm: lattice phase field; sph: density-contrast particles")
     ap.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal (default: cpu "
                     "or $TAICHI_FLUIDS_ARCH)")
-    ap.add_argument("--resolution", type=int, default=None, help="cells along x (2D 128, 3D 96)")
-    ap.add_argument("--steps", type=int, default=None, help="time steps (default: 0.09 s simulated)")
-    ap.add_argument("--ratio", type=float, default=100.0, help="density ratio drop/light fluid")
+    ap.add_argument("--resolution", type=int, default=None,
+                    help="cells (lbm: 2D 128, 3D 96) or particles (sph: 2D 64, 3D 32) along x")
+    ap.add_argument("--steps", type=int, default=None,
+                    help=f"time steps (default: {DURATION} s simulated)")
+    ap.add_argument("--ratio", type=float, default=None,
+                    help="density ratio drop/light fluid (default: lbm 100, sph 10)")
     ap.add_argument("--snapshots", type=int, default=8)
     ap.add_argument("--out", default="out/drop_split")
     args = ap.parse_args(argv)
 
     arch = tf.init(args.arch)
-    resolution = args.resolution or (128 if args.dim == 2 else 96)
-    sim = tf.simulate(scene(args.dim, args.ratio), resolution=resolution)
-    steps = args.steps if args.steps is not None else sim.units.steps(0.09)
+    resolution = args.resolution or RESOLUTION[args.method, args.dim]
+    args.ratio = args.ratio or RATIO[args.method]
+    sc = scene(args.dim, args.ratio)
+    run = lattice_run if args.method == "lbm" else particle_run
+    sim, chunks, concentrations, points, rate = run(sc, args, resolution)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    names = [f.name for f in sim.scene.fluids]
+    names = [f.name for f in sc.fluids]
     start = sim.amounts()
-    cells = int(np.prod(sim.shape))
-    history, kernel_time = [], 0.0
+    history, kernel_time, steps = [], 0.0, 0
     wall0 = time.perf_counter()
-    print(f"density ratio {args.ratio:g}; {steps} steps of {sim.units.dt:.3g} s")
-    for done, kernel_time in sim.chunks(steps, args.snapshots):
-        f = sim.fields()
-        c = f["concentration"]
-        drops = count_drops(c["drop"], periodic=(2,) if args.dim == 3 else ())
+    for steps, kernel_time in chunks:
+        c, solid = concentrations()
+        drops = count_drops(c[0], periodic=(2,) if args.dim == 3 else ())
         history.append((sim.time, drops))
-        tf.render.fluids_snapshot([c[k] for k in reversed(names)], out / f"drop_{done:06d}.png",
-                                  mask=f["solid"], colors=tf.render.FLUID_COLORS[:2])
-        print(f"step {done:6d}  t = {sim.time * 1e3:6.1f} ms  drops {drops}")
+        tf.render.fluids_snapshot(c[::-1], out / f"drop_{steps:06d}.png", mask=solid,
+                                  colors=tf.render.FLUID_COLORS[:2])
+        print(f"step {steps:6d}  t = {sim.time * 1e3:6.1f} ms  drops {drops}")
     end = sim.amounts()
-    drift = {k: abs(end[k] / start[k] - 1) for k in names}
+    if args.method == "lbm":
+        drift = {k: abs(end[k] / start[k] - 1) for k in names}
+        exact = f"integer totals {'equal' if end['integer_totals'] == start['integer_totals'] else 'differ'}"
+    else:
+        drift = {k: abs(end[k]["mass"] / start[k]["mass"] - 1) for k in names}
+        exact = f"particle counts {'equal' if end == start else 'differ'}"
     print("\nsummary")
     print(f"  drops over time: " + ", ".join(f"{t * 1e3:.0f} ms: {d}" for t, d in history))
-    print(f"  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items())
-          + f" (integer totals {'equal' if end['integer_totals'] == start['integer_totals'] else 'differ'})")
-    print(f"  {args.dim}D, density ratio {args.ratio:g}, {cells} cells, {steps} steps on {arch}: "
-          f"{cells * steps / kernel_time / 1e6:.1f} MLUPS, wall time {time.perf_counter() - wall0:.1f} s")
+    print(f"  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items()) + f" ({exact})")
+    unit = "cells" if args.method == "lbm" else "fluid particles"
+    print(f"  {args.dim}D {args.method}, density ratio {args.ratio:g}, {points} {unit}, {steps} steps "
+          f"on {arch}: {points * steps / kernel_time / 1e6:.1f} {rate}, "
+          f"wall time {time.perf_counter() - wall0:.1f} s")
     print(f"  snapshots in {out}/")
     return history, drift
 

@@ -7,7 +7,7 @@ from .runtime import init
 from .scene import Fluid, Immiscible, Miscible, Region, Scene
 from .shapes import SDF, Box, Circle, Sphere, Wedge
 from .lbm.units import UnstableParameters
-from .lbm.solver import SimulationDiverged
+from .physics import SimulationDiverged
 
 __version__ = "0.1.0"
 

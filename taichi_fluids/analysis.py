@@ -1,4 +1,5 @@
-"""Diagnostics on numpy arrays: speeds, kinetic energy, drop count, contact and lens angles."""
+"""Diagnostics on numpy arrays: speeds, kinetic energy, drop count, contact and lens angles,
+particles binned into cells."""
 import numpy as np
 from scipy import ndimage
 
@@ -18,6 +19,27 @@ def kinetic_energy(rho, u, fluid=None):
     """½ Σ ρ|u|² over the cells (where ``fluid`` is true, when given), lattice units."""
     e = 0.5 * rho.astype(np.float64) * (u.astype(np.float64) ** 2).sum(-1)
     return float(e[fluid].sum() if fluid is not None else e.sum())
+
+
+def particle_fractions(scene, position, fluid, spacing):
+    """Each fluid's share of the particles in a cell of side ``spacing`` and its face
+    and corner neighbours (counts summed over 3^d cells, wrapping periodic axes), as
+    one array per fluid in the scene's order, and the obstacle mask at the cell
+    centres: particles shown and counted like the lattice's concentrations."""
+    shape = [max(1, round(s / spacing)) for s in scene.size]
+    counts = []
+    for k in range(len(scene.fluids)):
+        c, _ = np.histogramdd(position[fluid == k], bins=shape,
+                              range=[(0, s) for s in scene.size])
+        counts.append(ndimage.uniform_filter(
+            c, size=3, mode=["wrap" if scene.periodic(d) else "constant" for d in range(scene.dim)]))
+    total = np.maximum(sum(counts), 1e-12)
+    axes = [(np.arange(n) + 0.5) * s / n for n, s in zip(shape, scene.size)]
+    centres = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, scene.dim)
+    solid = np.zeros(len(centres), bool)
+    for o in scene.obstacles:
+        solid |= o.sdf(centres) < 0
+    return [c / total for c in counts], solid.reshape(shape)
 
 
 def cap_contact_angle(c, floor=0.0, skip=3.0):

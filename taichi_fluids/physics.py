@@ -11,6 +11,10 @@ import numpy as np
 from .scene import Immiscible
 
 
+class SimulationDiverged(RuntimeError):
+    """The run became non-finite or too fast; the last good state was restored."""
+
+
 @dataclass(frozen=True)
 class Plan:
     dim: int

@@ -26,6 +26,17 @@ def rel_l2(a, b):
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
+def demo_module(name):
+    """The module of ``demos/<name>.py``, for tests that run a demo's scene."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "demos" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def run_python(code, env=None, timeout=600):
     """Run ``code`` in a fresh interpreter (its own Taichi backend); return the result."""
     import os

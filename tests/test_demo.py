@@ -45,6 +45,18 @@ def test_drop_split_smoke_2d_and_3d(tmp_path, arch):
         assert len(list(out.glob("drop_*.png"))) == 2
 
 
+def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
+    for dim, res in ((2, 32), (3, 16)):
+        out = tmp_path / f"p{dim}"
+        r = run("demos/drop_split.py", "--method", "sph", "--dim", str(dim), "--resolution", str(res),
+                "--steps", "20", "--snapshots", "2", "--arch", arch, "--out", str(out))
+        assert r.returncode == 0, r.stderr[-3000:]
+        assert "SP08 density contrast" in r.stdout and "M particle-steps/s" in r.stdout
+        assert "drops 1" in r.stdout and "particle counts equal" in r.stdout
+        pngs = sorted(out.glob("drop_*.png"))
+        assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
+
+
 def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
     """The headline demo as README runs it: one drop, then two, no amount lost."""
     r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path), timeout=900)

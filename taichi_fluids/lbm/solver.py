@@ -17,6 +17,7 @@ import numpy as np
 import taichi as ti
 
 from .. import physics, render, runtime
+from ..physics import SimulationDiverged
 from ..analysis import kinetic_energy
 from . import units as lbm_units
 from .boundary import Boundaries, Neighbours
@@ -27,10 +28,6 @@ from .phasefield import (FIXED_POINT, TAU_G, FreeEnergy, ch_equilibrium, energy_
                          laplacian, wall_cosines, wetting_ghosts)
 
 SPEED_LIMIT = 0.3   # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
-
-
-class SimulationDiverged(RuntimeError):
-    """The run became non-finite or too fast; the last good state was restored."""
 
 
 def populations_field(dtype, q, shape):

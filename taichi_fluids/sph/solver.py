@@ -15,13 +15,14 @@ heavy ones feels the heavy fluid's stiffness, c√(ρmax/ρmin); c_eff is twice 
 (once that kept a ratio-100 tank at rest on 20 particles across but not on 16).
 """
 import math
+import time
 
 import numpy as np
 import taichi as ti
 
 from .. import physics, runtime
 from .boundary import lattice
-from ..physics import spreading_coefficients
+from ..physics import SimulationDiverged, spreading_coefficients
 from ..scene import Immiscible
 from .formulations import FORMULATIONS, harmonic, tait
 from .grid import NeighbourGrid
@@ -37,10 +38,13 @@ class SPHSolver:
     'mon92' or 'mcg03'; ``support``: kernel support in spacings; ``speed``: the
     flow speed (m/s) the sound speed is set from; ``damping`` (1/s): a drag
     -damping·v for settling. ``damping`` and ``gravity_scale`` (a factor on
-    gravity, to ramp it up while a layered scene settles) may change between steps."""
+    gravity, to ramp it up while a layered scene settles) may change between steps.
+    Every ``check_every`` steps the state is checked for blow-up (a non-finite value,
+    a speed past the sound speed, a fluid particle through a wall or into an
+    obstacle: ``leaked``) and kept as the last good state."""
 
     def __init__(self, scene, spacing, formulation="sp08", support=2.0, speed=None, damping=0.0,
-                 verbose=True):
+                 check_every=200, verbose=True):
         if formulation not in FORMULATIONS:
             raise ValueError(f"formulation={formulation!r} is unknown; choose one of "
                              f"{sorted(FORMULATIONS)}")
@@ -104,6 +108,8 @@ class SPHSolver:
         hi = [s if scene.periodic(d) else s + layers * dx[d] for d, s in enumerate(scene.size)]
         self.grid = NeighbourGrid(lo, hi, self.h, [scene.periodic(d) for d in range(dim)], self.n)
         self.steps_done, self.time, self.dt = 0, 0.0, 0.0
+        self.check_every = int(check_every)
+        self._keep_good()
         if verbose:
             print(f"taichi_fluids: {self.describe()}")
 
@@ -124,17 +130,19 @@ class SPHSolver:
 
     def _expected_speed(self):
         """Free fall across the walled extent along gravity, √(2|g|L), or the capillary
-        speed √(σ/(ρ L)) over a tenth of the domain, whichever is larger."""
+        speed √(σ/((ρ_a + ρ_b) L)) of each immiscible pair over a tenth of the domain
+        (the inertia of a capillary wave), whichever is larger."""
         g = np.array(self.scene.gravity)
         fall = 0.0
         if np.any(g):
             extent = max((s for d, s in enumerate(self.scene.size)
                           if g[d] != 0 and not self.scene.periodic(d)), default=max(self.scene.size))
             fall = math.sqrt(2 * np.linalg.norm(g) * extent)
-        sigma = max([k.surface_tension for k in self.scene.pairs.values()
-                     if isinstance(k, Immiscible)], default=0.0)
-        rho = min(f.density for f in self.scene.fluids)
-        return max(fall, math.sqrt(sigma / (rho * min(self.scene.size) / 10)))
+        fluids = {f.name: f.density for f in self.scene.fluids}
+        capillary = max([math.sqrt(k.surface_tension / ((fluids[a] + fluids[b]) * min(self.scene.size) / 10))
+                         for (a, b), k in self.scene.pairs.items() if isinstance(k, Immiscible)],
+                        default=0.0)
+        return max(fall, capillary)
 
     def _spreading(self):
         """Σ_k of each fluid, σ_ij = (Σ_i + Σ_j)/2 (two fluids: Σ = σ; miscible pairs 0)."""
@@ -317,7 +325,7 @@ class SPHSolver:
                             acc += self.formulation.viscous_pair(x, r, v_i - self.v[j], m_i, d_i, m_j, d_j,
                                                   mu, rho_i, rho_j)
                         else:
-                            acc += self.formulation.pressure_wall(x, r, m_i, d_i, p_i, rho0_i)
+                            acc += self.formulation.pressure_wall(x, r, m_i, d_i, ti.max(p_i, 0.0), rho0_i)
                             if ti.static(self.no_slip):
                                 acc += self.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i)
             self.a[i] = acc
@@ -375,16 +383,18 @@ class SPHSolver:
         return any(k == "wall" for side in self.plan.sides for k in side) or bool(self.scene.obstacles)
 
     def step(self, n=1):
-        """Advance ``n`` adaptive time steps."""
+        """Advance ``n`` adaptive time steps, checking for blow-up every ``check_every``."""
         for _ in range(int(n)):
             self.dt = self._step_kernel(self.damping, self.gravity_scale)
             self.time += self.dt
             self.steps_done += 1
+            if self.check_every and self.steps_done % self.check_every == 0:
+                self._check()
         return self
 
     @property
     def limit(self):
-        """The time-step limit active in the last step: 'acoustic', 'force' or 'viscous'."""
+        """The time-step limit active in the last step: one of LIMITS."""
         return LIMITS[self.limit_index[None]] if self.steps_done else None
 
     def advance(self, t):
@@ -393,6 +403,60 @@ class SPHSolver:
         while self.time < end:
             self.step()
         return self
+
+    def chunks(self, duration, count, max_steps=None):
+        """Advance ``duration`` simulated seconds in ``count`` equal spans of time (or of
+        ``max_steps`` steps, where those run out first), yielding after each the steps
+        done so far and the seconds spent stepping (device synchronised)."""
+        start, first, seconds = self.time, self.steps_done, 0.0
+        for k in range(1, int(count) + 1):
+            end = start + duration * k / count
+            last = first + -(-max_steps * k // count) if max_steps is not None else None
+            ti.sync()
+            t0 = time.perf_counter()
+            while self.time < end and (last is None or self.steps_done < last):
+                self.step()
+            ti.sync()
+            seconds += time.perf_counter() - t0
+            yield self.steps_done - first, seconds
+
+    # ------------------------------------------------------- blow-up guard
+    def leaked(self, x):
+        """Which positions have crossed a wall or entered an obstacle by more than half
+        a spacing: into the boundary particles' first layer (a centre may touch the
+        surface, as its volume extends half a spacing around it)."""
+        tolerance = self.spacing / 2
+        out = np.zeros(len(x), bool)
+        for d, s in enumerate(self.scene.size):
+            if not self.scene.periodic(d):
+                out |= (x[:, d] < -tolerance) | (x[:, d] > s + tolerance)
+        for o in self.scene.obstacles:
+            out |= o.sdf(x) < -tolerance
+        return out
+
+    def _keep_good(self):
+        self._good = (self.steps_done, self.time, self.x.to_numpy(), self.v.to_numpy())
+
+    def _check(self):
+        f = self.fields()
+        x, speed = f["position"].astype(np.float64), np.linalg.norm(f["velocity"], axis=1)
+        bad = ~np.isfinite(x).all(1) | ~np.isfinite(speed) | (speed > self.sound) | self.leaked(x)
+        if not bad.any():
+            self._keep_good()
+            return
+        i = int(np.argmax(bad))
+        what = ("non-finite" if not np.isfinite(speed[i]) else
+                f"speed {speed[i]:.3g} m/s (sound speed {self.sound:.3g} m/s)" if speed[i] > self.sound
+                else "through a wall or into an obstacle")
+        step, t, xs, vs = self._good
+        self.x.from_numpy(xs)
+        self.v.from_numpy(vs)
+        self.steps_done, self.time = step, t
+        raise SimulationDiverged(
+            f"the run diverged by step {step + self.check_every} (t > {t:.4g} s): particle {i} "
+            f"({self.scene.fluids[f['fluid'][i]].name}) {what} at x = {tuple(np.round(x[i], 6))} m; "
+            f"state of step {step} restored. Pass a larger speed= (stiffer fluids, a smaller time "
+            f"step), a finer spacing, or damping= while the scene settles")
 
     # ------------------------------------------------------------- read-out
     def fields(self):
