@@ -269,3 +269,21 @@ def test_drop_onto_a_wedge_leaks_nothing():
     assert closest_drop < 1.0 * sim.spacing, closest_drop / sim.spacing
     assert not sim.leaked(f["position"].astype(np.float64)).any()
     assert sim.amounts() == start
+
+
+def test_blow_up_is_reported_and_the_last_good_state_kept():
+    """Standard summation with the MCG03 forces at ratio 10 blows up within the first
+    20 steps (checked every 20): the run stops saying when, which particle and where,
+    and the solver holds the last good state, here the initial one."""
+    top, bottom = tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
+    scene = tf.Scene(size=(0.1, 0.1), fluids=[top, bottom], fill="top",
+                     pairs={("top", "bottom"): tf.Miscible(0.0)},
+                     regions=[tf.Region("bottom", tf.Box((-1, -1), (1, 0.05)))],
+                     boundary={"x": "periodic"}, gravity=(0, -9.81))
+    sim = tf.simulate(scene, method="sph", spacing=0.005, formulation="mcg03", check_every=20,
+                      verbose=False)
+    start = sim.fields()["position"]
+    with pytest.raises(tf.SimulationDiverged, match=r"diverged by step 20 .*particle \d+ .* at x = "):
+        sim.step(20000)
+    assert sim.steps_done == 0 and sim.time == 0.0
+    assert (sim.fields()["position"] == start).all()
