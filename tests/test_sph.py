@@ -188,7 +188,7 @@ def test_standard_formulations_open_a_gap_or_blow_up(formulation, ratio):
 def test_square_drop_relaxes_to_the_laplace_jump():
     """A square drop (side 0.3 in a periodic unit box, σ = 1 N/m, ρ = 1, ν = 0.05)
     relaxes to a circle: the pressure jump averaged over t = 1-2 s is within 10 % of
-    σ/R = 5.908 Pa at 40 particles across (−4.1 %)."""
+    σ/R = 5.908 Pa at 40 particles across (−3.8 %; −9.7 % at 60)."""
     import math
     drop, host = tf.Fluid("drop", 1.0, 0.05), tf.Fluid("host", 1.0, 0.05)
     scene = tf.Scene(size=(1.0, 1.0), fluids=[drop, host], fill="host",
@@ -215,9 +215,10 @@ def test_oscillating_drop_period():
     ν = 0.005 m²/s, periodic unit box, 40 particles across) released at rest
     oscillates in mode 2; the first period, from the zero crossings of
     ⟨x²⟩ - ⟨y²⟩ about the drop's centre, against 2π/ω with
-    ω² = 6σ/((ρ_in + ρ_out)R³) (T = 0.324 s): within 25 % (measured +20.5 %: the
-    10 % asked for is not met, the colour-field force spreads over a band of ±h
-    = R/4 at this resolution, and finer particles disorder at the interface)."""
+    ω² = 6σ/((ρ_in + ρ_out)R³) (T = 0.324 s): within 25 % (measured +18.8 %, half
+    periods 0.188 / 0.198 / 0.191 s: the 10 % asked for is not met; the
+    colour-field force spreads over a band of ±h = R/4 at this resolution, and at
+    80 across the interface particles disorder and the period grows)."""
     radius, eps = 0.2, 0.25
 
     def shape(p):

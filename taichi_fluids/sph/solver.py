@@ -130,8 +130,9 @@ class SPHSolver:
 
     def _expected_speed(self):
         """Free fall across the walled extent along gravity, √(2|g|L), or the capillary
-        speed √(σ/((ρ_a + ρ_b) L)) of each immiscible pair over a tenth of the domain
-        (the inertia of a capillary wave), whichever is larger."""
+        speed √(σ/(ρ L)) of each immiscible pair over a tenth of the domain, ρ the
+        denser fluid's (the light fluid of a drop moves with the dense one), whichever
+        is larger."""
         g = np.array(self.scene.gravity)
         fall = 0.0
         if np.any(g):
@@ -139,7 +140,7 @@ class SPHSolver:
                           if g[d] != 0 and not self.scene.periodic(d)), default=max(self.scene.size))
             fall = math.sqrt(2 * np.linalg.norm(g) * extent)
         fluids = {f.name: f.density for f in self.scene.fluids}
-        capillary = max([math.sqrt(k.surface_tension / ((fluids[a] + fluids[b]) * min(self.scene.size) / 10))
+        capillary = max([math.sqrt(k.surface_tension / (max(fluids[a], fluids[b]) * min(self.scene.size) / 10))
                          for (a, b), k in self.scene.pairs.items() if isinstance(k, Immiscible)],
                         default=0.0)
         return max(fall, capillary)
