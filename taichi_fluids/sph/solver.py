@@ -5,11 +5,14 @@ fluid particle's density variable and Tait pressure, gather its pressure,
 viscous and body forces (``formulations``: SP08 density contrast, or the
 standard MCG03 / Mon92 baselines), choose the time step and integrate
 (symplectic Euler). All sums are gathers over neighbours: no float atomics.
+Walls push with a particle's pressure and never pull (max(p, 0)): a tension
+beside a wall would draw particles into it.
 
 Time step: the smallest of the acoustic 0.4 Δx/(c_eff + |v|max), force
-0.25 √(Δx/|a|max) and viscous 0.125 Δx²/ν limits (REFERENCES §2), chosen on the
-device each step; the active one is reported. The sound speed c is ten times
-the expected speed (free fall across the walled height, or ``speed=``), for
+0.25 √(Δx/|a|max), viscous 0.125 Δx²/ν and capillary 0.25 √(ρΔx³/(2πσ)) limits
+(REFERENCES §2), chosen on the device each step; the active one is reported.
+The sound speed c is ten times the expected speed (free fall across the walled
+height, the capillary speed, or ``speed=``), for
 density errors near 1 %. With unequal rest densities a light particle beside
 heavy ones feels the heavy fluid's stiffness, c√(ρmax/ρmin); c_eff is twice that
 (once that kept a ratio-100 tank at rest on 20 particles across but not on 16).
@@ -455,7 +458,7 @@ class SPHSolver:
         self.steps_done, self.time = step, t
         raise SimulationDiverged(
             f"the run diverged by step {step + self.check_every} (t > {t:.4g} s): particle {i} "
-            f"({self.scene.fluids[f['fluid'][i]].name}) {what} at x = {tuple(np.round(x[i], 6))} m; "
+            f"({self.scene.fluids[f['fluid'][i]].name}) {what} at x = {tuple(round(float(c), 6) for c in x[i])} m; "
             f"state of step {step} restored. Pass a larger speed= (stiffer fluids, a smaller time "
             f"step), a finer spacing, or damping= while the scene settles")
 
