@@ -100,8 +100,9 @@ def test_neighbour_grid_matches_brute_force(dim):
     assert all((np.diff(order[s:s + c]) > 0).all() for s, c in zip(start, count))
 
 
-def tank(ratio, formulation, n=20, duration=1.0, dim=2):
-    """Two layers in a 0.1 m box (walls below and above, periodic across), without
+def tank(ratio, formulation, n=20, duration=1.0, dim=2, width=1.0):
+    """Two layers in a 0.1 m box (walls below and above, periodic across, ``width``
+    times as wide as high), without
     interface tension or diffusion: ρ_bottom = 1000, ρ_top = 1000/ratio, ν = 10⁻³ m²/s;
     gravity ramped up over 0.3 s with a drag of 20/s, held 0.2 s, then 0.5 s
     undamped. Returns the pressure error (L2, over ρ_bottom g H, up to a constant),
@@ -112,7 +113,7 @@ def tank(ratio, formulation, n=20, duration=1.0, dim=2):
     speed, 14 m/s)."""
     size, g = 0.1, 9.81
     top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
-    across = (size,) * (dim - 1)
+    across = (size * width,) * (dim - 1)
     scene = tf.Scene(size=across[:1] + (size,) + across[1:], fluids=[top, bottom], fill="top",
                      pairs={("top", "bottom"): tf.Miscible(0.0)},
                      regions=[tf.Region("bottom", tf.Box((-1,) * dim, (1, size / 2) + (1,) * (dim - 2)))],
@@ -138,9 +139,11 @@ def tank(ratio, formulation, n=20, duration=1.0, dim=2):
                      1000 / ratio * g * size / 2 + 1000 * g * (size / 2 - y))
     error = np.sqrt(((p - exact - (p - exact).mean()) ** 2).mean()) / (1000 * g * size)
     across = np.delete(f["position"], 1, axis=1)
-    column = np.ravel_multi_index(np.floor(across / sim.spacing).astype(int).T % n, (n,) * (dim - 1))
+    columns = round(n * width)
+    column = np.ravel_multi_index(np.floor(across / sim.spacing).astype(int).T % columns,
+                                  (columns,) * (dim - 1))
     gap = np.mean([y[(kind == 0) & (column == c)].min() - y[(kind == 1) & (column == c)].max()
-                   for c in range(n ** (dim - 1))]) / sim.spacing
+                   for c in range(columns ** (dim - 1))]) / sim.spacing
     return float(error), float(gap), fastest, inside, sim
 
 
@@ -185,20 +188,22 @@ def test_standard_formulations_open_a_gap_or_blow_up(formulation, ratio):
         assert not inside or fastest > 1.0, (gap, fastest)
 
 
-def test_square_drop_relaxes_to_the_laplace_jump():
+@pytest.mark.parametrize("across, tolerance", [(40, 0.10), (60, 0.05)])
+def test_square_drop_relaxes_to_the_laplace_jump(across, tolerance):
     """A square drop (side 0.3 in a periodic unit box, σ = 1 N/m, ρ = 1, ν = 0.05)
     relaxes to a circle: the pressure jump averaged over t = 1-2 s is within 10 % of
-    σ/R = 5.908 Pa at 40 particles across (−3.8 %; −9.7 % at 60)."""
+    σ/R = 5.908 Pa at 40 particles across (−2.0 %) and within 5 % at 60 (−1.8 %);
+    spurious speeds stay below 0.1 m/s (0.065, 0.034)."""
     import math
     drop, host = tf.Fluid("drop", 1.0, 0.05), tf.Fluid("host", 1.0, 0.05)
     scene = tf.Scene(size=(1.0, 1.0), fluids=[drop, host], fill="host",
                      pairs={("drop", "host"): tf.Immiscible(1.0)},
                      regions=[tf.Region("drop", tf.Box((0.35, 0.35), (0.65, 0.65)))],
                      boundary={"x": "periodic", "y": "periodic"})
-    sim = tf.simulate(scene, method="sph", spacing=1 / 40, verbose=False)
+    sim = tf.simulate(scene, method="sph", spacing=1 / across, verbose=False)
     assert sim.tension and "surface tension" in sim.describe().split(";")[0]
     radius = 0.3 / math.sqrt(math.pi)
-    jumps = []
+    jumps, fastest = [], 0.0
     while sim.time < 2.0:
         sim.advance(0.05)
         f = sim.fields()
@@ -207,7 +212,36 @@ def test_square_drop_relaxes_to_the_laplace_jump():
         outer = f["pressure"][(f["fluid"] == 1) & (r > radius + 0.15)].mean()
         if sim.time > 1.0:
             jumps.append(inner - outer)
-    assert abs(np.mean(jumps) * radius - 1) < 0.10, np.mean(jumps) * radius
+            fastest = max(fastest, float(np.linalg.norm(f["velocity"], axis=1).max()))
+    assert abs(np.mean(jumps) * radius - 1) < tolerance, np.mean(jumps) * radius
+    assert fastest < 0.1, fastest
+
+
+@pytest.mark.slow
+def test_spherical_drop_holds_the_laplace_jump_3d():
+    """3D: a sphere R = 0.25 (σ = 1 N/m, ρ = 1, ν = 0.05 m²/s) in a periodic unit box,
+    20 particles across (R = 5 spacings): the pressure jump averaged over
+    t = 0.75-1.5 s is within 10 % of 2σ/R = 8 Pa (+4.4 %), speeds stay below
+    0.3 m/s (0.15), and the particle count and masses are exact."""
+    radius = 0.25
+    drop, host = tf.Fluid("drop", 1.0, 0.05), tf.Fluid("host", 1.0, 0.05)
+    scene = tf.Scene(size=(1.0, 1.0, 1.0), fluids=[drop, host], fill="host",
+                     pairs={("drop", "host"): tf.Immiscible(1.0)},
+                     regions=[tf.Region("drop", tf.Sphere((0.5, 0.5, 0.5), radius))],
+                     boundary={"x": "periodic", "y": "periodic", "z": "periodic"})
+    sim = tf.simulate(scene, method="sph", spacing=1 / 20, verbose=False)
+    start = sim.amounts()
+    jumps, fastest = [], 0.0
+    while sim.time < 1.5:
+        sim.advance(0.05)
+        f = sim.fields()
+        r = np.linalg.norm(f["position"] - 0.5, axis=1)
+        if sim.time > 0.75:
+            jumps.append(f["pressure"][(f["fluid"] == 0) & (r < radius / 2)].mean()
+                         - f["pressure"][(f["fluid"] == 1) & (r > radius + 0.15)].mean())
+            fastest = max(fastest, float(np.linalg.norm(f["velocity"], axis=1).max()))
+    assert abs(np.mean(jumps) * radius / 2 - 1) < 0.10, np.mean(jumps) * radius / 2
+    assert fastest < 0.3 and sim.amounts() == start, fastest
 
 
 def test_oscillating_drop_period():
@@ -215,10 +249,9 @@ def test_oscillating_drop_period():
     ν = 0.005 m²/s, periodic unit box, 40 particles across) released at rest
     oscillates in mode 2; the first period, from the zero crossings of
     ⟨x²⟩ - ⟨y²⟩ about the drop's centre, against 2π/ω with
-    ω² = 6σ/((ρ_in + ρ_out)R³) (T = 0.324 s): within 25 % (measured +18.8 %, half
-    periods 0.188 / 0.198 / 0.191 s: the 10 % asked for is not met; the
-    colour-field force spreads over a band of ±h = R/4 at this resolution, and at
-    80 across the interface particles disorder and the period grows)."""
+    ω² = 6σ/((ρ_in + ρ_out)R³) (T = 0.324 s): within 10 % (+6.5 %; +7.8 % at 80
+    across; without the background pressure +19 % here and +75 % at 80, as the
+    interface particles clump and tear)."""
     radius, eps = 0.2, 0.25
 
     def shape(p):
@@ -244,7 +277,7 @@ def test_oscillating_drop_period():
     crossings = t[k] - m[k] * (t[k + 1] - t[k]) / (m[k + 1] - m[k])
     assert len(crossings) >= 3, crossings
     measured = crossings[2] - crossings[0]
-    assert abs(measured / period - 1) < 0.25, measured / period
+    assert abs(measured / period - 1) < 0.10, measured / period
 
 
 def test_drop_onto_a_wedge_leaks_nothing():

@@ -6,7 +6,13 @@ viscous and body forces (``formulations``: SP08 density contrast, or the
 standard MCG03 / Mon92 baselines), choose the time step and integrate
 (symplectic Euler). All sums are gathers over neighbours: no float atomics.
 Walls push with a particle's pressure and never pull (max(p, 0)): a tension
-beside a wall would draw particles into it.
+beside a wall would draw particles into it. With interface tension every
+pressure carries a background p_b = 2σ/(L/10) (twice the capillary pressure of
+a drop of radius a tenth of the smallest side L, σ the largest; Hu & Adams 2006), so the
+negative pressures beside a curved interface do not clump and tear the
+particles there (tensile instability); read-outs subtract it. It cancels in the
+continuum and is left out without tension, where it would only add the
+discretisation error of a large constant to hydrostatic pressures.
 
 Time step: the smallest of the acoustic 0.4 Δx/(c_eff + |v|max), force
 0.25 √(Δx/|a|max), viscous 0.125 Δx²/ν and capillary 0.25 √(ρΔx³/(2πσ)) limits
@@ -102,6 +108,9 @@ class SPHSolver:
         self.rho0 = tuple(float(r) for r in rho0)
         self.mass = tuple(float(r * (1.0 / self.rest_sum)) for r in rho0)
         self.tait_b = tuple(float(r * self.sound ** 2 / 7) for r in rho0)
+        sigma = max([k.surface_tension for k in scene.pairs.values() if isinstance(k, Immiscible)],
+                    default=0.0)
+        self.background = 20 * sigma / min(scene.size) if self.tension else 0.0
         self.mu = tuple(float(r * n) for r, n in zip(rho0, nu))
         self.gravity = tuple(float(g) for g in scene.gravity)
         self.x.from_numpy(np.concatenate([xf, xb]).astype(self.dtype))
@@ -194,7 +203,7 @@ class SPHSolver:
                             s += self.formulation.w_boundary(rho0_i, r)
             self.d[i] = s
             rho = self.formulation.density(self._per_fluid(self.mass, k_i), s)
-            self.p[i] = tait(rho, rho0_i, self._per_fluid(self.tait_b, k_i))
+            self.p[i] = tait(rho, rho0_i, self._per_fluid(self.tait_b, k_i)) + self.background
 
     @ti.func
     def _fluid_volume(self, j):
@@ -472,7 +481,7 @@ class SPHSolver:
         mass = np.array(self.mass)[kind]
         density = mass * d if self.formulation.key == "sp08" else d
         return {"position": self.x.to_numpy()[:n], "velocity": self.v.to_numpy()[:n],
-                "density": density, "pressure": self.p.to_numpy()[:n], "fluid": kind}
+                "density": density, "pressure": self.p.to_numpy()[:n] - self.background, "fluid": kind}
 
     def amounts(self):
         """Particle count and mass of each fluid."""
