@@ -7,12 +7,10 @@ standard MCG03 / Mon92 baselines), choose the time step and integrate
 (symplectic Euler). All sums are gathers over neighbours: no float atomics.
 Walls push with a particle's pressure and never pull (max(p, 0)): a tension
 beside a wall would draw particles into it. With interface tension every
-pressure carries a background p_b = 2σ/(L/10) (twice the capillary pressure of
-a drop of radius a tenth of the smallest side L, σ the largest; Hu & Adams 2006), so the
-negative pressures beside a curved interface do not clump and tear the
-particles there (tensile instability); read-outs subtract it. It cancels in the
-continuum and is left out without tension, where it would only add the
-discretisation error of a large constant to hydrostatic pressures.
+pressure carries a background p_b (``_background_pressure``; Hu & Adams 2006),
+so the negative pressures beside a curved interface do not clump and tear the
+particles there (tensile instability); read-outs subtract it. It cancels in
+the continuum.
 
 Time step: the smallest of the acoustic 0.4 Δx/(c_eff + |v|max), force
 0.25 √(Δx/|a|max), viscous 0.125 Δx²/ν and capillary 0.25 √(ρΔx³/(2πσ)) limits
@@ -108,9 +106,7 @@ class SPHSolver:
         self.rho0 = tuple(float(r) for r in rho0)
         self.mass = tuple(float(r * (1.0 / self.rest_sum)) for r in rho0)
         self.tait_b = tuple(float(r * self.sound ** 2 / 7) for r in rho0)
-        sigma = max([k.surface_tension for k in scene.pairs.values() if isinstance(k, Immiscible)],
-                    default=0.0)
-        self.background = 20 * sigma / min(scene.size) if self.tension else 0.0
+        self.background = self._background_pressure()
         self.mu = tuple(float(r * n) for r, n in zip(rho0, nu))
         self.gravity = tuple(float(g) for g in scene.gravity)
         self.x.from_numpy(np.concatenate([xf, xb]).astype(self.dtype))
@@ -140,22 +136,38 @@ class SPHSolver:
         poly6 = Poly6(self.dim, h).sigma * np.where(r < h, (h * h - r * r) ** 3, 0.0)
         return {"cubic": float(cubic.sum()), "poly6": float(poly6.sum())}
 
+    def _fall_height(self):
+        """The walled extent along gravity (0 without gravity)."""
+        g = np.array(self.scene.gravity)
+        if not np.any(g):
+            return 0.0
+        return max((s for d, s in enumerate(self.scene.size)
+                    if g[d] != 0 and not self.scene.periodic(d)), default=max(self.scene.size))
+
+    def _surface_tension(self):
+        return max([k.surface_tension for k in self.scene.pairs.values() if isinstance(k, Immiscible)],
+                   default=0.0)
+
     def _expected_speed(self):
         """Free fall across the walled extent along gravity, √(2|g|L), or the capillary
         speed √(σ/(ρ L)) of each immiscible pair over a tenth of the domain, ρ the
         denser fluid's (the light fluid of a drop moves with the dense one), whichever
         is larger."""
-        g = np.array(self.scene.gravity)
-        fall = 0.0
-        if np.any(g):
-            extent = max((s for d, s in enumerate(self.scene.size)
-                          if g[d] != 0 and not self.scene.periodic(d)), default=max(self.scene.size))
-            fall = math.sqrt(2 * np.linalg.norm(g) * extent)
+        fall = math.sqrt(2 * np.linalg.norm(self.scene.gravity) * self._fall_height())
         fluids = {f.name: f.density for f in self.scene.fluids}
         capillary = max([math.sqrt(k.surface_tension / (max(fluids[a], fluids[b]) * min(self.scene.size) / 10))
                          for (a, b), k in self.scene.pairs.items() if isinstance(k, Immiscible)],
                         default=0.0)
         return max(fall, capillary)
+
+    def _background_pressure(self):
+        """p_b with interface tension: twice the capillary pressure σ/(L/10) of a drop of
+        radius a tenth of the smallest side, capped at 0.15 B of the lightest fluid
+        (0.3 B stops a drop's oscillation); 0 without tension, where two-layer tanks
+        at rest came out better or worse by chance with p_b from 0.1 to 1 ρgH."""
+        if not self.tension:
+            return 0.0
+        return float(min(20 * self._surface_tension() / min(self.scene.size), 0.15 * min(self.tait_b)))
 
     def _spreading(self):
         """Σ_k of each fluid, σ_ij = (Σ_i + Σ_j)/2 (two fluids: Σ = σ; miscible pairs 0)."""
