@@ -106,7 +106,8 @@ def main(argv=None):
         history.append((sim.time, drops))
         tf.render.fluids_snapshot(c[::-1], out / f"drop_{steps:06d}.png", mask=solid,
                                   colors=tf.render.FLUID_COLORS[:2])
-        print(f"step {steps:6d}  t = {sim.time * 1e3:6.1f} ms  drops {drops}")
+        limit = f"  dt {sim.dt:.2e} s ({sim.limit} limit)" if args.method == "sph" else ""
+        print(f"step {steps:6d}  t = {sim.time * 1e3:6.1f} ms  drops {drops}{limit}")
     end = sim.amounts()
     if args.method == "lbm":
         drift = {k: abs(end[k] / start[k] - 1) for k in names}

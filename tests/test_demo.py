@@ -53,6 +53,7 @@ def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
         assert r.returncode == 0, r.stderr[-3000:]
         assert "SP08 density contrast" in r.stdout and "M particle-steps/s" in r.stdout
         assert "drops 1" in r.stdout and "particle counts equal" in r.stdout
+        assert "(acoustic limit)" in r.stdout
         pngs = sorted(out.glob("drop_*.png"))
         assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
 
