@@ -26,7 +26,7 @@ NU = 1.0e-5                          # m²/s, both fluids (a syrupy drop keeps t
 DURATION = 0.09                      # s
 RESOLUTION = {("lbm", 2): 128, ("lbm", 3): 96, ("sph", 2): 48, ("sph", 3): 32}
 # SPH at ratio 100: a light particle caught between the landing drop and the wedge
-# or floor is pressed into the solid (63-71 ms in, at 48 and 64 particles across)
+# or floor is pressed into the solid (59 ms in, at 48 particles across)
 RATIO = {"lbm": 100.0, "sph": 10.0}
 
 

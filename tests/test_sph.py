@@ -162,14 +162,14 @@ def test_two_layer_tank_is_hydrostatic():
 @pytest.mark.parametrize("ratio", [2.0, 10.0, 100.0, 1000.0])
 def test_density_contrast_holds_the_tank_at_every_ratio(ratio):
     """SP08 stays at rest and closed: the spacing across the interface within 15 % of
-    the bulk spacing and the pressure error under 4 % up to ratio 10 (3.9 % at
-    ratio 2, 1.4 % at 10: the 3 % asked for is not met at 2 yet); at 100 and
-    1000 (16 particles across at 1000, for time) no blow-up, the gap within 70 % and every
-    speed below 0.05 m/s (3.5 % of the free-fall speed √(2gH))."""
+    the bulk spacing and the pressure error under 3 % up to ratio 10 (2.6 % at
+    ratio 2, 0.9 % at 10; gaps 1.00); at 100 and 1000 (16 particles across at 1000,
+    for time) no blow-up, the gap within 70 % (1.00, 1.01) and every speed below
+    0.05 m/s (3.5 % of the free-fall speed √(2gH); 0.017, 0.002)."""
     error, gap, fastest, inside, sim = tank(ratio, "sp08", n=16 if ratio >= 1000 else 20)
     assert inside
     if ratio <= 10:
-        assert abs(gap - 1) < 0.15 and error < 0.04, (gap, error)
+        assert abs(gap - 1) < 0.15 and error < 0.03, (gap, error)
     else:
         assert abs(gap - 1) < 0.7 and fastest < 0.05, (gap, fastest)
 
@@ -178,7 +178,7 @@ def test_density_contrast_holds_the_tank_at_every_ratio(ratio):
                                                 ("mcg03", 2.0), ("mcg03", 10.0)])
 def test_standard_formulations_open_a_gap_or_blow_up(formulation, ratio):
     """Standard density summation smears the density across the interface: with the
-    Mon92 forces a gap of 20 % of the spacing opens at ratio 2 (1.20 spacings, where
+    Mon92 forces a gap of 20 % of the spacing opens at ratio 2 (1.23 spacings, where
     SP08 keeps 1.00) and the tank blows up at 10; with the MCG03 forces it blows up
     from ratio 2."""
     error, gap, fastest, inside, sim = tank(ratio, formulation)
@@ -186,6 +186,22 @@ def test_standard_formulations_open_a_gap_or_blow_up(formulation, ratio):
         assert inside and gap > 1.15, gap
     else:
         assert not inside or fastest > 1.0, (gap, fastest)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("formulation", ["sp08", "mon92"])
+def test_three_dimensional_tank(formulation):
+    """3D, 10 particles a side (periodic in x and z), ratio 10 for SP08: pressure error
+    under 5 % of ρ_bottom g H (2.9 %), gap within 15 % (1.03), speeds below 0.05 m/s
+    (0.019); Mon92 at ratio 2 opens the gap in 3D too, over 15 % (1.19)."""
+    ratio = 10.0 if formulation == "sp08" else 2.0
+    error, gap, fastest, inside, sim = tank(ratio, formulation, n=10, dim=3)
+    assert inside
+    if formulation == "sp08":
+        assert error < 0.05 and abs(gap - 1) < 0.15 and fastest < 0.05, (error, gap, fastest)
+        assert sim.amounts()["bottom"]["particles"] == 500
+    else:
+        assert gap > 1.15, gap
 
 
 @pytest.mark.parametrize("across, tolerance", [(40, 0.10), (60, 0.05)])

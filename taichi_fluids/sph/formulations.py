@@ -3,7 +3,10 @@
 Particle i has mass m_i, rest density ρ0_i and Tait coefficient B_i; j runs over
 fluid neighbours, b over boundary particles (Akinci et al. 2012) of the rest
 volume V_0 (``boundary``), which take the phase of the fluid particle they meet
-(ρ0_i; pressure and density mirrored from i). x_ij = x_i - x_j, v_ij = v_i - v_j.
+(ρ0_i, density mirrored from i). A wall term is a pair term with p_j = p_i
+replaced by the pair's wall pressure, passed in as ``p_i`` (the solver's
+(p_i + p_b)/2, p_b from the fluid around the boundary particle).
+x_ij = x_i - x_j, v_ij = v_i - v_j.
 
 - ``MCG03`` (Müller, Charypar, Gross 2003): ρ_i = Σ_j m_j W_ij + Σ_b ρ0_i V_0 W_ib
   with the poly6 kernel, f_p = -Σ_j m_j (p_i + p_j)/(2ρ_j) ∇W_ij (spiky gradient),

@@ -5,8 +5,12 @@ fluid particle's density variable and Tait pressure, gather its pressure,
 viscous and body forces (``formulations``: SP08 density contrast, or the
 standard MCG03 / Mon92 baselines), choose the time step and integrate
 (symplectic Euler). All sums are gathers over neighbours: no float atomics.
-Walls push with a particle's pressure and never pull (max(p, 0)): a tension
-beside a wall would draw particles into it. With interface tension every
+A boundary particle's pressure p_b is extrapolated from the fluid around it
+with the hydrostatic term (Adami, Hu & Adams 2012; ``_wall_pressures``) and a
+fluid particle meets it with (p_i + p_b)/2, never below 0 (a wall pushes and
+never pulls: a tension beside a wall would draw particles into it). Mirroring
+p_i alone left a 3D tank in motion near its floor (33 % pressure error at ratio
+10) and cost 2D tanks a percent. With interface tension every
 pressure carries a background p_b (``_background_pressure``; Hu & Adams 2006),
 so the negative pressures beside a curved interface do not clump and tear the
 particles there (tensile instability); read-outs subtract it. It cancels in
@@ -90,6 +94,7 @@ class SPHSolver:
         self.kind = ti.field(ti.i32, self.n)     # fluid index, -1 for boundary
         self.extremes = ti.Vector.field(2, real, shape=())
         self.dt_field = ti.field(real, shape=())
+        self.p_wall = ti.field(real, max(1, len(xb)))   # boundary particles' pressure
         self.spread = self._spreading()
         self.tension = any(x > 0 for x in self.spread)
         self.capillary_dt = (0.25 * math.sqrt(rho0.min() * self.spacing ** 3 / (2 * math.pi * max(self.spread)))
@@ -216,6 +221,26 @@ class SPHSolver:
             self.d[i] = s
             rho = self.formulation.density(self._per_fluid(self.mass, k_i), s)
             self.p[i] = tait(rho, rho0_i, self._per_fluid(self.tait_b, k_i)) + self.background
+
+    @ti.func
+    def _wall_pressures(self, gravity):
+        """Each boundary particle's pressure from its fluid neighbours (Adami, Hu &
+        Adams 2012), p_b = Σ_f (p_f + ρ_f g·(x_b - x_f)) W_bf / Σ_f W_bf."""
+        h2 = self.h * self.h
+        for b in range(self.n_fluid, self.n):
+            num, den = 0.0, 0.0
+            base = self.grid.cell_index(self.x[b])
+            for o in range(self.grid.n_offsets):
+                lo, hi = self.grid.cell_range(base, o)
+                for n in range(lo, hi):
+                    j = self.grid.order[n]
+                    x = self.grid.separation(self.x[b], self.x[j])
+                    if j < self.n_fluid and x.norm_sqr() < h2:
+                        w = self.formulation.kernel.w(x.norm())
+                        rho_j = self.formulation.density(self._per_fluid(self.mass, self.kind[j]), self.d[j])
+                        num += (self.p[j] + rho_j * gravity * ti.Vector(self.gravity).dot(x)) * w
+                        den += w
+            self.p_wall[b - self.n_fluid] = num / den if den > 0 else 0.0
 
     @ti.func
     def _fluid_volume(self, j):
@@ -350,7 +375,8 @@ class SPHSolver:
                             acc += self.formulation.viscous_pair(x, r, v_i - self.v[j], m_i, d_i, m_j, d_j,
                                                   mu, rho_i, rho_j)
                         else:
-                            acc += self.formulation.pressure_wall(x, r, m_i, d_i, ti.max(p_i, 0.0), rho0_i)
+                            p_b = ti.max(0.5 * (p_i + self.p_wall[j - self.n_fluid]), 0.0)
+                            acc += self.formulation.pressure_wall(x, r, m_i, d_i, p_b, rho0_i)
                             if ti.static(self.no_slip):
                                 acc += self.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i)
             self.a[i] = acc
@@ -377,6 +403,7 @@ class SPHSolver:
         """One time step: sort, densities, forces, time step, symplectic Euler."""
         self.grid.rebuild(self.x, self.n)
         self._densities()
+        self._wall_pressures(gravity)
         if ti.static(self.tension):
             self._colours()
             self._normals()
