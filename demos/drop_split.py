@@ -1,11 +1,12 @@
 """A drop falls through a lighter fluid onto a sharp wedge and splits in two.
 
 Two immiscible fluids, a water-like drop (surface tension 0.072 N/m, a hundred
-times the light fluid's density by default, ten times with particles) released above a wedge in a closed
-box, on the lattice (Cahn-Hilliard phase field, the default) or with particles
-(density-contrast SPH). Prints the number of drops over time (connected regions
-where the drop's concentration, or its share of the particles, exceeds ½), each
-fluid's amount drift, throughput and wall time; writes PNG snapshots.
+times the light fluid's density by default, ten times with particles) released
+above a wedge in a closed box, on the lattice (Cahn-Hilliard phase field, the
+default) or with particles (density-contrast SPH). Prints the number of drops
+over time (connected regions where the drop's concentration, or its share of
+the particles, exceeds ½), each fluid's amount drift, throughput and wall time;
+writes PNG snapshots.
 
     python demos/drop_split.py                   # 2D, CPU, under two minutes
     python demos/drop_split.py --dim 3 --arch gpu
@@ -79,11 +80,13 @@ def main(argv=None):
     ap.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal (default: cpu "
                     "or $TAICHI_FLUIDS_ARCH)")
     ap.add_argument("--resolution", type=int, default=None,
-                    help="cells (lbm: 2D 128, 3D 96) or particles (sph: 2D 64, 3D 32) along x")
+                    help="cells (lbm) or particles (sph) along x; default "
+                    + ", ".join(f"{m} {d}D {n}" for (m, d), n in RESOLUTION.items()))
     ap.add_argument("--steps", type=int, default=None,
                     help=f"time steps (default: {DURATION} s simulated)")
     ap.add_argument("--ratio", type=float, default=None,
-                    help="density ratio drop/light fluid (default: lbm 100, sph 10)")
+                    help="density ratio drop/light fluid; default "
+                    + ", ".join(f"{m} {r:g}" for m, r in RATIO.items()))
     ap.add_argument("--snapshots", type=int, default=8)
     ap.add_argument("--out", default="out/drop_split")
     args = ap.parse_args(argv)

@@ -34,12 +34,7 @@ def particle_fractions(scene, position, fluid, spacing):
         counts.append(ndimage.uniform_filter(
             c, size=3, mode=["wrap" if scene.periodic(d) else "constant" for d in range(scene.dim)]))
     total = np.maximum(sum(counts), 1e-12)
-    axes = [(np.arange(n) + 0.5) * s / n for n, s in zip(shape, scene.size)]
-    centres = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, scene.dim)
-    solid = np.zeros(len(centres), bool)
-    for o in scene.obstacles:
-        solid |= o.sdf(centres) < 0
-    return [c / total for c in counts], solid.reshape(shape)
+    return [c / total for c in counts], scene.in_obstacle(scene.sample_points(n=shape))
 
 
 def cap_contact_angle(c, floor=0.0, skip=3.0):

@@ -205,12 +205,20 @@ class Scene:
         return sides
 
     def sample_points(self, lo=None, hi=None, n=None):
-        """A regular grid of cell-centre points in [lo, hi] (the domain by default)."""
+        """A regular grid of cell-centre points in [lo, hi] (the domain by default), ``n``
+        cells along every axis or one count per axis."""
         lo = np.zeros(self.dim) if lo is None else np.maximum(lo, 0.0)
         hi = np.array(self.size) if hi is None else np.minimum(hi, self.size)
-        n = n or (160 if self.dim == 2 else 48)
-        axes = [lo[d] + (np.arange(n) + 0.5) * (hi[d] - lo[d]) / n for d in range(self.dim)]
+        n = np.broadcast_to(n or (160 if self.dim == 2 else 48), (self.dim,))
+        axes = [lo[d] + (np.arange(n[d]) + 0.5) * (hi[d] - lo[d]) / n[d] for d in range(self.dim)]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+
+    def in_obstacle(self, points):
+        """Which of ``points`` (shape (..., dim), metres) lie inside an obstacle."""
+        inside = np.zeros(points.shape[:-1], bool)
+        for o in self.obstacles:
+            inside |= o.inside(points)
+        return inside
 
     def _region_box(self, region):
         b = region.shape.bounds(self.dim)

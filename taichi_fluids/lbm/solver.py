@@ -103,10 +103,7 @@ class LBMSolver:
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
 
     def _obstacle_mask(self):
-        p = self.cell_centres()
-        mask = np.zeros(self.shape, bool)
-        for o in self.scene.obstacles:
-            mask |= o.inside(p)
+        mask = self.scene.in_obstacle(self.cell_centres())
         if mask.all():
             raise ValueError("Scene.obstacles fill the whole domain; leave room for the fluid")
         return mask
