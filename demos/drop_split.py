@@ -1,7 +1,7 @@
 """A drop falls through a lighter fluid onto a sharp wedge and splits in two.
 
 Two immiscible fluids, a water-like drop (surface tension 0.072 N/m, a hundred
-times the light fluid's density by default, ten times with particles) released
+times the light fluid's density by default) released
 above a wedge in a closed box, on the lattice (Cahn-Hilliard phase field, the
 default) or with particles (density-contrast SPH). Prints the number of drops
 over time (connected regions where the drop's concentration, or its share of
@@ -10,7 +10,7 @@ writes PNG snapshots.
 
     python demos/drop_split.py                   # 2D, CPU, under two minutes
     python demos/drop_split.py --dim 3 --arch gpu
-    python demos/drop_split.py --method sph      # particles, 2D, CPU
+    python demos/drop_split.py --method sph      # particles, 2D, CPU, about 4 minutes
 """
 import argparse
 import time
@@ -26,9 +26,7 @@ RADIUS = 0.0025                      # m
 NU = 1.0e-5                          # m²/s, both fluids (a syrupy drop keeps the lattice stable)
 DURATION = 0.09                      # s
 RESOLUTION = {("lbm", 2): 128, ("lbm", 3): 96, ("sph", 2): 48, ("sph", 3): 32}
-# SPH at ratio 100: a light particle caught between the landing drop and the wedge
-# or floor is pressed into the solid (59 ms in, at 48 particles across)
-RATIO = {"lbm": 100.0, "sph": 10.0}
+RATIO = 100.0                        # drop / light fluid density
 
 
 def scene(dim, ratio):
@@ -84,16 +82,14 @@ def main(argv=None):
                     + ", ".join(f"{m} {d}D {n}" for (m, d), n in RESOLUTION.items()))
     ap.add_argument("--steps", type=int, default=None,
                     help=f"time steps (default: {DURATION} s simulated)")
-    ap.add_argument("--ratio", type=float, default=None,
-                    help="density ratio drop/light fluid; default "
-                    + ", ".join(f"{m} {r:g}" for m, r in RATIO.items()))
+    ap.add_argument("--ratio", type=float, default=RATIO,
+                    help=f"density ratio drop/light fluid (default {RATIO:g})")
     ap.add_argument("--snapshots", type=int, default=8)
     ap.add_argument("--out", default="out/drop_split")
     args = ap.parse_args(argv)
 
     arch = tf.init(args.arch)
     resolution = args.resolution or RESOLUTION[args.method, args.dim]
-    args.ratio = args.ratio or RATIO[args.method]
     sc = scene(args.dim, args.ratio)
     run = lattice_run if args.method == "lbm" else particle_run
     sim, chunks, concentrations, points, rate = run(sc, args, resolution)

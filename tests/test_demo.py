@@ -58,17 +58,6 @@ def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
         assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
 
 
-def test_drop_split_with_particles_splits_the_drop(tmp_path, arch):
-    """``--method sph`` as README runs it: one drop, then two, every particle kept."""
-    r = run("demos/drop_split.py", "--method", "sph", "--arch", arch, "--out", str(tmp_path),
-            timeout=900)
-    assert r.returncode == 0, r.stderr[-3000:]
-    history = r.stdout.split("drops over time:")[1].splitlines()[0]
-    counts = [int(part.split(":")[1]) for part in history.split(",")]
-    assert counts[0] == 1 and counts[-1] == 2, history
-    assert "drop 0.0e+00, light 0.0e+00 (particle counts equal)" in r.stdout
-
-
 def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
     """The headline demo as README runs it: one drop, then two, no amount lost."""
     r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path), timeout=900)

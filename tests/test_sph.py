@@ -8,6 +8,7 @@ import taichi as ti
 
 import taichi_fluids as tf
 from helpers import demo_module
+from taichi_fluids.analysis import count_drops, particle_fractions
 from taichi_fluids.sph.grid import NeighbourGrid
 from taichi_fluids.sph.kernels import CubicSpline, Poly6, Spiky
 
@@ -296,28 +297,33 @@ def test_oscillating_drop_period():
     assert abs(measured / period - 1) < 0.10, measured / period
 
 
-def test_drop_onto_a_wedge_leaks_nothing():
-    """The demo's scene (a drop ten times denser than the fill falls onto a wedge in a
-    walled box, σ = 0.072 N/m), 32 particles across, for 70 ms, past the impact: no
-    fluid particle's centre gets more than half a spacing into a wall or the wedge
-    (the guard would stop the run), none ever enters the wedge's interior (its
-    deepest point at most 0.5 spacing in), the drop reaches the wedge, and the
-    particle count and each fluid's mass are exact."""
+def test_drop_onto_a_wedge_splits_and_leaks_nothing():
+    """The demo's scene (a drop a hundred times denser than the fill falls onto a
+    wedge in a walled box, σ = 0.072 N/m), 32 particles across, for the demo's 90 ms:
+    the drop reaches the wedge and ends as two drops; no fluid particle's centre gets
+    behind a wall's first boundary layer or a spacing into the wedge (the guard,
+    every 200 steps, would stop the run), none gets past three quarters of a spacing
+    into the wedge (0.50 measured, at the foot of its slanted face) or half a
+    spacing below the floor; the particle count and each fluid's mass are exact."""
     demo = demo_module("drop_split")
-    scene = demo.scene(2, 10.0)
+    scene = demo.scene(2, demo.RATIO)
     sim = tf.simulate(scene, method="sph", spacing=demo.WIDTH / 32, verbose=False)
     start = sim.amounts()
     wedge = scene.obstacles[0]
-    deepest, closest_drop = np.inf, np.inf
-    while sim.time < 0.07:
+    deepest, closest_drop, lowest = np.inf, np.inf, np.inf
+    while sim.time < demo.DURATION:
         sim.step(200)
         f = sim.fields()
-        depth = wedge.sdf(f["position"].astype(np.float64))
+        x = f["position"].astype(np.float64)
+        depth = wedge.sdf(x)
         deepest = min(deepest, depth.min())
         closest_drop = min(closest_drop, depth[f["fluid"] == 0].min())
-    assert deepest > -0.5 * sim.spacing, deepest / sim.spacing
+        lowest = min(lowest, x[:, 1].min())
+    assert deepest > -0.75 * sim.spacing, deepest / sim.spacing
+    assert lowest > -0.5 * sim.spacing, lowest / sim.spacing
     assert closest_drop < 1.0 * sim.spacing, closest_drop / sim.spacing
-    assert not sim.leaked(f["position"].astype(np.float64)).any()
+    c, _ = particle_fractions(scene, f["position"], f["fluid"], sim.spacing)
+    assert count_drops(c[0]) == 2
     assert sim.amounts() == start
 
 

@@ -10,7 +10,8 @@ with the hydrostatic term (Adami, Hu & Adams 2012; ``_wall_pressures``) and a
 fluid particle meets it with (p_i + p_b)/2, never below 0 (a wall pushes and
 never pulls: a tension beside a wall would draw particles into it). Mirroring
 p_i alone left a 3D tank in motion near its floor (33 % pressure error at ratio
-10) and cost 2D tanks a percent. With interface tension every
+10) and cost 2D tanks a percent. A fluid particle nearer to a boundary particle
+than ¾ spacing also meets a contact repulsion (``_contact``). With interface tension every
 pressure carries a background p_b (``_background_pressure``; Hu & Adams 2006),
 so the negative pressures beside a curved interface do not clump and tear the
 particles there (tensile instability); read-outs subtract it. It cancels in
@@ -109,6 +110,8 @@ class SPHSolver:
             self.tension_kernel = CubicSpline(dim, self.h)
         self.limit_index = ti.field(ti.i32, shape=())
         self.rho0 = tuple(float(r) for r in rho0)
+        self.rho0_max = float(rho0.max())
+        self.contact = 0.75 * self.spacing
         self.mass = tuple(float(r * (1.0 / self.rest_sum)) for r in rho0)
         self.tait_b = tuple(float(r * self.sound ** 2 / 7) for r in rho0)
         self.background = self._background_pressure()
@@ -379,9 +382,20 @@ class SPHSolver:
                             acc += self.formulation.pressure_wall(x, r, m_i, d_i, p_b, rho0_i)
                             if ti.static(self.no_slip):
                                 acc += self.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i)
+                            if r < self.contact:
+                                acc += self._contact(rho0_i, r) / r * x
             self.a[i] = acc
             ti.atomic_max(self.extremes[None][0], acc.norm())
             ti.atomic_max(self.extremes[None][1], v_i.norm())
+
+    @ti.func
+    def _contact(self, rho0_i, r):
+        """Contact repulsion from a boundary particle nearer than ``contact``
+        (Monaghan 1994's boundary force): (ρ_max/ρ0_i) c²/Δx (1 - r/r_c)², the push of
+        the densest fluid's stiffness, which a light particle caught between a heavy
+        fluid and a wall lacks; zero at rest, where no particle comes that near."""
+        q = 1 - r / self.contact
+        return self.rho0_max / rho0_i * self.sound ** 2 / self.spacing * q * q
 
     @ti.func
     def _time_step(self):
@@ -474,16 +488,16 @@ class SPHSolver:
 
     # ------------------------------------------------------- blow-up guard
     def leaked(self, x):
-        """Which positions have crossed a wall or entered an obstacle by more than half
-        a spacing: into the boundary particles' first layer (a centre may touch the
-        surface, as its volume extends half a spacing around it)."""
-        tolerance = self.spacing / 2
+        """Which positions have reached the first layer of boundary particles: half a
+        spacing behind a wall, a spacing inside an obstacle (whose lattice-sampled
+        first layer lies anywhere from 0 to a spacing below its surface, so that a
+        centre resting on a slanted face or in a corner may sit that deep)."""
         out = np.zeros(len(x), bool)
         for d, s in enumerate(self.scene.size):
             if not self.scene.periodic(d):
-                out |= (x[:, d] < -tolerance) | (x[:, d] > s + tolerance)
+                out |= (x[:, d] < -self.spacing / 2) | (x[:, d] > s + self.spacing / 2)
         for o in self.scene.obstacles:
-            out |= o.sdf(x) < -tolerance
+            out |= o.sdf(x) < -self.spacing
         return out
 
     def _keep_good(self):
