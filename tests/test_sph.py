@@ -1,6 +1,8 @@
 """SPH: kernels, the neighbour grid, and the two-layer tank across density ratios
 (REFERENCES §2), for the density-contrast formulation and the standard baselines."""
 import itertools
+import re
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -53,21 +55,24 @@ def test_kernels_normalise_and_reproduce_gradients(dim):
         assert np.abs(moment - np.eye(dim)).max() < tolerance, (type(kernel).__name__, moment)
 
 
+@ti.data_oriented
+class _Census:
+    """Each neighbour's count, index and squared index: a pair term for ``gather``."""
+
+    @ti.func
+    def pair(self, i, j, x, r, acc: ti.template()):
+        acc += ti.Vector([1, j, j * j])
+
+
 @ti.kernel
-def _grid_neighbours(grid: ti.template(), x: ti.template(), n: ti.i32, h: float,
-                     out: ti.types.ndarray()):
+def _grid_neighbours(grid: ti.template(), x: ti.template(), n: ti.i32, out: ti.types.ndarray()):
     for i in range(n):
-        base = grid.cell_index(x[i])
-        count, total, squares = 0, 0, 0
-        for o in range(grid.n_offsets):
-            lo, hi = grid.cell_range(base, o)
-            for k in range(lo, hi):
-                j = grid.order[k]
-                if grid.separation(x[i], x[j]).norm_sqr() < h * h:
-                    count += 1
-                    total += j
-                    squares += j * j
-        out[i, 0], out[i, 1], out[i, 2] = count, total, squares
+        census = ti.Vector([0, 0, 0])
+        grid.gather(x, i, _CENSUS, census)
+        out[i, 0], out[i, 1], out[i, 2] = census[0], census[1], census[2]
+
+
+_CENSUS = _Census()
 
 
 @pytest.mark.portable
@@ -88,7 +93,7 @@ def test_neighbour_grid_matches_brute_force(dim):
     field.from_numpy(x.astype(np.float32))
     grid.build(field, n)
     got = np.zeros((n, 3), np.int64)
-    _grid_neighbours(grid, field, n, h, got)
+    _grid_neighbours(grid, field, n, got)
     xf = field.to_numpy().astype(np.float64)
     r = xf[:, None, :] - xf[None, :, :]
     r[..., 0] -= hi[0] * np.round(r[..., 0] / hi[0])
@@ -106,12 +111,18 @@ def tank(ratio, formulation, n=20, duration=1.0, dim=2, width=1.0):
     times as wide as high), without
     interface tension or diffusion: ρ_bottom = 1000, ρ_top = 1000/ratio, ν = 10⁻³ m²/s;
     gravity ramped up over 0.3 s with a drag of 20/s, held 0.2 s, then 0.5 s
-    undamped. Returns the pressure error (L2, over ρ_bottom g H, up to a constant),
-    the gap across the interface (in spacings, mean over the columns), the largest
-    speed in the undamped window (every 200 steps), whether every particle stayed in
-    the box, and the solver; None for the first three and False after a blow-up
-    (``SimulationDiverged``: a particle through a wall, or faster than the sound
-    speed, 14 m/s)."""
+    undamped. Each particle's pressure is averaged over the last tenth of the run
+    (every 50 steps: the acoustic noise averages out). Returns, as attributes: the
+    pressure ``error`` of the profile (L2 over rows one spacing high of the rows'
+    mean pressure against the analytic profile, up to a constant, over
+    ρ_bottom g H) and the particles' ``scatter`` (the same L2 over the particles:
+    a disordered packing spreads their pressures about the profile), the ``gap``
+    across the interface (in spacings, mean over the columns), the ``fastest`` speed
+    in the undamped window (every 200 steps), whether every particle stayed
+    ``inside`` the box, and the solver ``sim``; None for the first four and
+    ``inside`` False after a blow-up
+    (``SimulationDiverged``: a particle through a wall, or faster than the signal
+    speed c_eff = 28√(ρ_bottom/ρ_top) m/s)."""
     size, g = 0.1, 9.81
     top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
     across = (size * width,) * (dim - 1)
@@ -123,7 +134,7 @@ def tank(ratio, formulation, n=20, duration=1.0, dim=2, width=1.0):
     sim = tf.simulate(scene, method="sph", spacing=size / n, formulation=formulation,
                       damping=20.0, verbose=False)
 
-    fastest = 0.0
+    fastest, pressures = 0.0, []
     try:
         while sim.time < duration:
             sim.gravity_scale = min(1.0, sim.time / (0.3 * duration))
@@ -131,29 +142,37 @@ def tank(ratio, formulation, n=20, duration=1.0, dim=2, width=1.0):
             sim.step(10)
             if sim.time > 0.5 * duration and sim.steps_done % 200 == 0:
                 fastest = max(fastest, float(np.linalg.norm(sim.fields()["velocity"], axis=1).max()))
+            if sim.time > 0.9 * duration and sim.steps_done % 50 == 0:
+                pressures.append(sim.fields()["pressure"])
     except tf.SimulationDiverged:
-        return None, None, None, False, sim
+        return SimpleNamespace(error=None, scatter=None, gap=None, fastest=None, inside=False, sim=sim)
     f = sim.fields()
     inside = not sim.leaked(f["position"].astype(np.float64)).any()
-    y, p, kind = f["position"][:, 1], f["pressure"], f["fluid"]
+    y, p, kind = f["position"][:, 1], np.mean(pressures, axis=0), f["fluid"]
     exact = np.where(y > size / 2, 1000 / ratio * g * (size - y),
                      1000 / ratio * g * size / 2 + 1000 * g * (size / 2 - y))
-    error = np.sqrt(((p - exact - (p - exact).mean()) ** 2).mean()) / (1000 * g * size)
+    deviation = (p - exact - (p - exact).mean()) / (1000 * g * size)
+    rows = np.floor(y / sim.spacing).astype(int)
+    profile = np.array([deviation[rows == r].mean() for r in np.unique(rows)])
     across = np.delete(f["position"], 1, axis=1)
     columns = round(n * width)
     column = np.ravel_multi_index(np.floor(across / sim.spacing).astype(int).T % columns,
                                   (columns,) * (dim - 1))
     gap = np.mean([y[(kind == 0) & (column == c)].min() - y[(kind == 1) & (column == c)].max()
                    for c in range(columns ** (dim - 1))]) / sim.spacing
-    return float(error), float(gap), fastest, inside, sim
+    return SimpleNamespace(error=float(np.sqrt((profile ** 2).mean())),
+                           scatter=float(np.sqrt((deviation ** 2).mean())), gap=float(gap),
+                           fastest=fastest, inside=inside, sim=sim)
 
 
 def test_two_layer_tank_is_hydrostatic():
-    """Density ratio 10, density contrast: the pressure after settling is within 5 %
-    of ρ_bottom g H of the two-layer hydrostatic profile; particle count and each
+    """Density ratio 10, density contrast: after settling the pressure profile is
+    within 3 % of ρ_bottom g H of the two-layer hydrostatic one and each particle's
+    pressure within 5 % (L2 over the particles); particle count and each
     fluid's mass are unchanged and every particle stays in the box."""
-    error, gap, fastest, inside, sim = tank(10.0, "sp08")
-    assert inside and error < 0.05, error
+    t = tank(10.0, "sp08")
+    assert t.inside and t.error < 0.03 and t.scatter < 0.05, (t.error, t.scatter)
+    sim = t.sim
     assert sim.amounts() == {"top": {"particles": 200, "mass": 200 * sim.mass[0]},
                              "bottom": {"particles": 200, "mass": 200 * sim.mass[1]}}
     assert sim.limit == "acoustic"
@@ -163,46 +182,47 @@ def test_two_layer_tank_is_hydrostatic():
 @pytest.mark.parametrize("ratio", [2.0, 10.0, 100.0, 1000.0])
 def test_density_contrast_holds_the_tank_at_every_ratio(ratio):
     """SP08 stays at rest and closed: the spacing across the interface within 15 % of
-    the bulk spacing and the pressure error under 3 % up to ratio 10 (2.6 % at
-    ratio 2, 0.9 % at 10; gaps 1.00); at 100 and 1000 (16 particles across at 1000,
-    for time) no blow-up, the gap within 70 % (1.00, 1.01) and every speed below
-    0.05 m/s (3.5 % of the free-fall speed √(2gH); 0.017, 0.002)."""
-    error, gap, fastest, inside, sim = tank(ratio, "sp08", n=16 if ratio >= 1000 else 20)
-    assert inside
+    the bulk spacing, the pressure profile within 3 % and the particles' pressures
+    within 5 % up to ratio 10 (0.5 % and 3.1 % at ratio 2, 1.0 % and 1.1 % at 10; gaps
+    1.00); at 100 and 1000 (16 particles across at 1000, for time) no blow-up, the
+    gap within 70 % (1.00, 1.00) and every speed below 0.05 m/s (3.5 % of the
+    free-fall speed √(2gH); 0.013, 0.027)."""
+    t = tank(ratio, "sp08", n=16 if ratio >= 1000 else 20)
+    assert t.inside
     if ratio <= 10:
-        assert abs(gap - 1) < 0.15 and error < 0.03, (gap, error)
+        assert abs(t.gap - 1) < 0.15 and t.error < 0.03 and t.scatter < 0.05, (t.gap, t.error, t.scatter)
     else:
-        assert abs(gap - 1) < 0.7 and fastest < 0.05, (gap, fastest)
+        assert abs(t.gap - 1) < 0.7 and t.fastest < 0.05, (t.gap, t.fastest)
 
 
 @pytest.mark.parametrize("formulation, ratio", [("mon92", 2.0), ("mon92", 10.0),
                                                 ("mcg03", 2.0), ("mcg03", 10.0)])
 def test_standard_formulations_open_a_gap_or_blow_up(formulation, ratio):
     """Standard density summation smears the density across the interface: with the
-    Mon92 forces a gap of 20 % of the spacing opens at ratio 2 (1.23 spacings, where
-    SP08 keeps 1.00) and the tank blows up at 10; with the MCG03 forces it blows up
-    from ratio 2."""
-    error, gap, fastest, inside, sim = tank(ratio, formulation)
+    Mon92 forces a gap of 20 % of the spacing opens at ratio 2 (1.28 spacings, where
+    SP08 keeps 1.00) and of 50 % at 10 (1.61), unless it blows up; with the MCG03
+    forces the tank blows up from ratio 2."""
+    t = tank(ratio, formulation)
     if formulation == "mon92" and ratio == 2.0:
-        assert inside and gap > 1.15, gap
+        assert t.inside and t.gap > 1.15, t.gap
     else:
-        assert not inside or fastest > 1.0, (gap, fastest)
+        assert not t.inside or t.fastest > 1.0 or t.gap > 1.5, (t.gap, t.fastest)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("formulation", ["sp08", "mon92"])
 def test_three_dimensional_tank(formulation):
-    """3D, 10 particles a side (periodic in x and z), ratio 10 for SP08: pressure error
-    under 5 % of ρ_bottom g H (2.9 %), gap within 15 % (1.03), speeds below 0.05 m/s
-    (0.019); Mon92 at ratio 2 opens the gap in 3D too, over 15 % (1.19)."""
+    """3D, 10 particles a side (periodic in x and z), ratio 10 for SP08: pressure
+    profile error under 5 % of ρ_bottom g H (1.4 %), gap within 15 % (1.03), speeds
+    below 0.05 m/s (0.013); Mon92 at ratio 2 opens the gap in 3D too, over 15 % (1.20)."""
     ratio = 10.0 if formulation == "sp08" else 2.0
-    error, gap, fastest, inside, sim = tank(ratio, formulation, n=10, dim=3)
-    assert inside
+    t = tank(ratio, formulation, n=10, dim=3)
+    assert t.inside
     if formulation == "sp08":
-        assert error < 0.05 and abs(gap - 1) < 0.15 and fastest < 0.05, (error, gap, fastest)
-        assert sim.amounts()["bottom"]["particles"] == 500
+        assert t.error < 0.05 and abs(t.gap - 1) < 0.15 and t.fastest < 0.05, (t.error, t.gap, t.fastest)
+        assert t.sim.amounts()["bottom"]["particles"] == 500
     else:
-        assert gap > 1.15, gap
+        assert t.gap > 1.15, t.gap
 
 
 @pytest.mark.parametrize("across, tolerance", [(40, 0.10), (60, 0.05)])
@@ -266,7 +286,7 @@ def test_oscillating_drop_period():
     ν = 0.005 m²/s, periodic unit box, 40 particles across) released at rest
     oscillates in mode 2; the first period, from the zero crossings of
     ⟨x²⟩ - ⟨y²⟩ about the drop's centre, against 2π/ω with
-    ω² = 6σ/((ρ_in + ρ_out)R³) (T = 0.324 s): within 10 % (+6.5 %; +7.8 % at 80
+    ω² = 6σ/((ρ_in + ρ_out)R³) (T = 0.324 s): within 10 % (+6.4 %; +7.8 % at 80
     across; without the background pressure +19 % here and +75 % at 80, as the
     interface particles clump and tear)."""
     radius, eps = 0.2, 0.25
@@ -303,7 +323,7 @@ def test_drop_onto_a_wedge_splits_and_leaks_nothing():
     the drop reaches the wedge and ends as two drops; no fluid particle's centre gets
     behind a wall's first boundary layer or a spacing into the wedge (the guard,
     every 200 steps, would stop the run), none gets past three quarters of a spacing
-    into the wedge (0.50 measured, at the foot of its slanted face) or half a
+    into the wedge (0.47 measured, near the foot of its slanted face) or half a
     spacing below the floor; the particle count and each fluid's mass are exact."""
     demo = demo_module("drop_split")
     scene = demo.scene(2, demo.RATIO)
@@ -328,9 +348,10 @@ def test_drop_onto_a_wedge_splits_and_leaks_nothing():
 
 
 def test_blow_up_is_reported_and_the_last_good_state_kept():
-    """Standard summation with the MCG03 forces at ratio 10 blows up within the first
-    20 steps (checked every 20): the run stops saying when, which particle and where,
-    and the solver holds the last good state, here the initial one."""
+    """Standard summation with the MCG03 forces at ratio 10 blows up (a particle
+    through the lid by step 240, checked every 20): the run stops saying when, which
+    particle and where, and the solver holds the last good state, 20 steps earlier,
+    which stepping again from reproduces up to the failure."""
     top, bottom = tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
     scene = tf.Scene(size=(0.1, 0.1), fluids=[top, bottom], fill="top",
                      pairs={("top", "bottom"): tf.Miscible(0.0)},
@@ -338,8 +359,12 @@ def test_blow_up_is_reported_and_the_last_good_state_kept():
                      boundary={"x": "periodic"}, gravity=(0, -9.81))
     sim = tf.simulate(scene, method="sph", spacing=0.005, formulation="mcg03", check_every=20,
                       verbose=False)
-    start = sim.fields()["position"]
-    with pytest.raises(tf.SimulationDiverged, match=r"diverged by step 20 .*particle \d+ .* at x = "):
+    with pytest.raises(tf.SimulationDiverged, match=r"diverged by step \d+ .*particle \d+ .* at x = ") as e:
         sim.step(20000)
-    assert sim.steps_done == 0 and sim.time == 0.0
-    assert (sim.fields()["position"] == start).all()
+    failed = int(re.search(r"by step (\d+)", str(e.value)).group(1))
+    assert 0 < failed <= 1000 and sim.steps_done == failed - 20
+    assert f"state of step {failed - 20} restored" in str(e.value)
+    good = sim.fields()["position"]
+    assert np.isfinite(good).all() and not sim.leaked(good.astype(np.float64)).any()
+    with pytest.raises(tf.SimulationDiverged, match=f"diverged by step {failed} "):
+        sim.step(20)

@@ -151,6 +151,21 @@ class NeighbourGrid:
                     r[d] += self.span[d]
         return r
 
+    @ti.func
+    def gather(self, x: ti.template(), i, terms: ti.template(), acc: ti.template()):
+        """terms.pair(i, j, x_ij, r_ij, acc) for every particle j within h of particle i
+        (i itself included), x_ij = x_i - x_j by the minimum image: the one neighbour
+        loop, whose pair terms add into ``acc`` (a local, passed by reference)."""
+        h2 = self.h * self.h
+        base = self.cell_index(x[i])
+        for o in range(self.n_offsets):
+            lo, hi = self.cell_range(base, o)
+            for n in range(lo, hi):
+                j = self.order[n]
+                d = self.separation(x[i], x[j])
+                if d.norm_sqr() < h2:
+                    terms.pair(i, j, d, d.norm(), acc)
+
     @property
     def n_offsets(self):
         """3^dim: the cells of a neighbourhood, for ``cell_range``."""

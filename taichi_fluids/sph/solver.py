@@ -4,15 +4,16 @@ Every step: sort the particles into the neighbour grid (``grid``), gather each
 fluid particle's density variable and Tait pressure, gather its pressure,
 viscous and body forces (``formulations``: SP08 density contrast, or the
 standard MCG03 / Mon92 baselines), choose the time step and integrate
-(symplectic Euler). All sums are gathers over neighbours: no float atomics.
+(symplectic Euler). All sums are gathers over neighbours (``NeighbourGrid.gather``
+with the pair terms of ``passes``): no float atomics.
 A boundary particle's pressure p_b is extrapolated from the fluid around it
 with the hydrostatic term (Adami, Hu & Adams 2012; ``_wall_pressures``) and a
 fluid particle meets it with (p_i + p_b)/2, never below 0 (a wall pushes and
 never pulls: a tension beside a wall would draw particles into it). Mirroring
 p_i alone left a 3D tank in motion near its floor (33 % pressure error at ratio
 10) and cost 2D tanks a percent. A fluid particle nearer to a boundary particle
-than ¾ spacing also meets a contact repulsion (``_contact``). With interface tension every
-pressure carries a background p_b (``_background_pressure``; Hu & Adams 2006),
+than ¾ spacing also meets a contact repulsion (``contact_repulsion``). With
+interface tension every pressure carries a background p_b (``_background_pressure``; Hu & Adams 2006),
 so the negative pressures beside a curved interface do not clump and tear the
 particles there (tensile instability); read-outs subtract it. It cancels in
 the continuum.
@@ -36,9 +37,10 @@ from .. import physics, runtime
 from .boundary import lattice
 from ..physics import SimulationDiverged, spreading_coefficients
 from ..scene import Immiscible
-from .formulations import FORMULATIONS, harmonic, tait
+from .formulations import FORMULATIONS, tait
 from .grid import NeighbourGrid
 from .kernels import CubicSpline, Poly6
+from .passes import Sums
 from .tension import THRESHOLD
 
 LIMITS = ("acoustic", "force", "viscous", "capillary")
@@ -52,8 +54,8 @@ class SPHSolver:
     -damping·v for settling. ``damping`` and ``gravity_scale`` (a factor on
     gravity, to ramp it up while a layered scene settles) may change between steps.
     Every ``check_every`` steps the state is checked for blow-up (a non-finite value,
-    a speed past the sound speed, a fluid particle through a wall or into an
-    obstacle: ``leaked``) and kept as the last good state."""
+    a speed past the signal speed c_eff of the acoustic limit, a fluid particle
+    through a wall or into an obstacle: ``leaked``) and kept as the last good state."""
 
     def __init__(self, scene, spacing, formulation="sp08", support=2.0, speed=None, damping=0.0,
                  check_every=200, verbose=True):
@@ -84,6 +86,7 @@ class SPHSolver:
         nu = np.array([f.viscosity for f in scene.fluids])
         contrast = float(rho0.max() / rho0.min())
         self.stiffening = 2 * math.sqrt(contrast) if contrast > 1 else 1.0
+        self.signal = self.sound * self.stiffening      # c_eff
         self.nu_max = float(nu.max())
         real = runtime.real()
         self.dtype = np.float32 if real == ti.f32 else np.float64
@@ -108,6 +111,7 @@ class SPHSolver:
             self.unit_normal = ti.Matrix.field(nf, dim, real, self.n_fluid)
             self.curvature = ti.Vector.field(nf, real, self.n_fluid)
             self.tension_kernel = CubicSpline(dim, self.h)
+        self.sums = Sums(self)
         self.limit_index = ti.field(ti.i32, shape=())
         self.rho0 = tuple(float(r) for r in rho0)
         self.rho0_max = float(rho0.max())
@@ -204,132 +208,64 @@ class SPHSolver:
     @ti.func
     def _densities(self):
         """The density variable (δ or ρ) and the Tait pressure of every fluid particle."""
-        h2 = self.h * self.h
         for i in range(self.n_fluid):
             k_i = self.kind[i]
-            rho0_i = self._per_fluid(self.rho0, k_i)
             s = 0.0
-            base = self.grid.cell_index(self.x[i])
-            for o in range(self.grid.n_offsets):
-                lo, hi = self.grid.cell_range(base, o)
-                for n in range(lo, hi):
-                    j = self.grid.order[n]
-                    x = self.grid.separation(self.x[i], self.x[j])
-                    if x.norm_sqr() < h2:
-                        r = x.norm()
-                        if j < self.n_fluid:
-                            s += self.formulation.w_fluid(self._per_fluid(self.mass, self.kind[j]), r)
-                        else:
-                            s += self.formulation.w_boundary(rho0_i, r)
+            self.grid.gather(self.x, i, self.sums.density, s)
             self.d[i] = s
-            rho = self.formulation.density(self._per_fluid(self.mass, k_i), s)
-            self.p[i] = tait(rho, rho0_i, self._per_fluid(self.tait_b, k_i)) + self.background
+            rho = self.formulation.density(self.per_fluid(self.mass, k_i), s)
+            self.p[i] = (tait(rho, self.per_fluid(self.rho0, k_i), self.per_fluid(self.tait_b, k_i))
+                         + self.background)
 
     @ti.func
     def _wall_pressures(self, gravity):
         """Each boundary particle's pressure from its fluid neighbours (Adami, Hu &
         Adams 2012), p_b = Σ_f (p_f + ρ_f g·(x_b - x_f)) W_bf / Σ_f W_bf."""
-        h2 = self.h * self.h
         for b in range(self.n_fluid, self.n):
-            num, den = 0.0, 0.0
-            base = self.grid.cell_index(self.x[b])
-            for o in range(self.grid.n_offsets):
-                lo, hi = self.grid.cell_range(base, o)
-                for n in range(lo, hi):
-                    j = self.grid.order[n]
-                    x = self.grid.separation(self.x[b], self.x[j])
-                    if j < self.n_fluid and x.norm_sqr() < h2:
-                        w = self.formulation.kernel.w(x.norm())
-                        rho_j = self.formulation.density(self._per_fluid(self.mass, self.kind[j]), self.d[j])
-                        num += (self.p[j] + rho_j * gravity * ti.Vector(self.gravity).dot(x)) * w
-                        den += w
-            self.p_wall[b - self.n_fluid] = num / den if den > 0 else 0.0
+            sums = ti.Vector([0.0, 0.0, 0.0])
+            self.grid.gather(self.x, b, self.sums.wall, sums)
+            self.p_wall[b - self.n_fluid] = (sums[0] + gravity * sums[1]) / sums[2] if sums[2] > 0 else 0.0
 
     @ti.func
-    def _fluid_volume(self, j):
-        return self.formulation.volume(self._per_fluid(self.mass, self.kind[j]), self.d[j])
+    def fluid_volume(self, j):
+        return self.formulation.volume(self.per_fluid(self.mass, self.kind[j]), self.d[j])
 
     @ti.func
     def _colours(self):
         """⟨c^k⟩ of every fluid k at each fluid particle, and Σ_j V_j W_ij (``tension``)."""
-        h2 = self.h * self.h
+        nf = ti.static(len(self.scene.fluids))
         for i in range(self.n_fluid):
-            nf = ti.static(len(self.scene.fluids))
-            num, den = ti.Vector([0.0] * nf), 0.0
-            base = self.grid.cell_index(self.x[i])
-            for o in range(self.grid.n_offsets):
-                lo, hi = self.grid.cell_range(base, o)
-                for n in range(lo, hi):
-                    j = self.grid.order[n]
-                    x = self.grid.separation(self.x[i], self.x[j])
-                    if j < self.n_fluid and x.norm_sqr() < h2:
-                        vw = self._fluid_volume(j) * self.tension_kernel.w(x.norm())
-                        den += vw
-                        for k in ti.static(range(nf)):
-                            if self.kind[j] == k:
-                                num[k] += vw
-            self.colour[i] = num / den
-            self.shepard[i] = den
+            sums = ti.Vector([0.0] * (nf + 1))
+            self.grid.gather(self.x, i, self.sums.colour, sums)
+            self.colour[i] = ti.Vector([sums[k] for k in ti.static(range(nf))]) / sums[nf]
+            self.shepard[i] = sums[nf]
 
     @ti.func
     def _normals(self):
-        """n^k_i = Σ_j V_j (⟨c^k⟩_j - ⟨c^k⟩_i) ∇W_ij."""
-        h2 = self.h * self.h
+        """n^k_i, and n̂^k_i where |n^k_i| passes THRESHOLD/h (zero rows elsewhere)."""
         for i in range(self.n_fluid):
             normal = self.normal[i] * 0
-            base = self.grid.cell_index(self.x[i])
-            for o in range(self.grid.n_offsets):
-                lo, hi = self.grid.cell_range(base, o)
-                for n in range(lo, hi):
-                    j = self.grid.order[n]
-                    x = self.grid.separation(self.x[i], self.x[j])
-                    if j < self.n_fluid and j != i and x.norm_sqr() < h2:
-                        grad = self.tension_kernel.grad(x, x.norm())
-                        normal += self._fluid_volume(j) * (self.colour[j] - self.colour[i]).outer_product(grad)
+            self.grid.gather(self.x, i, self.sums.normal, normal)
             self.normal[i] = normal
-            self.unit_normal[i] = self._unit(normal)
-
-    @ti.func
-    def _unit(self, normal):
-        """n̂^k from the rows n^k (zero rows where |n^k| is below THRESHOLD/h)."""
-        out = normal * 0
-        for k in ti.static(range(len(self.scene.fluids))):
-            row = ti.Vector([normal[k, d] for d in ti.static(range(self.dim))])
-            norm = row.norm()
-            if norm > THRESHOLD / self.h:
-                for d in ti.static(range(self.dim)):
-                    out[k, d] = row[d] / norm
-        return out
+            unit = normal * 0
+            for k in ti.static(range(len(self.scene.fluids))):
+                row = ti.Vector([normal[k, d] for d in ti.static(range(self.dim))])
+                if row.norm() > THRESHOLD / self.h:
+                    for d in ti.static(range(self.dim)):
+                        unit[k, d] = row[d] / row.norm()
+            self.unit_normal[i] = unit
 
     @ti.func
     def _curvatures(self):
-        """κ^k_i = -Σ_j V_j (n̂^k_j - n̂^k_i)·∇W_ij / Σ_j V_j W_ij over the neighbours j
-        whose n^k passes the threshold (Morris 2000)."""
-        h2 = self.h * self.h
+        """κ^k_i = -Σ_j V_j (n̂^k_j - n̂^k_i)·∇W_ij / Σ_j V_j W_ij (``Curvature``)."""
         nf = ti.static(len(self.scene.fluids))
         for i in range(self.n_fluid):
-            unit_i = self.unit_normal[i]
-            kappa, den = self.curvature[i] * 0, self.curvature[i] * 0
-            base = self.grid.cell_index(self.x[i])
-            for o in range(self.grid.n_offsets):
-                lo, hi = self.grid.cell_range(base, o)
-                for n in range(lo, hi):
-                    j = self.grid.order[n]
-                    x = self.grid.separation(self.x[i], self.x[j])
-                    if j < self.n_fluid and x.norm_sqr() < h2:
-                        r = x.norm()
-                        vj = self._fluid_volume(j)
-                        unit_j = self.unit_normal[j]
-                        grad = self.tension_kernel.grad(x, r)
-                        for k in ti.static(range(nf)):
-                            valid = ti.Vector([unit_j[k, d] for d in ti.static(range(self.dim))]).norm_sqr() > 0
-                            row = ti.Vector([unit_j[k, d] - unit_i[k, d] for d in ti.static(range(self.dim))])
-                            if valid:
-                                kappa[k] -= vj * row.dot(grad)
-                                den[k] += vj * self.tension_kernel.w(r)
+            sums = ti.Matrix([[0.0] * nf, [0.0] * nf])
+            self.grid.gather(self.x, i, self.sums.curvature, sums)
+            kappa = self.curvature[i] * 0
             for k in ti.static(range(nf)):
-                if den[k] > 0:
-                    kappa[k] /= den[k]
+                if sums[1, k] > 0:
+                    kappa[k] = sums[0, k] / sums[1, k]
             self.curvature[i] = kappa
 
     @ti.func
@@ -347,49 +283,18 @@ class SPHSolver:
     def _forces(self, damping, gravity):
         """Accelerations of the fluid particles, and the largest |a| and |v| (one
         reduction each, for the time step)."""
-        h2 = self.h * self.h
         self.extremes[None] = ti.Vector([0.0, 0.0])
         for i in range(self.n_fluid):
-            k_i = self.kind[i]
-            m_i = self._per_fluid(self.mass, k_i)
-            rho0_i = self._per_fluid(self.rho0, k_i)
-            mu_i = self._per_fluid(self.mu, k_i)
-            d_i, p_i, v_i = self.d[i], self.p[i], self.v[i]
-            rho_i = self.formulation.density(m_i, d_i)
-            acc = gravity * ti.Vector(self.gravity) - damping * v_i
+            acc = gravity * ti.Vector(self.gravity) - damping * self.v[i]
             if ti.static(self.tension):
-                acc += self._tension_force(i, m_i, d_i)
-            base = self.grid.cell_index(self.x[i])
-            for o in range(self.grid.n_offsets):
-                lo, hi = self.grid.cell_range(base, o)
-                for n in range(lo, hi):
-                    j = self.grid.order[n]
-                    x = self.grid.separation(self.x[i], self.x[j])
-                    if j != i and x.norm_sqr() < h2:
-                        r = x.norm()
-                        if j < self.n_fluid:
-                            k_j = self.kind[j]
-                            m_j = self._per_fluid(self.mass, k_j)
-                            d_j = self.d[j]
-                            rho_j = self.formulation.density(m_j, d_j)
-                            mu = harmonic(mu_i, self._per_fluid(self.mu, k_j))
-                            acc += self.formulation.pressure_pair(x, r, m_i, d_i, p_i, m_j, d_j, self.p[j],
-                                                   rho_i, rho_j)
-                            acc += self.formulation.viscous_pair(x, r, v_i - self.v[j], m_i, d_i, m_j, d_j,
-                                                  mu, rho_i, rho_j)
-                        else:
-                            p_b = ti.max(0.5 * (p_i + self.p_wall[j - self.n_fluid]), 0.0)
-                            acc += self.formulation.pressure_wall(x, r, m_i, d_i, p_b, rho0_i)
-                            if ti.static(self.no_slip):
-                                acc += self.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i)
-                            if r < self.contact:
-                                acc += self._contact(rho0_i, r) / r * x
+                acc += self._tension_force(i, self.per_fluid(self.mass, self.kind[i]), self.d[i])
+            self.grid.gather(self.x, i, self.sums.force, acc)
             self.a[i] = acc
             ti.atomic_max(self.extremes[None][0], acc.norm())
-            ti.atomic_max(self.extremes[None][1], v_i.norm())
+            ti.atomic_max(self.extremes[None][1], self.v[i].norm())
 
     @ti.func
-    def _contact(self, rho0_i, r):
+    def contact_repulsion(self, rho0_i, r):
         """Contact repulsion from a boundary particle nearer than ``contact``
         (Monaghan 1994's boundary force): (ρ_max/ρ0_i) c²/Δx (1 - r/r_c)², the push of
         the densest fluid's stiffness, which a light particle caught between a heavy
@@ -402,7 +307,7 @@ class SPHSolver:
         """dt from the limits, and which one is active (an index into LIMITS)."""
         for _ in range(1):
             a_max, v_max = self.extremes[None][0], self.extremes[None][1]
-            limits = ti.Vector([0.4 * self.spacing / (self.sound * self.stiffening + v_max),
+            limits = ti.Vector([0.4 * self.spacing / (self.signal + v_max),
                                 0.25 * ti.sqrt(self.spacing / ti.max(a_max, 1e-30)),
                                 0.125 * self.spacing ** 2 / self.nu_max, self.capillary_dt])
             k = 0
@@ -435,7 +340,7 @@ class SPHSolver:
         return self.dt_field[None]
 
     @ti.func
-    def _per_fluid(self, values: ti.template(), k):
+    def per_fluid(self, values: ti.template(), k):
         """values[k] for a fluid index k known only at run time."""
         out = values[0]
         for n in ti.static(range(1, len(values))):
@@ -506,13 +411,13 @@ class SPHSolver:
     def _check(self):
         f = self.fields()
         x, speed = f["position"].astype(np.float64), np.linalg.norm(f["velocity"], axis=1)
-        bad = ~np.isfinite(x).all(1) | ~np.isfinite(speed) | (speed > self.sound) | self.leaked(x)
+        bad = ~np.isfinite(x).all(1) | ~np.isfinite(speed) | (speed > self.signal) | self.leaked(x)
         if not bad.any():
             self._keep_good()
             return
         i = int(np.argmax(bad))
         what = ("non-finite" if not np.isfinite(speed[i]) else
-                f"speed {speed[i]:.3g} m/s (sound speed {self.sound:.3g} m/s)" if speed[i] > self.sound
+                f"speed {speed[i]:.3g} m/s (signal speed {self.signal:.3g} m/s)" if speed[i] > self.signal
                 else "through a wall or into an obstacle")
         step, t, xs, vs = self._good
         self.x.from_numpy(xs)
