@@ -323,7 +323,7 @@ def test_drop_onto_a_wedge_splits_and_leaks_nothing():
     the drop reaches the wedge and ends as two drops; no fluid particle's centre gets
     behind a wall's first boundary layer or a spacing into the wedge (the guard,
     every 200 steps, would stop the run), none gets past three quarters of a spacing
-    into the wedge (0.47 measured, near the foot of its slanted face) or half a
+    into the wedge (0.47 measured) or half a
     spacing below the floor; the particle count and each fluid's mass are exact."""
     demo = demo_module("drop_split")
     scene = demo.scene(2, demo.RATIO)
