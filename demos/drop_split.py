@@ -1,8 +1,8 @@
 """A drop falls through a lighter fluid onto a sharp wedge and splits in two.
 
 Two immiscible fluids, a water-like drop (surface tension 0.072 N/m, a hundred
-times the light fluid's density by default) released
-above a wedge in a closed box, on the lattice (Cahn-Hilliard phase field, the
+times the light fluid's density by default) released above a wedge in a closed
+box (scenes/drop_split.toml), on the lattice (Cahn-Hilliard phase field, the
 default) or with particles (density-contrast SPH). Prints the number of drops
 over time (connected regions where the drop's concentration, or its share of
 the particles, exceeds ½), each fluid's amount drift, throughput and wall time;
@@ -13,6 +13,7 @@ writes PNG snapshots.
     python demos/drop_split.py --method sph      # particles, 2D, CPU, about 4 minutes
 """
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -21,26 +22,27 @@ import numpy as np
 import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops, particle_fractions
 
-WIDTH, HEIGHT = 0.016, 0.024          # m
-RADIUS = 0.0025                      # m
-NU = 1.0e-5                          # m²/s, both fluids (a syrupy drop keeps the lattice stable)
-DURATION = 0.09                      # s
-RESOLUTION = {("lbm", 2): 128, ("lbm", 3): 96, ("sph", 2): 48, ("sph", 3): 32}
-RATIO = 100.0                        # drop / light fluid density
+SCENE = Path(__file__).resolve().parents[1] / "scenes" / "drop_split.toml"
+BASE, RUN = tf.scenefile.load(SCENE)
+WIDTH = BASE.size[0]                                          # m
+DURATION = RUN["duration"]                                    # s
+RATIO = BASE.fluids[0].density / BASE.fluids[1].density      # drop / light fluid
+RESOLUTION = {("lbm", 2): RUN["lbm"]["resolution"], ("lbm", 3): 96,
+              ("sph", 2): round(WIDTH / RUN["sph"]["spacing"]), ("sph", 3): 32}
 
 
 def scene(dim, ratio):
-    drop = tf.Fluid("drop", density=1000.0, viscosity=NU)
-    light = tf.Fluid("light", density=1000.0 / ratio, viscosity=NU)
-    depth = (WIDTH / 2,) if dim == 3 else ()
-    centre = (WIDTH / 2, HEIGHT - 1.6 * RADIUS) + ((WIDTH / 4,) if dim == 3 else ())
-    boundary = {"z": "periodic"} if dim == 3 else {}
-    return tf.Scene(size=(WIDTH, HEIGHT) + depth, fluids=[drop, light], fill="light",
-                    pairs={("drop", "light"): tf.Immiscible(surface_tension=0.072)},
-                    regions=[tf.Region("drop", tf.Sphere(centre, RADIUS))],
-                    obstacles=[tf.Wedge(tip=(WIDTH / 2, 0.35 * HEIGHT), height=0.4 * HEIGHT,
-                                        half_angle=15)],
-                    boundary=boundary, gravity=(0.0, -9.81) + ((0.0,) if dim == 3 else ()))
+    """The scene file's, with the light fluid ``ratio`` times lighter than the drop;
+    in 3D extruded by half its width along z (periodic), the drop in the middle."""
+    drop, light = BASE.fluids
+    fluids = [drop, dataclasses.replace(light, density=drop.density / ratio)]
+    if dim == 2:
+        return dataclasses.replace(BASE, fluids=fluids)
+    depth, region = WIDTH / 2, BASE.regions[0]
+    sphere = tf.Sphere(region.shape.center + (depth / 2,), region.shape.radius)
+    return dataclasses.replace(BASE, size=BASE.size + (depth,), fluids=fluids,
+                               regions=[tf.Region(region.fluid, sphere)], boundary={"z": "periodic"},
+                               gravity=BASE.gravity + (0.0,))
 
 
 def lattice_run(sc, args, resolution):

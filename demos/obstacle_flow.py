@@ -1,7 +1,7 @@
 """Flow past a cylinder in a channel: vortex shedding (Re = U D / ν, 120 in 2D).
 
-The channel is periodic along x with free-slip side walls; a body force keeps
-the stream near 1 cm/s against the cylinder's drag. The viscosity follows from
+The channel (scenes/obstacle_flow.toml) is periodic along x with free-slip side
+walls; a body force keeps the stream near 1 cm/s against the cylinder's drag. The viscosity follows from
 the Reynolds number (water at Re = 120). Writes speed and vorticity snapshots
 to --out and prints throughput.
 
@@ -9,28 +9,29 @@ to --out and prints throughput.
     python demos/obstacle_flow.py --dim 3 --arch gpu
 """
 import argparse
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
 import taichi_fluids as tf
 
-U0, D, L, H = 0.01, 0.012, 0.24, 0.06       # m/s, m
-DRAG = 1.5                                   # cylinder drag coefficient at Re ~ 100
+SCENE = Path(__file__).resolve().parents[1] / "scenes" / "obstacle_flow.toml"
+BASE, RUN = tf.scenefile.load(SCENE)
+U0 = float(BASE.velocity.velocity[0])        # m/s
+D = 2 * BASE.obstacles[0].radius              # m
 
 
 def scene(dim, reynolds=120.0):
-    """The channel; the body force balances the drag ½ C_d ρ U² D per unit depth."""
-    water = tf.Fluid("water", density=1000.0, viscosity=U0 * D / reynolds)
-    g = DRAG * U0 ** 2 * D / (2 * L * H)
-    size = (L, H) + ((H / 2,) if dim == 3 else ())
-    boundary = {"x": "periodic", "y": "free_slip"}
-    if dim == 3:
-        boundary["z"] = "periodic"
-    return tf.Scene(size=size, fluids=[water], boundary=boundary,
-                    gravity=(g,) + (0.0,) * (dim - 1),
-                    obstacles=[tf.Circle(center=(0.05, 0.031), radius=D / 2)],
-                    velocity=lambda p: np.zeros_like(p) + ([U0] + [0.0] * (dim - 1)))
+    """The scene file's channel (its body force balances the drag ½ C_d ρ U² D per
+    unit depth) with ν = U0 D / Re; in 3D half as deep as high, periodic along z."""
+    water = dataclasses.replace(BASE.fluids[0], viscosity=U0 * D / reynolds)
+    if dim == 2:
+        return dataclasses.replace(BASE, fluids=[water])
+    return dataclasses.replace(BASE, size=BASE.size + (BASE.size[1] / 2,), fluids=[water],
+                               boundary={"x": "periodic", "y": "free_slip", "z": "periodic"},
+                               gravity=BASE.gravity + (0.0,),
+                               velocity=tf.scenefile.Uniform([U0, 0.0, 0.0]))
 
 
 def main(argv=None):
