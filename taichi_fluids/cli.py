@@ -1,7 +1,10 @@
-"""The ``taichi-fluids`` command: ``info`` lists the backends this machine can run."""
+"""The ``taichi-fluids`` command: ``run`` simulates a scene file, ``info`` lists
+the backends this machine can run."""
 import argparse
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 PROBE = ("import taichi_fluids as tf, sys; a = tf.init(sys.argv[1], sys.argv[2]); "
          "print('RESULT', a)")
@@ -33,13 +36,109 @@ def info():
         print(f"  {arch:7} available, f32, {f64}" + (", GGUI snapshots" if arch == "vulkan" else ""))
 
 
+def run(args):
+    """Simulate a scene file for its duration: a progress bar, snapshots and exports
+    every ``--every`` steps, a summary; a blow-up is reported with its place."""
+    import numpy as np
+    import taichi as ti
+    from tqdm import tqdm
+
+    import taichi_fluids as tf
+    from .analysis import particle_fractions
+
+    try:
+        scene, settings = tf.scenefile.load(args.scene)
+    except tf.scenefile.SceneFileError as e:
+        sys.exit(f"taichi-fluids run: {e}")
+    method = args.method or ("lbm" if "lbm" in settings or "sph" not in settings else "sph")
+    options = dict(settings.get(method, {}))
+    if args.resolution is not None:
+        options["resolution"] = args.resolution
+    if args.spacing is not None:
+        options["spacing"] = args.spacing
+    needed = "resolution" if method == "lbm" else "spacing"
+    if needed not in options:
+        sys.exit(f"taichi-fluids run: {args.scene}: run.{method}: no {needed}; add "
+                 f"{method} = {{ {needed} = ... }} to [run] or pass --{needed}")
+    duration = args.duration if args.duration is not None else settings.get("duration")
+    if duration is None:
+        sys.exit(f"taichi-fluids run: {args.scene}: run.duration: missing; add duration = ... (s) "
+                 "to [run] or pass --duration")
+    arch = tf.init(args.arch)
+    sim = tf.simulate(scene, method=method, **options)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = [f.name for f in scene.fluids]
+
+    def save():
+        tag = f"{sim.steps_done:07d}"
+        if method == "sph":
+            f = sim.fields()
+            c, solid = particle_fractions(scene, f["position"], f["fluid"], sim.spacing)
+            tf.render.fluids_snapshot(c, out / f"fluids_{tag}.png", mask=solid)
+            tf.export.write(out / f"particles_{tag}.vtu", tf.export.particle_mesh(sim))
+            return
+        f = sim.fields()
+        if "concentration" in f:
+            tf.render.fluids_snapshot([f["concentration"][n] for n in names], out / f"fluids_{tag}.png",
+                                      mask=f["solid"])
+        else:
+            sim.snapshot(out / f"speed_{tag}.png", "speed")
+        tf.export.write(out / f"lattice_{tag}.vtu", tf.export.lattice_mesh(sim))
+
+    start = sim.amounts() if hasattr(sim, "amounts") else sim.mass()
+    wall, stepping = time.perf_counter(), 0.0
+    bar = tqdm(total=duration, unit="s", unit_scale=False, dynamic_ncols=True,
+               bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}{postfix}]")
+    total = sim.units.steps(duration) if method == "lbm" else None
+    try:
+        while (sim.steps_done < total) if total is not None else (sim.time < duration):
+            t0 = time.perf_counter()
+            if total is not None:
+                sim.step(min(args.every, total - sim.steps_done))
+            else:
+                for _ in range(args.every):
+                    if sim.time >= duration:
+                        break
+                    sim.step()
+            ti.sync()
+            stepping += time.perf_counter() - t0
+            bar.update(min(sim.time, duration) - bar.n)
+            bar.set_postfix_str(f"{sim.steps_done / stepping:.0f} steps/s")
+            save()
+    except tf.SimulationDiverged as e:
+        bar.close()
+        sys.exit(f"taichi-fluids run: {e}")
+    bar.close()
+    end = sim.amounts() if hasattr(sim, "amounts") else sim.mass()
+    points = sim.n_fluid if method == "sph" else int(np.prod(sim.shape))
+    unit = "M particle-steps/s" if method == "sph" else "MLUPS"
+    kept = "amounts unchanged" if end == start else f"amounts {start} -> {end}"
+    print(f"{method} on {arch}: {sim.steps_done} steps to t = {sim.time:.4g} s, "
+          f"{points * sim.steps_done / stepping / 1e6:.2f} {unit}, wall time "
+          f"{time.perf_counter() - wall:.1f} s; {kept}; files in {out}/")
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="taichi-fluids", description="Mixing fluids on Taichi.")
     sub = ap.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="version and the backends this machine runs (CUDA, Vulkan, f64)")
+    r = sub.add_parser("run", help="simulate a scene file (TOML, see scenes/)")
+    r.add_argument("scene", help="the scene file")
+    r.add_argument("--method", choices=("lbm", "sph"), default=None,
+                   help="default: the first the file's [run] table configures")
+    r.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal")
+    r.add_argument("--out", default="out/run", help="snapshots (PNG) and exports (VTU) go here")
+    r.add_argument("--every", type=int, default=1000, help="steps between snapshots and exports")
+    r.add_argument("--duration", type=float, default=None, help="simulated seconds (default: run.duration)")
+    r.add_argument("--resolution", type=int, default=None, help="lattice cells along x")
+    r.add_argument("--spacing", type=float, default=None, help="particle spacing, m")
     args = ap.parse_args(argv)
     if args.command == "info":
         info()
+    elif args.command == "run":
+        return run(args)
     return 0
 
 

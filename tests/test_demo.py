@@ -83,3 +83,36 @@ def test_throughput_benchmark_harness(tmp_path):
     assert all(row["mlups"] > 0 and 0 < row["percent_of_roofline"] for row in result["rows"])
     assert [row["particles"] for row in result["sph"]] == [400]
     assert result["sph"][0]["particle_steps_per_s"] > 0
+
+
+def test_run_a_scene_file_on_the_lattice_and_with_particles(tmp_path, arch):
+    """``taichi-fluids run scenes/drop_split.toml``: each method runs to the duration
+    asked for, writes a snapshot and an export every ``--every`` steps (the export read
+    back: the lattice's cells, or every particle), and reports the amounts unchanged."""
+    import meshio
+    lbm = run("-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", "--resolution", "32",
+              "--duration", "0.002", "--every", "40", "--arch", arch, "--out", str(tmp_path / "lbm"))
+    assert lbm.returncode == 0, lbm.stderr[-3000:]
+    assert "lbm on " in lbm.stdout and "amounts unchanged" in lbm.stdout
+    steps = int(lbm.stdout.split(" steps to t = ")[0].split()[-1])
+    vtus = sorted((tmp_path / "lbm").glob("lattice_*.vtu"))
+    assert len(vtus) == -(-steps // 40) == len(list((tmp_path / "lbm").glob("fluids_*.png")))
+    cells = meshio.read(vtus[-1]).cell_data
+    assert len(cells["c_drop"][0]) == 32 * 48 and 0 < cells["c_drop"][0].sum() < 32 * 48
+    sph = run("-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", "--method", "sph",
+              "--spacing", "0.001", "--duration", "0.001", "--every", "200", "--arch", arch,
+              "--out", str(tmp_path / "sph"))
+    assert sph.returncode == 0, sph.stderr[-3000:]
+    assert "sph on " in sph.stdout and "amounts unchanged" in sph.stdout
+    points = meshio.read(sorted((tmp_path / "sph").glob("particles_*.vtu"))[-1]).point_data
+    assert len(points["fluid"]) > 300 and set(points["fluid"]) == {0, 1}
+
+
+def test_run_names_what_a_scene_file_lacks(tmp_path):
+    missing = run("-m", "taichi_fluids.cli", "run", "scenes/obstacle_flow.toml", "--method", "sph")
+    assert missing.returncode == 1
+    assert "run.sph: no spacing; add sph = { spacing = ... } to [run] or pass --spacing" in missing.stderr
+    bad = tmp_path / "bad.toml"
+    bad.write_text('size = [1.0, 1.0]\n[[fluids]]\nname = "water"\nviscosity = -1.0\n')
+    r = run("-m", "taichi_fluids.cli", "run", str(bad))
+    assert r.returncode == 1 and f"{bad}: fluids[0]: Fluid 'water': viscosity=-1.0 must be positive" in r.stderr
