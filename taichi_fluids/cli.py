@@ -1,6 +1,7 @@
 """The ``taichi-fluids`` command: ``run`` simulates a scene file, ``info`` lists
 the backends this machine can run."""
 import argparse
+import signal
 import subprocess
 import sys
 import time
@@ -38,12 +39,16 @@ def info():
 
 def run(args):
     """Simulate a scene file for its duration: a progress bar, snapshots and exports
-    every ``--every`` steps, a summary; a blow-up is reported with its place."""
+    every ``--every`` steps, checkpoints (every ``--checkpoint-every`` steps, at the
+    end, and on SIGINT/SIGTERM, after the block of steps under way) that
+    ``--resume`` continues from bit for bit, a summary; a blow-up is reported with
+    its place."""
     import numpy as np
     import taichi as ti
     from tqdm import tqdm
 
     import taichi_fluids as tf
+    from . import checkpoint
     from .analysis import particle_fractions
 
     try:
@@ -69,6 +74,20 @@ def run(args):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     names = [f.name for f in scene.fluids]
+    saved = out / "checkpoint.npz"
+    meta = {"scene": Path(args.scene).read_text(), "method": method, "options": options}
+    if args.resume:
+        if not saved.exists():
+            sys.exit(f"taichi-fluids run: --resume: no checkpoint in {out}/; run without --resume first")
+        state, was = checkpoint.load(saved)
+        if was != meta:
+            sys.exit(f"taichi-fluids run: --resume: {saved} was written for another scene file, method "
+                     f"or options ({was['method']}, {was['options']}); pass the same ones, or a new --out")
+        sim.restore(state)
+        print(f"resumed from {saved} at step {sim.steps_done}, t = {sim.time:.4g} s")
+    stop = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda number, frame: stop.append(number))
 
     def save():
         tag = f"{sim.steps_done:07d}"
@@ -87,7 +106,8 @@ def run(args):
         tf.export.write(out / f"lattice_{tag}.vtu", tf.export.lattice_mesh(sim))
 
     start = sim.amounts() if hasattr(sim, "amounts") else sim.mass()
-    wall, stepping = time.perf_counter(), 0.0
+    wall, stepping, first = time.perf_counter(), 0.0, sim.steps_done
+    last = first
     bar = tqdm(total=duration, unit="s", unit_scale=False, dynamic_ncols=True,
                bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}{postfix}]")
     total = sim.units.steps(duration) if method == "lbm" else None
@@ -104,18 +124,27 @@ def run(args):
             ti.sync()
             stepping += time.perf_counter() - t0
             bar.update(min(sim.time, duration) - bar.n)
-            bar.set_postfix_str(f"{sim.steps_done / stepping:.0f} steps/s")
+            bar.set_postfix_str(f"{(sim.steps_done - first) / stepping:.0f} steps/s")
             save()
+            if stop or sim.steps_done - last >= args.checkpoint_every:
+                checkpoint.save(saved, sim, meta)
+                last = sim.steps_done
+            if stop:
+                bar.close()
+                print(f"stopped by signal {stop[0]} at step {sim.steps_done}, t = {sim.time:.4g} s; "
+                      f"continue with --resume (checkpoint {saved})")
+                return 128 + stop[0]
     except tf.SimulationDiverged as e:
         bar.close()
-        sys.exit(f"taichi-fluids run: {e}")
+        sys.exit(f"taichi-fluids run: {e}\nThe last checkpoint ({saved}, if any) is of a step before it.")
     bar.close()
+    checkpoint.save(saved, sim, meta)
     end = sim.amounts() if hasattr(sim, "amounts") else sim.mass()
     points = sim.n_fluid if method == "sph" else int(np.prod(sim.shape))
     unit = "M particle-steps/s" if method == "sph" else "MLUPS"
     kept = "amounts unchanged" if end == start else f"amounts {start} -> {end}"
     print(f"{method} on {arch}: {sim.steps_done} steps to t = {sim.time:.4g} s, "
-          f"{points * sim.steps_done / stepping / 1e6:.2f} {unit}, wall time "
+          f"{points * (sim.steps_done - first) / max(stepping, 1e-12) / 1e6:.2f} {unit}, wall time "
           f"{time.perf_counter() - wall:.1f} s; {kept}; files in {out}/")
     return 0
 
@@ -131,6 +160,9 @@ def main(argv=None):
     r.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal")
     r.add_argument("--out", default="out/run", help="snapshots (PNG) and exports (VTU) go here")
     r.add_argument("--every", type=int, default=1000, help="steps between snapshots and exports")
+    r.add_argument("--checkpoint-every", type=int, default=10000,
+                   help="steps between checkpoints (OUT/checkpoint.npz; also at the end and on Ctrl-C)")
+    r.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.npz")
     r.add_argument("--duration", type=float, default=None, help="simulated seconds (default: run.duration)")
     r.add_argument("--resolution", type=int, default=None, help="lattice cells along x")
     r.add_argument("--spacing", type=float, default=None, help="particle spacing, m")

@@ -3,7 +3,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import taichi as ti
+
+import taichi_fluids as tf
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -116,3 +119,60 @@ def test_run_names_what_a_scene_file_lacks(tmp_path):
     bad.write_text('size = [1.0, 1.0]\n[[fluids]]\nname = "water"\nviscosity = -1.0\n')
     r = run("-m", "taichi_fluids.cli", "run", str(bad))
     assert r.returncode == 1 and f"{bad}: fluids[0]: Fluid 'water': viscosity=-1.0 must be positive" in r.stderr
+
+
+def _final_state(out):
+    from taichi_fluids import checkpoint
+    state, _ = checkpoint.load(out / "checkpoint.npz")
+    return state
+
+
+def _cli_run(*args):
+    return ["-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", *args]
+
+
+def test_resumed_run_is_bit_identical(tmp_path, arch):
+    """Particles: a run to 1 ms, and a run to 0.5 ms resumed to 1 ms from its
+    checkpoint, end in the same state bit for bit (positions, velocities, time)."""
+    common = ("--method", "sph", "--spacing", "0.001", "--every", "100", "--arch", arch)
+    whole = run(*_cli_run(*common, "--duration", "0.001", "--out", str(tmp_path / "whole")))
+    assert whole.returncode == 0, whole.stderr[-3000:]
+    half = run(*_cli_run(*common, "--duration", "0.0005", "--out", str(tmp_path / "split")))
+    assert half.returncode == 0, half.stderr[-3000:]
+    midway = _final_state(tmp_path / "split")["steps_done"]
+    rest = run(*_cli_run(*common, "--duration", "0.001", "--resume", "--out", str(tmp_path / "split")))
+    assert rest.returncode == 0, rest.stderr[-3000:]
+    assert f"resumed from {tmp_path / 'split' / 'checkpoint.npz'} at step {midway}" in rest.stdout
+    a, b = _final_state(tmp_path / "whole"), _final_state(tmp_path / "split")
+    assert 0 < midway < a["steps_done"] == b["steps_done"] and a["time"] == b["time"]
+    assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["v"], b["v"])
+
+
+def test_stopped_run_checkpoints_and_resumes(tmp_path, arch):
+    """The lattice: SIGTERM during a long run writes a checkpoint and exits 143;
+    resumed to 40 steps past the stop, the run ends bit for bit where an
+    uninterrupted run to that time does; a checkpoint of other settings is refused."""
+    import signal
+    import time
+    common = ("--resolution", "32", "--every", "20", "--arch", arch)
+    out = tmp_path / "stopped"
+    proc = subprocess.Popen([sys.executable, *_cli_run(*common, "--duration", "100", "--out", str(out))],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    while proc.poll() is None and not list(out.glob("fluids_*.png")):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    stdout, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM and "continue with --resume" in stdout, stdout
+    stopped = _final_state(out)["steps_done"]
+    scene, _ = tf.scenefile.load(ROOT / "scenes" / "drop_split.toml")
+    end = str((stopped + 40) * tf.simulate(scene, resolution=32, verbose=False).units.dt)
+    rest = run(*_cli_run(*common, "--duration", end, "--resume", "--out", str(out)))
+    assert rest.returncode == 0, rest.stderr[-3000:]
+    whole = run(*_cli_run(*common, "--duration", end, "--out", str(tmp_path / "whole")))
+    assert whole.returncode == 0, whole.stderr[-3000:]
+    a, b = _final_state(tmp_path / "whole"), _final_state(out)
+    assert a["steps_done"] == b["steps_done"] == stopped + 40
+    fields = [k for k in a if k.startswith("field")]
+    assert len(fields) == 2 and all(np.array_equal(a[k], b[k]) for k in fields)
+    other = run(*_cli_run("--resolution", "40", "--duration", end, "--resume", "--out", str(out)))
+    assert other.returncode == 1 and "was written for another scene file, method or options" in other.stderr

@@ -273,9 +273,25 @@ class LBMSolver:
         """The fields that hold the state between steps, current buffer first."""
         return [self.f]
 
+    def state(self):
+        """What later steps read from earlier ones, as numpy arrays and numbers:
+        ``restore`` sets it back (a checkpoint is this state, saved)."""
+        return {"steps_done": self.steps_done, "current": self.current,
+                **{f"field{k}": b[self.current].to_numpy() for k, b in enumerate(self._state_fields())}}
+
+    def restore(self, state):
+        """Set the solver to a ``state()``, taken from a solver of the same scene and lattice."""
+        fields = self._state_fields()
+        if len([k for k in state if k.startswith("field")]) != len(fields) or any(
+                state[f"field{k}"].shape != b[0].shape for k, b in enumerate(fields)):
+            raise ValueError("this state is of another scene or lattice: restore it into a solver "
+                             "built with the same scene file and resolution")
+        self.current, self.steps_done = int(state["current"]), int(state["steps_done"])
+        for k, buffers in enumerate(fields):
+            buffers[self.current].from_numpy(state[f"field{k}"])
+
     def _keep_good(self):
-        self._good = (self.steps_done, self.current,
-                      [buffers[self.current].to_numpy() for buffers in self._state_fields()])
+        self._good = self.state()
 
     def _check(self):
         f = self.lattice_fields()
@@ -287,10 +303,8 @@ class LBMSolver:
         cell = tuple(int(k) for k in np.argwhere(bad)[0])
         where = tuple(round((k + 0.5) * self.units.dx, 6) for k in cell)
         what = "non-finite" if not np.isfinite(speed[cell]) else f"speed {speed[cell]:.3f} (lattice)"
-        step, current, saved = self._good
-        for buffers, values in zip(self._state_fields(), saved):
-            buffers[current].from_numpy(values)
-        self.current, self.steps_done = current, step
+        step = self._good["steps_done"]
+        self.restore(self._good)
         raise SimulationDiverged(
             f"the run diverged by step {step + self.check_every} (t = {(step + self.check_every) * self.units.dt:.4g} s): "
             f"{what} at cell {cell}, x = {where} m; state of step {step} restored. "

@@ -405,8 +405,23 @@ class SPHSolver:
             out |= o.sdf(x) < -self.spacing
         return out
 
+    def state(self):
+        """What later steps read from earlier ones (positions, velocities, time, step
+        count): ``restore`` sets it back (a checkpoint is this state, saved)."""
+        return {"steps_done": self.steps_done, "time": self.time, "x": self.x.to_numpy(),
+                "v": self.v.to_numpy()}
+
+    def restore(self, state):
+        """Set the solver to a ``state()``, taken from a solver of the same scene and spacing."""
+        if state["x"].shape != (self.n, self.dim):
+            raise ValueError(f"this state holds {state['x'].shape[0]} particles, this solver {self.n}: "
+                             "restore it into a solver built with the same scene file and spacing")
+        self.x.from_numpy(state["x"])
+        self.v.from_numpy(state["v"])
+        self.steps_done, self.time = int(state["steps_done"]), float(state["time"])
+
     def _keep_good(self):
-        self._good = (self.steps_done, self.time, self.x.to_numpy(), self.v.to_numpy())
+        self._good = self.state()
 
     def _check(self):
         f = self.fields()
@@ -419,10 +434,8 @@ class SPHSolver:
         what = ("non-finite" if not np.isfinite(speed[i]) else
                 f"speed {speed[i]:.3g} m/s (signal speed {self.signal:.3g} m/s)" if speed[i] > self.signal
                 else "through a wall or into an obstacle")
-        step, t, xs, vs = self._good
-        self.x.from_numpy(xs)
-        self.v.from_numpy(vs)
-        self.steps_done, self.time = step, t
+        step, t = self._good["steps_done"], self._good["time"]
+        self.restore(self._good)
         raise SimulationDiverged(
             f"the run diverged by step {step + self.check_every} (t > {t:.4g} s): particle {i} "
             f"({self.scene.fluids[f['fluid'][i]].name}) {what} at x = {tuple(round(float(c), 6) for c in x[i])} m; "
