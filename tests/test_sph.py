@@ -254,6 +254,38 @@ def test_square_drop_relaxes_to_the_laplace_jump(across, tolerance):
     assert fastest < 0.1, fastest
 
 
+def test_three_fluids_give_each_pair_its_tension():
+    """Three fluids: drops of b and c (R = 0.15, starting round) in a host a, in a
+    periodic 1 × 0.5 box, 40 particles per metre, σ_ab = 1, σ_ac = 0.5, σ_bc = 1 N/m
+    (spreading coefficients 0.5, 1.5, 0.5): averaged over t = 0.5-1.5 s each drop's
+    pressure jump is its own pair's σ/R within 10 % (b: +2.5 %, c: +3.8 %)."""
+    fluids = [tf.Fluid(name, 1.0, 0.05) for name in "abc"]
+    radius = 0.15
+    scene = tf.Scene(size=(1.0, 0.5), fluids=fluids, fill="a",
+                     pairs={("a", "b"): tf.Immiscible(1.0), ("a", "c"): tf.Immiscible(0.5),
+                            ("b", "c"): tf.Immiscible(1.0)},
+                     regions=[tf.Region("b", tf.Circle((0.25, 0.25), radius)),
+                              tf.Region("c", tf.Circle((0.75, 0.25), radius))],
+                     boundary={"x": "periodic", "y": "periodic"})
+    sim = tf.simulate(scene, method="sph", spacing=1 / 40, verbose=False)
+    assert sim.spread == pytest.approx((0.5, 1.5, 0.5))
+    start = sim.amounts()
+    jumps = {1: [], 2: []}
+    while sim.time < 1.5:
+        sim.advance(0.05)
+        if sim.time < 0.5:
+            continue
+        f = sim.fields()
+        x, p, kind = f["position"], f["pressure"], f["fluid"]
+        host = p[(kind == 0) & (np.abs(x[:, 0] - 0.5) < 0.05)].mean()
+        for k, centre in ((1, 0.25), (2, 0.75)):
+            r = np.hypot(x[:, 0] - centre, x[:, 1] - 0.25)
+            jumps[k].append(p[(kind == k) & (r < radius / 2)].mean() - host)
+    measured = {k: float(np.mean(v)) * radius for k, v in jumps.items()}
+    assert abs(measured[1] / 1.0 - 1) < 0.10 and abs(measured[2] / 0.5 - 1) < 0.10, measured
+    assert sim.amounts() == start
+
+
 @pytest.mark.slow
 def test_spherical_drop_holds_the_laplace_jump_3d():
     """3D: a sphere R = 0.25 (σ = 1 N/m, ρ = 1, ν = 0.05 m²/s) in a periodic unit box,
