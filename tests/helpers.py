@@ -30,7 +30,10 @@ def demo_module(name):
     """The module of ``demos/<name>.py``, for tests that run a demo's scene."""
     import importlib.util
     from pathlib import Path
+    import sys
     path = Path(__file__).resolve().parents[1] / "demos" / f"{name}.py"
+    if str(path.parent) not in sys.path:
+        sys.path.insert(0, str(path.parent))     # the demos' shared module, as when run
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

@@ -61,6 +61,21 @@ def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
         assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
 
 
+def test_separation_smoke_both_methods_2d_and_3d(tmp_path, arch):
+    """``demos/separation.py``: a few steps of each method in 2D and 3D print each
+    fluid's mean height, the shares in their layers and exact amounts, and write
+    the snapshots."""
+    for method, dim, res in (("lbm", 2, 32), ("lbm", 3, 24), ("sph", 2, 24), ("sph", 3, 24)):
+        out = tmp_path / f"{method}{dim}"
+        r = run("demos/separation.py", "--method", method, "--dim", str(dim), "--resolution", str(res),
+                "--steps", "10", "--snapshots", "2", "--arch", arch, "--out", str(out))
+        assert r.returncode == 0, r.stderr[-3000:]
+        assert "mean height oil" in r.stdout and "in their layers: oil" in r.stdout, r.stdout
+        assert ("integer totals equal" if method == "lbm" else "particle counts equal") in r.stdout
+        pngs = sorted(out.glob("separation_*.png"))
+        assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
+
+
 def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
     """The headline demo as README runs it: one drop, then two, no amount lost."""
     r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path), timeout=900)
