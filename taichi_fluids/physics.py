@@ -33,7 +33,9 @@ class Plan:
     def walls(self):
         return any(k != "periodic" for side in self.sides for k in side)
 
-    def describe(self, method=""):
+    def describe(self, method="", unsupported=()):
+        """'modelling: ...; skipped: ...', and the terms of ``unsupported`` that the
+        scene asks for but ``method`` has no model of: 'not in <method>: ...'."""
         terms = {
             "single-phase flow" if self.n_fluids == 1 else f"{self.n_fluids} fluids": True,
             "gravity": self.gravity,
@@ -49,10 +51,12 @@ class Plan:
                           "density contrast": self.density_contrast,
                           "viscosity contrast": self.viscosity_contrast,
                           "wetting": self.wetting})
-        used = [k for k, v in terms.items() if v]
+        used = [k for k, v in terms.items() if v and k not in unsupported]
         skipped = [k for k, v in terms.items() if not v]
+        missing = [k for k, v in terms.items() if v and k in unsupported]
         head = f"{method} " if method else ""
-        return f"{head}modelling: {', '.join(used)}; skipped: {', '.join(skipped) or 'nothing'}"
+        return (f"{head}modelling: {', '.join(used)}; skipped: {', '.join(skipped) or 'nothing'}"
+                + (f"; not in {method}: {', '.join(missing)}" if missing else ""))
 
 
 def plan(scene):

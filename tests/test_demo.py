@@ -76,6 +76,21 @@ def test_separation_smoke_both_methods_2d_and_3d(tmp_path, arch):
         assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
 
 
+def test_puddle_smoke_both_methods_2d_and_3d(tmp_path, arch):
+    """``demos/puddle.py``: a few steps of each method in 2D and 3D print the base
+    and contact angle lines and exact amounts, and write the snapshots; particles
+    say that they have no wetting model."""
+    for method, dim, res in (("lbm", 2, 48), ("lbm", 3, 24), ("sph", 2, 40), ("sph", 3, 20)):
+        out = tmp_path / f"{method}{dim}"
+        r = run("demos/puddle.py", "--method", method, "--dim", str(dim), "--resolution", str(res),
+                "--steps", "10", "--snapshots", "2", "--arch", arch, "--out", str(out))
+        assert r.returncode == 0, r.stderr[-3000:]
+        assert "contact angle" in r.stdout and "(scene 50°)" in r.stdout, r.stdout
+        assert ("integer totals equal" if method == "lbm" else "particle counts equal") in r.stdout
+        assert ("; not in SPH: wetting" in r.stdout) == (method == "sph")
+        assert len(list(out.glob("puddle_*.png"))) == 2
+
+
 def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
     """The headline demo as README runs it: one drop, then two, no amount lost."""
     r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path), timeout=900)

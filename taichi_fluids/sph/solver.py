@@ -44,6 +44,7 @@ from .passes import Sums
 from .tension import THRESHOLD
 
 LIMITS = ("acoustic", "force", "viscous", "capillary")
+UNSUPPORTED = ("wetting", "Fickian mixing")      # scene terms this solver has no model of
 
 
 @ti.data_oriented
@@ -199,7 +200,7 @@ class SPHSolver:
         names = [f.name for f in self.scene.fluids]
         fluid = self.kind.to_numpy()[:self.n_fluid]
         counts = ", ".join(f"{n} {int((fluid == k).sum())}" for k, n in enumerate(names))
-        return (f"{self.plan.describe('SPH')}\n  {self.formulation.name}, {self.dim}D, "
+        return (f"{self.plan.describe('SPH', unsupported=UNSUPPORTED)}\n  {self.formulation.name}, {self.dim}D, "
                 f"{self.n_fluid} fluid particles ({counts}) and {self.n - self.n_fluid} boundary "
                 f"particles, spacing {self.spacing:.3g} m, support {self.h:.3g} m "
                 f"({runtime.arch()}, {runtime.precision()}); sound speed {self.sound:.3g} m/s")

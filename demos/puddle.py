@@ -1,0 +1,70 @@
+"""A drop falls onto a wetting floor and spreads into a puddle at its contact angle.
+
+A water drop (1.2 mm radius, σ = 0.072 N/m) released just above the floor of a
+box filled with a light fluid (scenes/puddle.toml, contact angle 50° inside
+the water) lands and spreads. Prints the drop's contact angle over time (a
+circle fitted to its surface above the floor) against the scene's, and its base
+width; writes PNG snapshots. Particles (``--method sph``) have no wetting model
+yet: the solver says so, and the drop keeps the angle its own tension gives.
+
+    python demos/puddle.py                       # 2D lattice, CPU
+    python demos/puddle.py --dim 3 --arch gpu
+"""
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+import common
+import taichi_fluids as tf
+from taichi_fluids.analysis import cap_contact_angle
+from taichi_fluids.render import mid_slice
+
+SCENE = Path(__file__).resolve().parents[1] / "scenes" / "puddle.toml"
+BASE, RUN = tf.scenefile.load(SCENE)
+DURATION = RUN["duration"]
+RESOLUTION = {("lbm", 2): RUN["lbm"]["resolution"], ("lbm", 3): 64,
+              ("sph", 2): round(BASE.size[0] / RUN["sph"]["spacing"]), ("sph", 3): 40}
+
+
+def scene(dim):
+    """The scene file's; in 3D a box as deep as wide with the drop a sphere at its centre."""
+    if dim == 2:
+        return BASE
+    depth, region = BASE.size[0], BASE.regions[0]
+    sphere = tf.Sphere(region.shape.center + (depth / 2,), region.shape.radius)
+    return dataclasses.replace(BASE, size=BASE.size + (depth,), regions=[tf.Region(region.fluid, sphere)],
+                               gravity=BASE.gravity + (0.0,))
+
+
+def main(argv=None):
+    args = common.arguments(__doc__, RESOLUTION, snapshots=6, out="out/puddle").parse_args(argv)
+    arch = tf.init(args.arch)
+    sc = scene(args.dim)
+    target = sc.contact_angles.get("water", 90.0)
+    run = common.Run(sc, args.method, args.resolution or RESOLUTION[args.method, args.dim], DURATION,
+                     args.snapshots, args.steps, RUN)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    angles = []
+    for steps, _ in run:
+        c, solid = run.fractions()
+        tf.render.fluids_snapshot(c, out / f"puddle_{steps:06d}.png", mask=solid)
+        water = mid_slice(c[0])
+        cell = sc.size[0] / water.shape[0]
+        base = float((water[:, 0] > 0.5).sum() * cell)
+        angle = cap_contact_angle(water)[0] if base > 0 else float("nan")
+        angles.append(angle)
+        print(f"step {steps:6d}  t = {run.sim.time * 1e3:6.1f} ms  base {base * 1e3:5.2f} mm  "
+              f"contact angle {angle:5.1f}° (scene {target:g}°){run.progress()}")
+    drift, lines = run.summary(arch)
+    print("\nsummary")
+    print(f"  contact angle {angles[-1]:.1f}° against the scene's {target:g}° "
+          f"({angles[-1] - target:+.1f}°)")
+    print(lines)
+    print(f"  snapshots in {out}/")
+    return angles, drift
+
+
+if __name__ == "__main__":
+    main()
