@@ -75,10 +75,12 @@ def plan(scene):
                 wetting=any(t != 90.0 for t in scene.contact_angles.values()))
 
 
-def spreading_coefficients(sigma):
+def spreading_coefficients(sigma, allow_zero=False):
     """Σ_i with σ_ij = (Σ_i + Σ_j)/2 for the symmetric matrix ``sigma`` of pair
     tensions (least squares); refuses non-additive tensions (four or more fluids)
-    and a fluid that spreads between two others (Σ_i ≤ 0)."""
+    and a fluid that spreads between two others (Σ_i ≤ 0; with ``allow_zero`` only
+    Σ_i < 0: a colour-field tension takes Σ_i = 0, two fluids that mix and meet a
+    third with one tension)."""
     n = len(sigma)
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
     a = np.zeros((len(pairs), n))
@@ -91,8 +93,9 @@ def spreading_coefficients(sigma):
         raise ValueError(f"the pair surface tensions {b.tolist()} cannot be written as "
                          f"σ_ij = (Σ_i + Σ_j)/2 (off by {misfit:.1%}); with four or more fluids "
                          "this model needs such additive tensions")
-    if spread.min() <= 0:
+    floor = -1e-9 * b.max() if allow_zero else 0.0
+    if spread.min() <= floor:
         raise ValueError(f"spreading coefficients {np.round(spread, 6).tolist()}: a fluid with "
                          "σ_jk ≥ σ_ij + σ_ik would spread between the others, which this model "
                          "does not handle; raise that fluid's tensions")
-    return tuple(float(x) for x in spread)
+    return tuple(max(float(x), 0.0) for x in spread)

@@ -91,6 +91,32 @@ def test_puddle_smoke_both_methods_2d_and_3d(tmp_path, arch):
         assert len(list(out.glob("puddle_*.png"))) == 2
 
 
+def test_ink_smoke_both_methods_2d_and_3d(tmp_path, arch):
+    """``demos/ink.py``: a few steps of each method in 2D and 3D print the ink's
+    spread, the diffusivity line, one oil drop and exact amounts, and write the
+    snapshots; particles say that they have no Fickian mixing model."""
+    for method, dim, res in (("lbm", 2, 48), ("lbm", 3, 24), ("sph", 2, 40), ("sph", 3, 20)):
+        out = tmp_path / f"{method}{dim}"
+        r = run("demos/ink.py", "--method", method, "--dim", str(dim), "--resolution", str(res),
+                "--steps", "10", "--snapshots", "2", "--arch", arch, "--out", str(out))
+        assert r.returncode == 0, r.stderr[-3000:]
+        assert "ink σ_y" in r.stdout and "oil drops at the end 1" in r.stdout, r.stdout
+        assert ("integer totals equal" if method == "lbm" else "particle counts equal") in r.stdout
+        assert ("; not in SPH: Fickian mixing" in r.stdout) == (method == "sph")
+        assert len(list(out.glob("ink_*.png"))) == 2
+
+
+def test_ink_diffuses_at_the_scene_diffusivity(tmp_path, arch):
+    """The ink demo on the lattice at 64 cells across: the diffusivity read from the
+    growth of the ink's variance is the scene's 10⁻⁶ m²/s within 10 %, and the oil
+    stays one drop."""
+    r = run("demos/ink.py", "--resolution", "64", "--arch", arch, "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr[-3000:]
+    line = r.stdout.split("ink diffusivity from dσ_y²/dt: ")[1].splitlines()[0]
+    assert abs(float(line.split()[0]) / 1e-6 - 1) < 0.10, line
+    assert line.endswith("oil drops at the end 1"), line
+
+
 def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
     """The headline demo as README runs it: one drop, then two, no amount lost."""
     r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path), timeout=900)

@@ -194,7 +194,7 @@ class SPHSolver:
             return (sigma[0][1],) * 2
         if len(names) == 1 or not any(map(any, sigma)):
             return (0.0,) * len(names)
-        return spreading_coefficients(sigma)
+        return spreading_coefficients(sigma, allow_zero=True)
 
     def describe(self):
         names = [f.name for f in self.scene.fluids]
