@@ -13,10 +13,10 @@ never pulls: a tension beside a wall would draw particles into it). Mirroring
 p_i alone left a 3D tank in motion near its floor (33 % pressure error at ratio
 10) and cost 2D tanks a percent. A fluid particle nearer to a boundary particle
 than ¾ spacing also meets a contact repulsion (``contact_repulsion``). With
-interface tension every pressure carries a background p_b (``_background_pressure``; Hu & Adams 2006),
-so the negative pressures beside a curved interface do not clump and tear the
-particles there (tensile instability); read-outs subtract it. It cancels in
-the continuum.
+interface tension every pressure carries a background p_b
+(``_background_pressure``; Hu & Adams 2006), so the negative pressures beside a
+curved interface do not clump and tear the particles there (tensile
+instability); read-outs subtract it. It cancels in the continuum.
 
 Time step: the smallest of the acoustic 0.4 Δx/(c_eff + |v|max), force
 0.25 √(Δx/|a|max), viscous 0.125 Δx²/ν and capillary 0.25 √(ρΔx³/(2πσ)) limits
@@ -200,7 +200,8 @@ class SPHSolver:
         names = [f.name for f in self.scene.fluids]
         fluid = self.kind.to_numpy()[:self.n_fluid]
         counts = ", ".join(f"{n} {int((fluid == k).sum())}" for k, n in enumerate(names))
-        return (f"{self.plan.describe('SPH', unsupported=UNSUPPORTED)}\n  {self.formulation.name}, {self.dim}D, "
+        return (f"{self.plan.describe('SPH', unsupported=UNSUPPORTED)}\n"
+                f"  {self.formulation.name}, {self.dim}D, "
                 f"{self.n_fluid} fluid particles ({counts}) and {self.n - self.n_fluid} boundary "
                 f"particles, spacing {self.spacing:.3g} m, support {self.h:.3g} m "
                 f"({runtime.arch()}, {runtime.precision()}); sound speed {self.sound:.3g} m/s")
