@@ -139,6 +139,10 @@ def run(args):
         sys.exit(f"taichi-fluids run: {e}\nThe last checkpoint ({saved}, if any) is of a step before it.")
     bar.close()
     checkpoint.save(saved, sim, meta)
+    if args.animate:
+        frames = sorted(out.glob("fluids_*.png")) or sorted(out.glob("speed_*.png"))
+        if tf.render.animate(frames, out / "animation.gif"):
+            print(f"animation of {len(frames)} frames: {out / 'animation.gif'}")
     end = sim.amounts() if hasattr(sim, "amounts") else sim.mass()
     points = sim.n_fluid if method == "sph" else int(np.prod(sim.shape))
     unit = "M particle-steps/s" if method == "sph" else "MLUPS"
@@ -163,6 +167,7 @@ def main(argv=None):
     r.add_argument("--checkpoint-every", type=int, default=10000,
                    help="steps between checkpoints (OUT/checkpoint.npz; also at the end and on Ctrl-C)")
     r.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.npz")
+    r.add_argument("--animate", action="store_true", help="join the snapshots into OUT/animation.gif")
     r.add_argument("--duration", type=float, default=None, help="simulated seconds (default: run.duration)")
     r.add_argument("--resolution", type=int, default=None, help="lattice cells along x")
     r.add_argument("--spacing", type=float, default=None, help="particle spacing, m")

@@ -1,5 +1,5 @@
 """Headless snapshots: colour-mapped PNG images of 2D fields and of the
-mid-plane slice of 3D ones.
+mid-plane slice of 3D ones, and ``animate`` to join them into a GIF or MP4.
 
 GGUI (Taichi's Vulkan renderer, offscreen) writes the image when a Vulkan
 device exists; otherwise Taichi's own image writer does, and one line says why
@@ -155,3 +155,25 @@ def quantity(fields, name):
     if name in ("ux", "uy", "uz"):
         return u[..., "xyz".index(name[1])]
     raise ValueError(f"quantity {name!r} is unknown; choose one of {QUANTITIES}")
+
+
+def animate(frames, path, fps=10):
+    """Join PNG ``frames`` (in order) into an animation at ``path``: GIF, or MP4 with
+    imageio's ffmpeg plugin. Needs imageio (``pip install -e ".[export]"``); without
+    it, says so and returns None, the frames staying as they are. Returns the path."""
+    try:
+        import imageio.v3 as iio
+    except ImportError:
+        print("taichi_fluids: imageio is not installed; the frames stay as PNG files "
+              "(pip install imageio to join them)")
+        return None
+    frames = [iio.imread(str(f))[..., :3] for f in frames]
+    if not frames:
+        raise ValueError("animate: no frames given")
+    shape = frames[0].shape
+    if any(f.shape != shape for f in frames):
+        raise ValueError(f"animate: frames differ in size ({sorted({f.shape for f in frames})}); "
+                         "write them from one solver and resolution")
+    options = {"duration": 1000 / fps, "loop": 0} if str(path).endswith(".gif") else {"fps": fps}
+    iio.imwrite(str(path), np.stack(frames), **options)
+    return path

@@ -150,12 +150,14 @@ def test_run_a_scene_file_on_the_lattice_and_with_particles(tmp_path, arch):
     back: the lattice's cells, or every particle), and reports the amounts unchanged."""
     import meshio
     lbm = run("-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", "--resolution", "32",
-              "--duration", "0.002", "--every", "40", "--arch", arch, "--out", str(tmp_path / "lbm"))
+              "--duration", "0.002", "--every", "40", "--animate", "--arch", arch,
+              "--out", str(tmp_path / "lbm"))
     assert lbm.returncode == 0, lbm.stderr[-3000:]
     assert "lbm on " in lbm.stdout and "amounts unchanged" in lbm.stdout
     steps = int(lbm.stdout.split(" steps to t = ")[0].split()[-1])
     vtus = sorted((tmp_path / "lbm").glob("lattice_*.vtu"))
     assert len(vtus) == -(-steps // 40) == len(list((tmp_path / "lbm").glob("fluids_*.png")))
+    assert f"animation of {len(vtus)} frames: {tmp_path / 'lbm' / 'animation.gif'}" in lbm.stdout
     cells = meshio.read(vtus[-1]).cell_data
     assert len(cells["c_drop"][0]) == 32 * 48 and 0 < cells["c_drop"][0].sum() < 32 * 48
     sph = run("-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", "--method", "sph",

@@ -71,3 +71,30 @@ def test_solver_snapshot_3d_mid_plane(tmp_path):
     img = read(tmp_path / "e.png")
     assert img.shape[:2] == (96, 48)
     assert np.allclose(img[48, 24], np.array(render.SOLID_COLOR) * 255, atol=2)   # the sphere's slice
+
+
+def test_snapshots_join_into_a_gif(tmp_path):
+    """Three snapshots become a three-frame GIF of their size, each frame the PNG
+    within GIF's 256-colour palette (mean difference under 3 of 255)."""
+    iio = pytest.importorskip("imageio.v3", reason="animations need imageio (pip install -e '.[export]')")
+    values, mask = field()
+    frames = []
+    for k in range(3):
+        frames.append(tmp_path / f"f{k}.png")
+        render.snapshot(np.roll(values, 20 * k, axis=0), frames[-1], mask=mask, backend="builtin")
+    path = render.animate(frames, tmp_path / "run.gif", fps=5)
+    movie = iio.imread(str(path), index=None)
+    png = [iio.imread(str(f))[..., :3].astype(float) for f in frames]
+    assert movie.shape[0] == 3 and movie.shape[1:3] == png[0].shape[:2]
+    for frame, expected in zip(movie, png):
+        assert np.abs(frame[..., :3].astype(float) - expected).mean() < 3
+    assert np.abs(png[0] - png[2]).mean() > 3          # the frames do differ
+
+
+def test_animation_without_imageio_keeps_the_frames(tmp_path, monkeypatch, capsys):
+    import sys
+    monkeypatch.setitem(sys.modules, "imageio", None)
+    monkeypatch.setitem(sys.modules, "imageio.v3", None)
+    assert render.animate([tmp_path / "a.png"], tmp_path / "run.gif") is None
+    assert "imageio is not installed; the frames stay as PNG files" in capsys.readouterr().out
+    assert not (tmp_path / "run.gif").exists()
