@@ -1,12 +1,38 @@
-"""What the mixing demos share: the solver for a method, the fluids' fields it
-yields after each chunk of steps, snapshots and the summary line."""
+"""What the mixing demos share: their scene file and default resolutions, the 3D
+version of a 2D scene, the command line, and the run itself (the solver for a
+method, the fluids' fields after each chunk of steps, the summary)."""
 import argparse
+import dataclasses
 import time
+from pathlib import Path
 
 import numpy as np
 
 import taichi_fluids as tf
-from taichi_fluids.analysis import particle_fractions
+from taichi_fluids.analysis import fluid_fractions
+
+SCENES = Path(__file__).resolve().parents[1] / "scenes"
+
+
+def scene_file(name, lbm_3d, sph_3d):
+    """``scenes/<name>.toml``: its Scene, its [run] table, and the default resolution
+    per (method, dim): 2D from the file's [run] table, 3D as given."""
+    base, run = tf.scenefile.load(SCENES / f"{name}.toml")
+    resolution = {("lbm", 2): run["lbm"]["resolution"], ("lbm", 3): lbm_3d,
+                  ("sph", 2): round(base.size[0] / run["sph"]["spacing"]), ("sph", 3): sph_3d}
+    return base, run, resolution
+
+
+def extrude(base, depth, periodic=False, **changes):
+    """A 2D scene ``depth`` deep along z (periodic there, or walled): its circular
+    regions become spheres at mid-depth, gravity gains a zero z component, and
+    ``changes`` replace any other field."""
+    regions = [tf.Region(r.fluid, tf.Sphere(r.shape.center + (depth / 2,), r.shape.radius))
+               for r in base.regions]
+    boundary = {**base.boundary, "z": "periodic"} if periodic else base.boundary
+    return dataclasses.replace(base, **{"size": base.size + (depth,), "regions": regions,
+                                        "boundary": boundary, "gravity": base.gravity + (0.0,),
+                                        **changes})
 
 
 def arguments(doc, resolution, snapshots=8, out="out/demo"):
@@ -28,27 +54,34 @@ def arguments(doc, resolution, snapshots=8, out="out/demo"):
 
 
 class Run:
-    """A scene on the lattice or with particles, advanced in ``snapshots`` chunks
-    of the duration (or of ``steps`` steps), with the solver options of the scene
-    file's [run] table ``settings`` other than its resolution or spacing: iterate
-    for (steps done, seconds stepping); ``fractions()`` gives each fluid's concentration (or share of the
-    particles) per cell and the solid mask."""
+    """``scene`` on the lattice or with particles as the command line ``args`` ask
+    (``resolution``: the defaults per (method, dim)), advanced in ``args.snapshots``
+    chunks of ``settings['duration']`` (or of ``args.steps`` steps), with the solver
+    options of the scene file's [run] table ``settings`` other than its resolution
+    or spacing; snapshots go to ``out``. Iterate for (steps done, seconds stepping);
+    ``fractions()`` gives each fluid's concentration (or share of the particles) per
+    cell and the solid mask."""
 
-    def __init__(self, scene, method, resolution, duration, snapshots, steps=None, settings=None):
-        self.scene, self.method = scene, method
-        options = {k: v for k, v in (settings or {}).get(method, {}).items()
+    def __init__(self, scene, args, resolution, settings):
+        self.scene, self.method = scene, args.method
+        n = args.resolution or resolution[args.method, args.dim]
+        duration = settings["duration"]
+        options = {k: v for k, v in settings.get(self.method, {}).items()
                    if k not in ("resolution", "spacing")}
-        if method == "lbm":
-            self.sim = tf.simulate(scene, resolution=resolution, **options)
-            total = steps if steps is not None else self.sim.units.steps(duration)
+        if self.method == "lbm":
+            self.sim = tf.simulate(scene, resolution=n, **options)
+            total = args.steps if args.steps is not None else self.sim.units.steps(duration)
             print(f"{total} steps of {self.sim.units.dt:.3g} s")
-            self._chunks = self.sim.chunks(total, snapshots)
+            self._chunks = self.sim.chunks(total, args.snapshots)
             self.points, self.unit = int(np.prod(self.sim.shape)), "MLUPS"
         else:
-            self.sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / resolution, **options)
-            print(f"{duration:g} s in adaptive steps" + (f" (at most {steps})" if steps is not None else ""))
-            self._chunks = self.sim.chunks(duration, snapshots, max_steps=steps)
+            self.sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / n, **options)
+            print(f"{duration:g} s in adaptive steps"
+                  + (f" (at most {args.steps})" if args.steps is not None else ""))
+            self._chunks = self.sim.chunks(duration, args.snapshots, max_steps=args.steps)
             self.points, self.unit = self.sim.n_fluid, "M particle-steps/s"
+        self.out = Path(args.out)
+        self.out.mkdir(parents=True, exist_ok=True)
         self.start, self.wall = self.sim.amounts(), time.perf_counter()
         self.steps, self.seconds = 0, 0.0
 
@@ -57,18 +90,15 @@ class Run:
             yield self.steps, self.seconds
 
     def fractions(self):
-        if self.method == "lbm":
-            f = self.sim.fields()
-            return [f["concentration"][k.name] for k in self.scene.fluids], f["solid"]
-        f = self.sim.fields()
-        return particle_fractions(self.scene, f["position"], f["fluid"], self.sim.spacing)
+        return fluid_fractions(self.sim, self.sim.fields())
 
     def progress(self):
         """The time-step part of a chunk's line (SPH: the step and its active limit)."""
         return f"  dt {self.sim.dt:.2e} s ({self.sim.limit} limit)" if self.method == "sph" else ""
 
-    def summary(self, arch):
-        """Each fluid's amount drift and whether it is exact, and the throughput line."""
+    def report(self, arch, *lines):
+        """Print the summary: the demo's own ``lines``, each fluid's amount drift and
+        whether it is exact, the throughput, where the snapshots are; returns the drifts."""
         end = self.sim.amounts()
         names = [f.name for f in self.scene.fluids]
         if self.method == "lbm":
@@ -78,8 +108,12 @@ class Run:
             drift = {k: abs(end[k]["mass"] / self.start[k]["mass"] - 1) for k in names}
             exact = f"particle counts {'equal' if end == self.start else 'differ'}"
         unit = "cells" if self.method == "lbm" else "fluid particles"
-        lines = [f"  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items()) + f" ({exact})",
-                 f"  {self.scene.dim}D {self.method}, {self.points} {unit}, {self.steps} steps on {arch}: "
-                 f"{self.points * self.steps / self.seconds / 1e6:.1f} {self.unit}, "
-                 f"wall time {time.perf_counter() - self.wall:.1f} s"]
-        return drift, "\n".join(lines)
+        print("\nsummary")
+        for line in lines:
+            print(f"  {line}")
+        print(f"  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items()) + f" ({exact})")
+        print(f"  {self.scene.dim}D {self.method}, {self.points} {unit}, {self.steps} steps on {arch}: "
+              f"{self.points * self.steps / self.seconds / 1e6:.1f} {self.unit}, "
+              f"wall time {time.perf_counter() - self.wall:.1f} s")
+        print(f"  snapshots in {self.out}/")
+        return drift

@@ -13,19 +13,15 @@ writes PNG snapshots.
     python demos/drop_split.py --method sph      # particles, 2D, CPU, about 4 minutes
 """
 import dataclasses
-from pathlib import Path
 
 import common
 import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops
 
-SCENE = Path(__file__).resolve().parents[1] / "scenes" / "drop_split.toml"
-BASE, RUN = tf.scenefile.load(SCENE)
+BASE, RUN, RESOLUTION = common.scene_file("drop_split", lbm_3d=96, sph_3d=32)
 WIDTH = BASE.size[0]                                          # m
 DURATION = RUN["duration"]                                    # s
 RATIO = BASE.fluids[0].density / BASE.fluids[1].density      # drop / light fluid
-RESOLUTION = {("lbm", 2): RUN["lbm"]["resolution"], ("lbm", 3): 96,
-              ("sph", 2): round(WIDTH / RUN["sph"]["spacing"]), ("sph", 3): 32}
 
 
 def scene(dim, ratio):
@@ -35,11 +31,7 @@ def scene(dim, ratio):
     fluids = [drop, dataclasses.replace(light, density=drop.density / ratio)]
     if dim == 2:
         return dataclasses.replace(BASE, fluids=fluids)
-    depth, region = WIDTH / 2, BASE.regions[0]
-    sphere = tf.Sphere(region.shape.center + (depth / 2,), region.shape.radius)
-    return dataclasses.replace(BASE, size=BASE.size + (depth,), fluids=fluids,
-                               regions=[tf.Region(region.fluid, sphere)], boundary={"z": "periodic"},
-                               gravity=BASE.gravity + (0.0,))
+    return common.extrude(BASE, WIDTH / 2, periodic=True, fluids=fluids)
 
 
 def main(argv=None):
@@ -51,23 +43,16 @@ def main(argv=None):
     arch = tf.init(args.arch)
     sc = scene(args.dim, args.ratio)
     print(f"density ratio {args.ratio:g}")
-    run = common.Run(sc, args.method, args.resolution or RESOLUTION[args.method, args.dim], DURATION,
-                     args.snapshots, args.steps, RUN)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    run = common.Run(sc, args, RESOLUTION, RUN)
     history = []
     for steps, _ in run:
         c, solid = run.fractions()
         drops = count_drops(c[0], periodic=(2,) if args.dim == 3 else ())
         history.append((run.sim.time, drops))
-        tf.render.fluids_snapshot(c[::-1], out / f"drop_{steps:06d}.png", mask=solid,
+        tf.render.fluids_snapshot(c[::-1], run.out / f"drop_{steps:06d}.png", mask=solid,
                                   colors=tf.render.FLUID_COLORS[:2])
         print(f"step {steps:6d}  t = {run.sim.time * 1e3:6.1f} ms  drops {drops}{run.progress()}")
-    drift, lines = run.summary(arch)
-    print("\nsummary")
-    print(f"  drops over time: " + ", ".join(f"{t * 1e3:.0f} ms: {d}" for t, d in history))
-    print(lines)
-    print(f"  snapshots in {out}/")
+    drift = run.report(arch, "drops over time: " + ", ".join(f"{t * 1e3:.0f} ms: {d}" for t, d in history))
     return history, drift
 
 

@@ -11,32 +11,19 @@ mixing model yet: the solver says so, and the ink keeps its particles.
     python demos/ink.py                          # 2D lattice, CPU
     python demos/ink.py --dim 3 --arch gpu
 """
-import dataclasses
-from pathlib import Path
-
 import numpy as np
 
 import common
 import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops
 
-SCENE = Path(__file__).resolve().parents[1] / "scenes" / "ink.toml"
-BASE, RUN = tf.scenefile.load(SCENE)
-DURATION = RUN["duration"]
+BASE, RUN, RESOLUTION = common.scene_file("ink", lbm_3d=48, sph_3d=32)
 DIFFUSIVITY = BASE.pairs[("water", "ink")].diffusivity
-RESOLUTION = {("lbm", 2): RUN["lbm"]["resolution"], ("lbm", 3): 48,
-              ("sph", 2): round(BASE.size[0] / RUN["sph"]["spacing"]), ("sph", 3): 32}
 
 
 def scene(dim):
     """The scene file's; in 3D a cube with the ink and the oil spheres at mid-depth."""
-    if dim == 2:
-        return BASE
-    depth = BASE.size[0]
-    regions = [tf.Region(r.fluid, tf.Sphere(r.shape.center + (depth / 2,), r.shape.radius))
-               for r in BASE.regions]
-    return dataclasses.replace(BASE, size=BASE.size + (depth,), regions=regions,
-                               gravity=BASE.gravity + (0.0,))
+    return BASE if dim == 2 else common.extrude(BASE, BASE.size[0])
 
 
 def spread(c, size):
@@ -53,26 +40,19 @@ def main(argv=None):
     sc = scene(args.dim)
     names = [f.name for f in sc.fluids]
     ink, oil = names.index("ink"), names.index("oil")
-    run = common.Run(sc, args.method, args.resolution or RESOLUTION[args.method, args.dim], DURATION,
-                     args.snapshots, args.steps, RUN)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    run = common.Run(sc, args, RESOLUTION, RUN)
     history = []
     for steps, _ in run:
         c, solid = run.fractions()
-        tf.render.fluids_snapshot(c, out / f"ink_{steps:06d}.png", mask=solid)
+        tf.render.fluids_snapshot(c, run.out / f"ink_{steps:06d}.png", mask=solid)
         history.append((run.sim.time, spread(c[ink], sc.size)))
         drops = count_drops(c[oil])
         print(f"step {steps:6d}  t = {run.sim.time:6.3f} s  ink σ_y {np.sqrt(history[-1][1]) * 1e3:5.3f} mm  "
               f"oil drops {drops}{run.progress()}")
     t, var = np.array(history).T
     measured = np.polyfit(t, var, 1)[0] / 2 if len(t) > 1 else float("nan")
-    drift, lines = run.summary(arch)
-    print("\nsummary")
-    print(f"  ink diffusivity from dσ_y²/dt: {measured:.3g} m²/s against the scene's {DIFFUSIVITY:g} "
-          f"({measured / DIFFUSIVITY - 1:+.0%}); oil drops at the end {drops}")
-    print(lines)
-    print(f"  snapshots in {out}/")
+    drift = run.report(arch, f"ink diffusivity from dσ_y²/dt: {measured:.3g} m²/s against the scene's "
+                             f"{DIFFUSIVITY:g} ({measured / DIFFUSIVITY - 1:+.0%}); oil drops at the end {drops}")
     return measured, drops, drift
 
 

@@ -10,31 +10,17 @@ yet: the solver says so, and the drop keeps the angle its own tension gives.
     python demos/puddle.py                       # 2D lattice, CPU
     python demos/puddle.py --dim 3 --arch gpu
 """
-import dataclasses
-from pathlib import Path
-
-import numpy as np
-
 import common
 import taichi_fluids as tf
 from taichi_fluids.analysis import cap_contact_angle
 from taichi_fluids.render import mid_slice
 
-SCENE = Path(__file__).resolve().parents[1] / "scenes" / "puddle.toml"
-BASE, RUN = tf.scenefile.load(SCENE)
-DURATION = RUN["duration"]
-RESOLUTION = {("lbm", 2): RUN["lbm"]["resolution"], ("lbm", 3): 64,
-              ("sph", 2): round(BASE.size[0] / RUN["sph"]["spacing"]), ("sph", 3): 40}
+BASE, RUN, RESOLUTION = common.scene_file("puddle", lbm_3d=64, sph_3d=40)
 
 
 def scene(dim):
     """The scene file's; in 3D a box as deep as wide with the drop a sphere at its centre."""
-    if dim == 2:
-        return BASE
-    depth, region = BASE.size[0], BASE.regions[0]
-    sphere = tf.Sphere(region.shape.center + (depth / 2,), region.shape.radius)
-    return dataclasses.replace(BASE, size=BASE.size + (depth,), regions=[tf.Region(region.fluid, sphere)],
-                               gravity=BASE.gravity + (0.0,))
+    return BASE if dim == 2 else common.extrude(BASE, BASE.size[0])
 
 
 def main(argv=None):
@@ -42,14 +28,11 @@ def main(argv=None):
     arch = tf.init(args.arch)
     sc = scene(args.dim)
     target = sc.contact_angles.get("water", 90.0)
-    run = common.Run(sc, args.method, args.resolution or RESOLUTION[args.method, args.dim], DURATION,
-                     args.snapshots, args.steps, RUN)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    run = common.Run(sc, args, RESOLUTION, RUN)
     angles = []
     for steps, _ in run:
         c, solid = run.fractions()
-        tf.render.fluids_snapshot(c, out / f"puddle_{steps:06d}.png", mask=solid)
+        tf.render.fluids_snapshot(c, run.out / f"puddle_{steps:06d}.png", mask=solid)
         water = mid_slice(c[0])
         cell = sc.size[0] / water.shape[0]
         base = float((water[:, 0] > 0.5).sum() * cell)
@@ -57,12 +40,8 @@ def main(argv=None):
         angles.append(angle)
         print(f"step {steps:6d}  t = {run.sim.time * 1e3:6.1f} ms  base {base * 1e3:5.2f} mm  "
               f"contact angle {angle:5.1f}° (scene {target:g}°){run.progress()}")
-    drift, lines = run.summary(arch)
-    print("\nsummary")
-    print(f"  contact angle {angles[-1]:.1f}° against the scene's {target:g}° "
-          f"({angles[-1] - target:+.1f}°)")
-    print(lines)
-    print(f"  snapshots in {out}/")
+    drift = run.report(arch, f"contact angle {angles[-1]:.1f}° against the scene's {target:g}° "
+                             f"({angles[-1] - target:+.1f}°)")
     return angles, drift
 
 

@@ -11,31 +11,18 @@ writes PNG snapshots.
     python demos/separation.py --method sph      # particles
     python demos/separation.py --dim 3 --arch gpu
 """
-import dataclasses
-from pathlib import Path
-
 import numpy as np
 
 import common
 import taichi_fluids as tf
 
-SCENE = Path(__file__).resolve().parents[1] / "scenes" / "separation.toml"
-BASE, RUN = tf.scenefile.load(SCENE)
-DURATION = RUN["duration"]
-RESOLUTION = {("lbm", 2): RUN["lbm"]["resolution"], ("lbm", 3): 48,
-              ("sph", 2): round(BASE.size[0] / RUN["sph"]["spacing"]), ("sph", 3): 24}
+BASE, RUN, RESOLUTION = common.scene_file("separation", lbm_3d=48, sph_3d=24)
 
 
 def scene(dim):
     """The scene file's; in 3D a slab a quarter as deep (periodic along z) with the
     drops as spheres on its mid-plane."""
-    if dim == 2:
-        return BASE
-    depth = BASE.size[0] / 4
-    regions = [tf.Region(r.fluid, tf.Sphere(r.shape.center + (depth / 2,), r.shape.radius))
-               for r in BASE.regions]
-    return dataclasses.replace(BASE, size=BASE.size + (depth,), regions=regions,
-                               boundary={"z": "periodic"}, gravity=BASE.gravity + (0.0,))
+    return BASE if dim == 2 else common.extrude(BASE, BASE.size[0] / 4, periodic=True)
 
 
 def heights(c, height):
@@ -65,22 +52,15 @@ def main(argv=None):
     arch = tf.init(args.arch)
     sc = scene(args.dim)
     names = [f.name for f in sc.fluids]
-    run = common.Run(sc, args.method, args.resolution or RESOLUTION[args.method, args.dim], DURATION,
-                     args.snapshots, args.steps, RUN)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    run = common.Run(sc, args, RESOLUTION, RUN)
     for steps, _ in run:
         c, solid = run.fractions()
-        tf.render.fluids_snapshot(c, out / f"separation_{steps:06d}.png", mask=solid)
+        tf.render.fluids_snapshot(c, run.out / f"separation_{steps:06d}.png", mask=solid)
         h = heights(c, sc.size[1])
         print(f"step {steps:6d}  t = {run.sim.time:6.3f} s  mean height "
               + ", ".join(f"{n} {v * 1e3:.1f} mm" for n, v in zip(names, h)) + run.progress())
     share = layered(c, [f.density for f in sc.fluids])
-    drift, lines = run.summary(arch)
-    print("\nsummary")
-    print("  in their layers: " + ", ".join(f"{n} {s:.0%}" for n, s in zip(names, share)))
-    print(lines)
-    print(f"  snapshots in {out}/")
+    drift = run.report(arch, "in their layers: " + ", ".join(f"{n} {s:.0%}" for n, s in zip(names, share)))
     return share, drift
 
 

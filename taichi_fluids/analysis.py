@@ -37,6 +37,15 @@ def particle_fractions(scene, position, fluid, spacing):
     return [c / total for c in counts], scene.in_obstacle(scene.sample_points(n=shape))
 
 
+def fluid_fractions(sim, fields):
+    """Each fluid's concentration per cell (a phase-field solver's ``fields()``) or its
+    share of the particles per cell (an SPH solver's, ``particle_fractions``), in the
+    scene's order, and the solid mask: both methods' fluids shown and counted alike."""
+    if "position" in fields:
+        return particle_fractions(sim.scene, fields["position"], fields["fluid"], sim.spacing)
+    return [fields["concentration"][f.name] for f in sim.scene.fluids], fields["solid"]
+
+
 def cap_contact_angle(c, floor=0.0, skip=3.0):
     """Contact angle in degrees, inside the fluid of concentration ``c`` (2D array
     [x, y], cells), of a drop resting on a floor at height ``floor`` (cells): a

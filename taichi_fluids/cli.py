@@ -49,7 +49,7 @@ def run(args):
 
     import taichi_fluids as tf
     from . import checkpoint
-    from .analysis import particle_fractions
+    from .analysis import fluid_fractions
 
     try:
         scene, settings = tf.scenefile.load(args.scene)
@@ -73,7 +73,6 @@ def run(args):
     sim = tf.simulate(scene, method=method, **options)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    names = [f.name for f in scene.fluids]
     saved = out / "checkpoint.npz"
     meta = {"scene": Path(args.scene).read_text(), "method": method, "options": options}
     if args.resume:
@@ -90,20 +89,16 @@ def run(args):
         signal.signal(signum, lambda number, frame: stop.append(number))
 
     def save():
-        tag = f"{sim.steps_done:07d}"
-        if method == "sph":
-            f = sim.fields()
-            c, solid = particle_fractions(scene, f["position"], f["fluid"], sim.spacing)
-            tf.render.fluids_snapshot(c, out / f"fluids_{tag}.png", mask=solid)
-            tf.export.write(out / f"particles_{tag}.vtu", tf.export.particle_mesh(sim))
-            return
-        f = sim.fields()
-        if "concentration" in f:
-            tf.render.fluids_snapshot([f["concentration"][n] for n in names], out / f"fluids_{tag}.png",
-                                      mask=f["solid"])
+        tag, f = f"{sim.steps_done:07d}", sim.fields()
+        if method == "lbm" and len(scene.fluids) == 1:
+            tf.render.snapshot(tf.render.quantity(f, "speed"), out / f"speed_{tag}.png", mask=f["solid"])
         else:
-            sim.snapshot(out / f"speed_{tag}.png", "speed")
-        tf.export.write(out / f"lattice_{tag}.vtu", tf.export.lattice_mesh(sim))
+            c, solid = fluid_fractions(sim, f)
+            tf.render.fluids_snapshot(c, out / f"fluids_{tag}.png", mask=solid)
+        if method == "sph":
+            tf.export.write(out / f"particles_{tag}.vtu", tf.export.particle_mesh(sim, f))
+        else:
+            tf.export.write(out / f"lattice_{tag}.vtu", tf.export.lattice_mesh(sim, f))
 
     start = sim.amounts() if hasattr(sim, "amounts") else sim.mass()
     wall, stepping, first = time.perf_counter(), 0.0, sim.steps_done

@@ -42,9 +42,10 @@ def _in_3d(x):
     return np.hstack([x, np.zeros((len(x), 1))]) if x.shape[1] == 2 else x
 
 
-def lattice_mesh(sim):
-    """A lattice solver's fields as a meshio mesh of its cells (see the module)."""
-    f = sim.fields()
+def lattice_mesh(sim, fields=None):
+    """A lattice solver's fields (``fields``, if already read) as a meshio mesh of its
+    cells (see the module)."""
+    f = sim.fields() if fields is None else fields
     shape = f["density"].shape
     n = int(np.prod(shape))
     points, cells = _grid(shape, sim.units.dx)
@@ -56,9 +57,10 @@ def lattice_mesh(sim):
     return meshio.Mesh(points, cells, cell_data={k: [v] for k, v in data.items()})
 
 
-def particle_mesh(sim):
-    """An SPH solver's fluid particles as a meshio point cloud (see the module)."""
-    f = sim.fields()
+def particle_mesh(sim, fields=None):
+    """An SPH solver's fluid particles (``fields``, if already read) as a meshio point
+    cloud (see the module)."""
+    f = sim.fields() if fields is None else fields
     x = _in_3d(f["position"])
     return meshio.Mesh(x, [("vertex", np.arange(len(x)).reshape(-1, 1))],
                        point_data={"fluid": f["fluid"].astype(np.int32), "density": f["density"],

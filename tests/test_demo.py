@@ -61,49 +61,49 @@ def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
         assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
 
 
+def mixing_demo_runs(demo, tmp_path, arch, resolutions):
+    """Ten steps of ``demos/<demo>.py`` for each (method, dim): each run must succeed,
+    say its amounts are exact and write two snapshots; yields (method, stdout, the
+    last snapshot)."""
+    for method, dim, res in resolutions:
+        out = tmp_path / f"{method}{dim}"
+        r = run(f"demos/{demo}.py", "--method", method, "--dim", str(dim), "--resolution", str(res),
+                "--steps", "10", "--snapshots", "2", "--arch", arch, "--out", str(out))
+        assert r.returncode == 0, r.stderr[-3000:]
+        assert ("integer totals equal" if method == "lbm" else "particle counts equal") in r.stdout
+        pngs = sorted(out.glob(f"{demo}_*.png"))
+        assert len(pngs) == 2
+        yield method, r.stdout, pngs[-1]
+
+
 def test_separation_smoke_both_methods_2d_and_3d(tmp_path, arch):
     """``demos/separation.py``: a few steps of each method in 2D and 3D print each
     fluid's mean height, the shares in their layers and exact amounts, and write
     the snapshots."""
-    for method, dim, res in (("lbm", 2, 32), ("lbm", 3, 24), ("sph", 2, 24), ("sph", 3, 24)):
-        out = tmp_path / f"{method}{dim}"
-        r = run("demos/separation.py", "--method", method, "--dim", str(dim), "--resolution", str(res),
-                "--steps", "10", "--snapshots", "2", "--arch", arch, "--out", str(out))
-        assert r.returncode == 0, r.stderr[-3000:]
-        assert "mean height oil" in r.stdout and "in their layers: oil" in r.stdout, r.stdout
-        assert ("integer totals equal" if method == "lbm" else "particle counts equal") in r.stdout
-        pngs = sorted(out.glob("separation_*.png"))
-        assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
+    for method, stdout, png in mixing_demo_runs("separation", tmp_path, arch, (
+            ("lbm", 2, 32), ("lbm", 3, 24), ("sph", 2, 24), ("sph", 3, 24))):
+        assert "mean height oil" in stdout and "in their layers: oil" in stdout, stdout
+        assert ti.tools.imread(str(png)).std() > 5
 
 
 def test_puddle_smoke_both_methods_2d_and_3d(tmp_path, arch):
     """``demos/puddle.py``: a few steps of each method in 2D and 3D print the base
     and contact angle lines and exact amounts, and write the snapshots; particles
     say that they have no wetting model."""
-    for method, dim, res in (("lbm", 2, 48), ("lbm", 3, 24), ("sph", 2, 40), ("sph", 3, 20)):
-        out = tmp_path / f"{method}{dim}"
-        r = run("demos/puddle.py", "--method", method, "--dim", str(dim), "--resolution", str(res),
-                "--steps", "10", "--snapshots", "2", "--arch", arch, "--out", str(out))
-        assert r.returncode == 0, r.stderr[-3000:]
-        assert "contact angle" in r.stdout and "(scene 50°)" in r.stdout, r.stdout
-        assert ("integer totals equal" if method == "lbm" else "particle counts equal") in r.stdout
-        assert ("; not in SPH: wetting" in r.stdout) == (method == "sph")
-        assert len(list(out.glob("puddle_*.png"))) == 2
+    for method, stdout, _ in mixing_demo_runs("puddle", tmp_path, arch, (
+            ("lbm", 2, 48), ("lbm", 3, 24), ("sph", 2, 40), ("sph", 3, 20))):
+        assert "contact angle" in stdout and "(scene 50°)" in stdout, stdout
+        assert ("; not in SPH: wetting" in stdout) == (method == "sph")
 
 
 def test_ink_smoke_both_methods_2d_and_3d(tmp_path, arch):
     """``demos/ink.py``: a few steps of each method in 2D and 3D print the ink's
     spread, the diffusivity line, one oil drop and exact amounts, and write the
     snapshots; particles say that they have no Fickian mixing model."""
-    for method, dim, res in (("lbm", 2, 48), ("lbm", 3, 24), ("sph", 2, 40), ("sph", 3, 20)):
-        out = tmp_path / f"{method}{dim}"
-        r = run("demos/ink.py", "--method", method, "--dim", str(dim), "--resolution", str(res),
-                "--steps", "10", "--snapshots", "2", "--arch", arch, "--out", str(out))
-        assert r.returncode == 0, r.stderr[-3000:]
-        assert "ink σ_y" in r.stdout and "oil drops at the end 1" in r.stdout, r.stdout
-        assert ("integer totals equal" if method == "lbm" else "particle counts equal") in r.stdout
-        assert ("; not in SPH: Fickian mixing" in r.stdout) == (method == "sph")
-        assert len(list(out.glob("ink_*.png"))) == 2
+    for method, stdout, _ in mixing_demo_runs("ink", tmp_path, arch, (
+            ("lbm", 2, 48), ("lbm", 3, 24), ("sph", 2, 40), ("sph", 3, 20))):
+        assert "ink σ_y" in stdout and "oil drops at the end 1" in stdout, stdout
+        assert ("; not in SPH: Fickian mixing" in stdout) == (method == "sph")
 
 
 def test_ink_diffuses_at_the_scene_diffusivity(tmp_path, arch):
