@@ -59,8 +59,8 @@ class Run:
     chunks of ``settings['duration']`` (or of ``args.steps`` steps), with the solver
     options of the scene file's [run] table ``settings`` other than its resolution
     or spacing; snapshots go to ``out``. Iterate for (steps done, seconds stepping);
-    ``fractions()`` gives each fluid's concentration (or share of the particles) per
-    cell and the solid mask."""
+    ``snapshot(prefix)`` writes the pictures and gives each fluid's concentration (or
+    share of the particles) per cell and the solid mask."""
 
     def __init__(self, scene, args, resolution, settings):
         self.scene, self.method = scene, args.method
@@ -89,8 +89,17 @@ class Run:
         for self.steps, self.seconds in self._chunks:
             yield self.steps, self.seconds
 
-    def fractions(self):
-        return fluid_fractions(self.sim, self.sim.fields())
+    def snapshot(self, prefix):
+        """``OUT/<prefix>_<steps>.png``, the fluids in their colours (in 3D the mid-plane
+        z slice, and ``OUT/view_<steps>.png``, the 3D view); returns the fractions and
+        the solid mask."""
+        fields = self.sim.fields()
+        c, solid = fluid_fractions(self.sim, fields)
+        tf.render.fluids_snapshot(c, self.out / f"{prefix}_{self.steps:06d}.png", mask=solid,
+                                  colors=tf.render.fluid_colors(self.scene))
+        if self.scene.dim == 3:
+            tf.render3d.view(self.sim, self.out / f"view_{self.steps:06d}.png", fields)
+        return c, solid
 
     def progress(self):
         """The time-step part of a chunk's line (SPH: the step and its active limit)."""

@@ -46,11 +46,9 @@ def main(argv=None):
     run = common.Run(sc, args, RESOLUTION, RUN)
     history = []
     for steps, _ in run:
-        c, solid = run.fractions()
+        c, solid = run.snapshot("drop")
         drops = count_drops(c[0], periodic=(2,) if args.dim == 3 else ())
         history.append((run.sim.time, drops))
-        tf.render.fluids_snapshot(c[::-1], run.out / f"drop_{steps:06d}.png", mask=solid,
-                                  colors=tf.render.FLUID_COLORS[:2])
         print(f"step {steps:6d}  t = {run.sim.time * 1e3:6.1f} ms  drops {drops}{run.progress()}")
     drift = run.report(arch, "drops over time: " + ", ".join(f"{t * 1e3:.0f} ms: {d}" for t, d in history))
     return history, drift

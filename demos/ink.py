@@ -43,8 +43,7 @@ def main(argv=None):
     run = common.Run(sc, args, RESOLUTION, RUN)
     history = []
     for steps, _ in run:
-        c, solid = run.fractions()
-        tf.render.fluids_snapshot(c, run.out / f"ink_{steps:06d}.png", mask=solid)
+        c, solid = run.snapshot("ink")
         history.append((run.sim.time, spread(c[ink], sc.size)))
         drops = count_drops(c[oil])
         print(f"step {steps:6d}  t = {run.sim.time:6.3f} s  ink σ_y {np.sqrt(history[-1][1]) * 1e3:5.3f} mm  "

@@ -31,8 +31,7 @@ def main(argv=None):
     run = common.Run(sc, args, RESOLUTION, RUN)
     angles = []
     for steps, _ in run:
-        c, solid = run.fractions()
-        tf.render.fluids_snapshot(c, run.out / f"puddle_{steps:06d}.png", mask=solid)
+        c, solid = run.snapshot("puddle")
         water = mid_slice(c[0])
         cell = sc.size[0] / water.shape[0]
         base = float((water[:, 0] > 0.5).sum() * cell)

@@ -54,8 +54,7 @@ def main(argv=None):
     names = [f.name for f in sc.fluids]
     run = common.Run(sc, args, RESOLUTION, RUN)
     for steps, _ in run:
-        c, solid = run.fractions()
-        tf.render.fluids_snapshot(c, run.out / f"separation_{steps:06d}.png", mask=solid)
+        c, solid = run.snapshot("separation")
         h = heights(c, sc.size[1])
         print(f"step {steps:6d}  t = {run.sim.time:6.3f} s  mean height "
               + ", ".join(f"{n} {v * 1e3:.1f} mm" for n, v in zip(names, h)) + run.progress())

@@ -2,7 +2,7 @@
 
 No Taichi state is created at import; call ``init`` (or let ``simulate`` do it).
 """
-from . import export, render, scenefile
+from . import export, render, render3d, scenefile
 from .runtime import init
 from .scene import Fluid, Immiscible, Miscible, Region, Scene
 from .shapes import SDF, Box, Circle, Sphere, Wedge

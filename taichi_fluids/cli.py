@@ -1,6 +1,7 @@
 """The ``taichi-fluids`` command: ``run`` simulates a scene file, ``info`` lists
 the backends this machine can run."""
 import argparse
+import dataclasses
 import signal
 import subprocess
 import sys
@@ -69,8 +70,22 @@ def run(args):
     if duration is None:
         sys.exit(f"taichi-fluids run: {args.scene}: run.duration: missing; add duration = ... (s) "
                  "to [run] or pass --duration")
+    camera = None
+    if scene.dim == 3:
+        framed = tf.render3d.Camera.framing(scene)
+        camera = dataclasses.replace(framed, position=args.camera or framed.position,
+                                     lookat=args.lookat or framed.lookat)
+        try:
+            camera.basis()
+        except ValueError as e:
+            sys.exit(f"taichi-fluids run: --camera/--lookat: {e}")
+    elif args.camera or args.lookat:
+        sys.exit(f"taichi-fluids run: --camera/--lookat: {args.scene} is a 2D scene; they set 3D views")
     arch = tf.init(args.arch)
-    sim = tf.simulate(scene, method=method, **options)
+    try:
+        sim = tf.simulate(scene, method=method, **options)
+    except ValueError as e:          # unstable parameters among them
+        sys.exit(f"taichi-fluids run: {args.scene}: {e}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "checkpoint.npz"
@@ -94,7 +109,10 @@ def run(args):
             tf.render.snapshot(tf.render.quantity(f, "speed"), out / f"speed_{tag}.png", mask=f["solid"])
         else:
             c, solid = fluid_fractions(sim, f)
-            tf.render.fluids_snapshot(c, out / f"fluids_{tag}.png", mask=solid)
+            tf.render.fluids_snapshot(c, out / f"fluids_{tag}.png", mask=solid,
+                                      colors=tf.render.fluid_colors(scene))
+            if scene.dim == 3:
+                tf.render3d.view(sim, out / f"view_{tag}.png", f, camera)
         if method == "sph":
             tf.export.write(out / f"particles_{tag}.vtu", tf.export.particle_mesh(sim, f))
         else:
@@ -135,7 +153,8 @@ def run(args):
     bar.close()
     checkpoint.save(saved, sim, meta)
     if args.animate:
-        frames = sorted(out.glob("fluids_*.png")) or sorted(out.glob("speed_*.png"))
+        frames = [sorted(out.glob(f"{kind}_*.png")) for kind in ("view", "fluids", "speed")]
+        frames = next(f for f in frames + [[]] if f)
         if tf.render.animate(frames, out / "animation.gif"):
             print(f"animation of {len(frames)} frames: {out / 'animation.gif'}")
     end = sim.amounts() if hasattr(sim, "amounts") else sim.mass()
@@ -146,6 +165,17 @@ def run(args):
           f"{points * (sim.steps_done - first) / max(stepping, 1e-12) / 1e6:.2f} {unit}, wall time "
           f"{time.perf_counter() - wall:.1f} s; {kept}; files in {out}/")
     return 0
+
+
+def _point(text):
+    """'x,y,z' in metres as a tuple of three floats."""
+    try:
+        point = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        point = ()
+    if len(point) != 3:
+        raise argparse.ArgumentTypeError(f"{text!r}: give three numbers in metres, e.g. 0.05,0.04,0.1")
+    return point
 
 
 def main(argv=None):
@@ -166,6 +196,10 @@ def main(argv=None):
     r.add_argument("--duration", type=float, default=None, help="simulated seconds (default: run.duration)")
     r.add_argument("--resolution", type=int, default=None, help="lattice cells along x")
     r.add_argument("--spacing", type=float, default=None, help="particle spacing, m")
+    r.add_argument("--camera", type=_point, default=None, metavar="X,Y,Z",
+                   help="3D views: the camera's position in m (default: framed on the domain)")
+    r.add_argument("--lookat", type=_point, default=None, metavar="X,Y,Z",
+                   help="3D views: the point looked at in m (default: the domain's centre)")
     args = ap.parse_args(argv)
     if args.command == "info":
         info()

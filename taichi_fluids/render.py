@@ -1,5 +1,6 @@
 """Headless snapshots: colour-mapped PNG images of 2D fields and of the
-mid-plane slice of 3D ones, and ``animate`` to join them into a GIF or MP4.
+mid-plane slice of 3D ones (``render3d`` draws 3D views), and ``animate`` to
+join them into a GIF or MP4.
 
 GGUI (Taichi's Vulkan renderer, offscreen) writes the image when a Vulkan
 device exists; otherwise Taichi's own image writer does, and one line says why
@@ -26,6 +27,13 @@ FLUID_COLORS = ((0.93, 0.95, 0.98), (0.10, 0.35, 0.80), (0.85, 0.55, 0.10), (0.2
 MIN_PIXELS = 384
 
 _ggui = {"error": None, "window": None, "size": None}
+
+
+def fluid_colors(scene):
+    """One colour per fluid in the scene's order: the fill the pale first of
+    FLUID_COLORS, the others the next ones."""
+    others = iter(FLUID_COLORS[1:])
+    return [FLUID_COLORS[0] if f.name == scene.fill else next(others) for f in scene.fluids]
 
 
 def colorize(values, cmap="viridis", vmin=None, vmax=None, mask=None):
@@ -91,37 +99,43 @@ def write_png(rgb, path, backend="auto"):
     rgb = np.ascontiguousarray(rgb, dtype=np.float32)
     if backend != "builtin" and _ggui["error"] is None:
         try:
-            window = _window(rgb.shape[:2])
+            window = ggui_window(rgb.shape[:2])
             window.get_canvas().set_image(rgb)
             window.save_image(str(path))
             return "ggui"
         except Exception as e:  # no Vulkan device, or GGUI not built in
-            _ggui["error"] = f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
-            print(f"taichi_fluids: GGUI snapshots unavailable ({_ggui['error']}); "
-                  "using the built-in PNG writer")
+            _unavailable(e)
     if backend == "ggui":
         raise RuntimeError(f"GGUI is unavailable here: {_ggui['error']}")
     ti.tools.imwrite(rgb, str(path))
     return "builtin"
 
 
-def ggui_available():
-    """True when GGUI can render offscreen on this machine (tried once)."""
+def _unavailable(error):
+    """Remember why GGUI failed and say once what is used instead."""
+    _ggui["error"] = f"{type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}"
+    print(f"taichi_fluids: GGUI snapshots unavailable ({_ggui['error']}); using the built-in "
+          "PNG writer, and ray-marched isosurfaces for 3D views")
+
+
+def ggui_unavailable():
+    """Why GGUI cannot render offscreen on this machine (tried once), or None."""
     if _ggui["error"] is None and _ggui["window"] is None:
         try:
-            _window((8, 8))
+            ggui_window((8, 8))
         except Exception as e:
-            _ggui["error"] = f"{type(e).__name__}: {e}"
-    return _ggui["error"] is None
+            _unavailable(e)
+    return _ggui["error"]
 
 
-def _window(size):
-    """The one offscreen window, remade when the image size changes (GGUI
-    crashes at exit with two windows alive)."""
+def ggui_window(size):
+    """The one offscreen GGUI window, of ``size`` (width, height) pixels, remade when
+    the size changes (GGUI crashes at exit with two windows alive)."""
     size = tuple(int(s) for s in size)
     if _ggui["size"] != size:
         if _ggui["window"] is not None:
             _ggui["window"].destroy()
+            _ggui["window"] = None
         _ggui["window"] = ti.ui.Window("taichi_fluids", size, show_window=False)
         _ggui["size"] = size
     return _ggui["window"]

@@ -46,6 +46,7 @@ def test_drop_split_smoke_2d_and_3d(tmp_path, arch):
         assert "density ratio 10" in r.stdout and "MLUPS" in r.stdout
         assert "integer totals equal" in r.stdout
         assert len(list(out.glob("drop_*.png"))) == 2
+        assert len(list(out.glob("view_*.png"))) == (2 if dim == 3 else 0)
 
 
 def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
@@ -59,6 +60,7 @@ def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
         assert "(acoustic limit)" in r.stdout
         pngs = sorted(out.glob("drop_*.png"))
         assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
+        assert len(list(out.glob("view_*.png"))) == (2 if dim == 3 else 0)
 
 
 def mixing_demo_runs(demo, tmp_path, arch, resolutions):
@@ -73,6 +75,7 @@ def mixing_demo_runs(demo, tmp_path, arch, resolutions):
         assert ("integer totals equal" if method == "lbm" else "particle counts equal") in r.stdout
         pngs = sorted(out.glob(f"{demo}_*.png"))
         assert len(pngs) == 2
+        assert len(list(out.glob("view_*.png"))) == (2 if dim == 3 else 0)
         yield method, r.stdout, pngs[-1]
 
 
@@ -183,6 +186,31 @@ def _final_state(out):
     from taichi_fluids import checkpoint
     state, _ = checkpoint.load(out / "checkpoint.npz")
     return state
+
+
+def test_run_a_3d_scene_file_draws_views_from_the_camera_asked_for(tmp_path, arch):
+    """A 3D scene file: a 3D view beside each mid-plane snapshot, joined into the
+    animation; --camera moves the view; bad or 2D-only camera options are refused."""
+    scene = tmp_path / "drop3d.toml"
+    scene.write_text((ROOT / "scenes/drop_split.toml").read_text()
+                     .replace("size = [0.016, 0.024]", "size = [0.016, 0.024, 0.008]")
+                     .replace("gravity = [0.0, -9.81]", "gravity = [0.0, -9.81, 0.0]")
+                     .replace("center = [0.008, 0.02]", "center = [0.008, 0.02, 0.004]"))
+    views = {}
+    for name, camera in (("framed", ()), ("above", ("--camera", "0.008,0.1,0.004"))):
+        r = run("-m", "taichi_fluids.cli", "run", str(scene), "--resolution", "32", "--duration", "0.0004",
+                "--every", "5", "--animate", "--arch", arch, "--out", str(tmp_path / name), *camera)
+        assert r.returncode == 0, r.stderr[-3000:]
+        frames = sorted((tmp_path / name).glob("view_*.png"))
+        assert len(frames) == len(list((tmp_path / name).glob("fluids_*.png"))) >= 2
+        assert f"animation of {len(frames)} frames" in r.stdout
+        views[name] = ti.tools.imread(str(frames[0]))[..., :3].astype(float)
+    assert views["framed"].shape == views["above"].shape == (800, 600, 3)
+    assert np.abs(views["framed"] - views["above"]).mean() > 5
+    bad = run("-m", "taichi_fluids.cli", "run", str(scene), "--camera", "1,2")
+    assert bad.returncode == 2 and "give three numbers in metres" in bad.stderr
+    flat = run("-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", "--lookat", "0,0,0")
+    assert flat.returncode == 1 and "is a 2D scene" in flat.stderr
 
 
 def _cli_run(*args):

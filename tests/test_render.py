@@ -36,8 +36,9 @@ def test_builtin_writer(tmp_path):
 
 
 def test_ggui_writer(tmp_path):
-    if not render.ggui_available():
-        pytest.skip(f"GGUI needs a Vulkan device (install mesa-vulkan-drivers): {render._ggui['error']}")
+    reason = render.ggui_unavailable()
+    if reason:
+        pytest.skip(f"GGUI needs a Vulkan device (install mesa-vulkan-drivers): {reason}")
     values, mask = field()
     assert render.snapshot(values, tmp_path / "b.png", vmin=0, vmax=1, mask=mask, scale=3,
                            backend="ggui") == "ggui"
