@@ -163,7 +163,7 @@ def _obstacle_occupancy(scene, shape, spacing):
 
 
 def _surface(occupancy, spacing):
-    """Vertices, outward unit normals and triangles of the ½ level of a cell-centred
+    """Vertices, unit normals and triangles of the ½ level of a cell-centred
     ``occupancy``, closed where it meets the domain's sides."""
     from skimage import measure
     padded = np.pad(occupancy, 1)
