@@ -182,6 +182,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="taichi-fluids", description="Mixing fluids on Taichi.")
     sub = ap.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="version and the backends this machine runs (CUDA, Vulkan, f64)")
+    sub.add_parser("bench", add_help=False,
+                   help="speed against error of every validation case (benchmarks/speed_vs_error.py)")
     r = sub.add_parser("run", help="simulate a scene file (TOML, see scenes/)")
     r.add_argument("scene", help="the scene file")
     r.add_argument("--method", choices=("lbm", "sph"), default=None,
@@ -200,7 +202,12 @@ def main(argv=None):
                    help="3D views: the camera's position in m (default: framed on the domain)")
     r.add_argument("--lookat", type=_point, default=None, metavar="X,Y,Z",
                    help="3D views: the point looked at in m (default: the domain's centre)")
-    args = ap.parse_args(argv)
+    args, rest = ap.parse_known_args(argv)
+    if args.command == "bench":
+        from .benchmark import main as bench
+        return bench(rest)
+    if rest:
+        ap.error(f"unrecognized arguments: {' '.join(rest)}")
     if args.command == "info":
         info()
     elif args.command == "run":

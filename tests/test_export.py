@@ -5,7 +5,7 @@ import pytest
 
 import taichi_fluids as tf
 from taichi_fluids import export
-from phase_scenes import DX, drop
+from taichi_fluids.validation import DX, drop
 
 
 def _lattice(dim):

@@ -7,31 +7,25 @@ import pytest
 
 import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops
-from phase_scenes import DT, DX, NU, RHO, drop, max_speed, pressure_jump, sigma_si
-from helpers import rel_l2
-
-erf = np.vectorize(math.erf)
+from taichi_fluids.validation import (DT, DX, NU, RHO, contact_angle, diffused_layer, drop, fickian_layer,
+                                     laplace_lattice, layered_poiseuille, max_speed, pressure_jump,
+                                     sigma_si)
 
 
 @pytest.mark.portable
 @pytest.mark.parametrize("radius, n, tolerance", [(10, 48, 0.10), (15, 60, 0.05), (20, 72, 0.05),
                                                   (30, 96, 0.05)])
 def test_laplace_law_2d(radius, n, tolerance):
-    sim = tf.simulate(drop(n, radius), resolution=n, velocity=0.0, verbose=False)
-    sim.step(8000)
-    sigma = sim.energy.surface_tension()
-    assert sigma == pytest.approx(0.01)
-    assert abs(pressure_jump(sim) / (sigma / radius) - 1) < tolerance
-    assert max_speed(sim) < 1e-4
+    r = laplace_lattice(radius, n, steps=8000)
+    assert r.sigma == pytest.approx(0.01)
+    assert r.error < tolerance and r.spurious < 1e-4, (r.error, r.spurious)
 
 
 @pytest.mark.parametrize("radius, n, tolerance", [(10, 32, 0.10), (15, 48, 0.05)])
 def test_laplace_law_3d(radius, n, tolerance):
     """Δp = 2σ/R on D3Q19 with D3Q7 concentrations (larger radii: the benchmark report)."""
-    sim = tf.simulate(drop(n, radius, dim=3), resolution=n, velocity=0.0, verbose=False)
-    sim.step(2000)
-    assert abs(pressure_jump(sim) / (2 * sim.energy.surface_tension() / radius) - 1) < tolerance
-    assert max_speed(sim) < 1e-4
+    r = laplace_lattice(radius, n, steps=2000, dim=3)
+    assert r.error < tolerance and r.spurious < 1e-4, (r.error, r.spurious)
 
 
 @pytest.mark.slow
@@ -43,10 +37,8 @@ def test_laplace_law_3d_large_radii(radius, n, steps, arch):
     if arch == "cpu" and radius == 30:
         pytest.skip("a 3D drop of radius 30 takes five minutes on the CPU; run with --arch "
                     "cuda (benchmarks/gpu_check.sh)")
-    sim = tf.simulate(drop(n, radius, dim=3), resolution=n, velocity=0.0, verbose=False)
-    sim.step(steps)
-    assert abs(pressure_jump(sim) / (2 * sim.energy.surface_tension() / radius) - 1) < 0.05
-    assert max_speed(sim) < 1e-4
+    r = laplace_lattice(radius, n, steps=steps, dim=3)
+    assert r.error < 0.05 and r.spurious < 1e-4, (r.error, r.spurious)
 
 
 @pytest.mark.portable
@@ -125,27 +117,11 @@ def test_seed_model_mode_decays_at_m_kappa_k4():
 @pytest.mark.portable
 def test_fickian_mixing_layer_follows_erf():
     """Miscible pair with D: a plane layer spreads as ½[erf((x-a)/2√(Dt)) - erf((x-b)/2√(Dt))]
-    (summed over the periodic images). The initial tanh profile of width W matches
-    an erf profile of age W²/(4πD)."""
-    n, width = 128, 4.0
-    diffusivity = 0.05 * DX * DX / DT                  # D = 0.05 in lattice units
-    a_, b_ = 32 * DX, 96 * DX
-    ink, water = tf.Fluid("ink", RHO, NU), tf.Fluid("water", RHO, NU)
-    scene = tf.Scene(size=(n * DX, 2 * DX), fluids=[ink, water], fill="water",
-                     pairs={("ink", "water"): tf.Miscible(diffusivity=diffusivity)},
-                     regions=[tf.Region("ink", tf.Box((a_, -1.0), (b_, 1.0)))],
-                     boundary={"x": "periodic", "y": "periodic"})
-    sim = tf.simulate(scene, resolution=n, interface_width=width, verbose=False)
-    assert "Fickian mixing" in sim.plan.describe().split(";")[0]
-    sim.step(4000)
-    age = sim.time + (width * DX) ** 2 / (4 * math.pi * diffusivity)
-    x = (np.arange(n) + 0.5) * DX
-    spread = 2 * math.sqrt(diffusivity * age)          # 28 cells
-    expected = sum(0.5 * (erf((x - a_ + m * n * DX) / spread) - erf((x - b_ + m * n * DX) / spread))
-                   for m in (-2, -1, 0, 1, 2))
-    c = sim.lattice_fields()["concentration"]["ink"][:, 0]
-    assert np.abs(c - expected).max() < 0.02
-    assert c.sum() == pytest.approx(64.0, abs=1e-6)
+    (summed over the periodic images; ``validation.fickian_layer``): within 0.02 of
+    it everywhere after 4000 steps at 128 cells, the ink's total exact."""
+    r = fickian_layer(128)
+    assert "Fickian mixing" in r.sim.plan.describe().split(";")[0]
+    assert r.error < 0.02 and abs(r.total_error) < 1e-6, (r.error, r.total_error)
 
 
 def ink_water_oil(size, regions, diffusivity, oil_density=800.0, **scene):
@@ -174,11 +150,8 @@ def test_ink_follows_erf_in_water_under_oil():
     assert "phases [oil | ink + water]" in sim.describe()
     totals = sim.amounts()["integer_totals"]
     sim.step(4000)
-    age = sim.time + (width * DX) ** 2 / (4 * math.pi * diffusivity)
     x = (np.arange(n) + 0.5) * DX
-    spread = 2 * math.sqrt(diffusivity * age)
-    expected = sum(0.5 * (erf((x - a_ + m * n * DX) / spread) - erf((x - b_ + m * n * DX) / spread))
-                   for m in (-2, -1, 0, 1, 2))
+    expected = diffused_layer(x, a_, b_, diffusivity, sim.time, n * DX, width * DX)
     c = sim.lattice_fields()["concentration"]
     assert np.abs(c["ink"][:, 12] - expected).max() < 0.02
     assert np.abs(c["ink"][c["oil"] > 0.99]).max() < 0.01
@@ -226,11 +199,8 @@ def test_three_miscible_fluids_mix_by_fick():
     assert "surface tension" in sim.plan.describe().split("skipped: ")[1]
     totals = sim.amounts()["integer_totals"]
     sim.step(2000)
-    age = sim.time + (4 * DX) ** 2 / (4 * math.pi * diffusivity)
     x = (np.arange(n) + 0.5) * DX
-    spread = 2 * math.sqrt(diffusivity * age)
-    expected = {name: sum(0.5 * (erf((x - a + m * n * DX) / spread) - erf((x - b + m * n * DX) / spread))
-                          for m in (-2, -1, 0, 1, 2))
+    expected = {name: diffused_layer(x, a, b, diffusivity, sim.time, n * DX, 4 * DX)
                 for name, a, b in (("red", 32 * DX, 64 * DX), ("blue", 64 * DX, 96 * DX))}
     c = sim.lattice_fields()["concentration"]
     for name, profile in expected.items():
@@ -239,25 +209,12 @@ def test_three_miscible_fluids_mix_by_fick():
 
 
 def test_two_layer_poiseuille_viscosity_ratio_10():
-    """Layers of dynamic viscosity μ₁ (y < 0) and μ₂ = μ₁/10 between walls at ±h:
-    u = G h²/(2μ_k) [-(y/h)² + (μ₁-μ₂)/(μ₁+μ₂) y/h + 2μ_k/(μ₁+μ₂)]."""
-    n, g = 64, 1e-3
-    h = n // 2 * DX
-    syrup, water = tf.Fluid("syrup", RHO, 10 * NU), tf.Fluid("water", RHO, NU)
-    scene = tf.Scene(size=(2 * DX, n * DX), fluids=[syrup, water], fill="water",
-                     pairs={("syrup", "water"): tf.Immiscible(sigma_si(0.001, RHO))},
-                     regions=[tf.Region("syrup", tf.Box((-1.0, -1.0), (1.0, h)))],
-                     boundary={"x": "periodic"}, gravity=(g, 0.0))
-    sim = tf.simulate(scene, resolution=2, verbose=False)
-    assert "viscosity contrast" in sim.plan.describe().split(";")[0]
-    sim.advance(1.5 * h * h / NU)                 # 1.5 diffusion times of the thinner layer
-    y = (np.arange(n) + 0.5) * DX - h
-    m1, m2 = RHO * 10 * NU, RHO * NU
-    mk = np.where(y < 0, m1, m2)
-    expected = RHO * g * h * h / (2 * mk) * (-(y / h) ** 2 + (m1 - m2) / (m1 + m2) * y / h
-                                             + 2 * mk / (m1 + m2))
-    u = sim.fields()["velocity"][0, :, 0]
-    assert rel_l2(u, expected) < 0.03
+    """Layers of dynamic viscosity μ₁ and μ₂ = μ₁/10 between walls
+    (``validation.layered_poiseuille``): the velocity within 3 % (L2) of the
+    analytic piecewise parabola, 64 cells across."""
+    r = layered_poiseuille(64)
+    assert "viscosity contrast" in r.sim.plan.describe().split(";")[0]
+    assert r.error < 0.03, r.error
 
 
 def falling_drop(ratio, nu_light):
@@ -319,20 +276,9 @@ def test_drop_at_ratio_1000_falls_to_the_floor_whole():
 def test_contact_angle_on_a_flat_floor(theta, floor):
     """A half-disc drop relaxes to a cap meeting the floor at θ (within 5°), on a
     wall of the domain and on a solid box standing in for it."""
-    from taichi_fluids.analysis import cap_contact_angle
-    w, h, r, base = 128, 64, 20, (0 if floor == "wall" else 4)
-    drop_, host = tf.Fluid("drop", RHO, NU), tf.Fluid("host", RHO, NU)
-    obstacles = [tf.Box((-1.0, -1.0), (1.0, base * DX))] if base else []
-    scene = tf.Scene(size=(w * DX, h * DX), fluids=[drop_, host], fill="host",
-                     pairs={("drop", "host"): tf.Immiscible(sigma_si(0.01, RHO))},
-                     regions=[tf.Region("drop", tf.Circle((w / 2 * DX, base * DX), r * DX))],
-                     boundary={"x": "periodic"}, obstacles=obstacles,
-                     contact_angles={"drop": theta})
-    sim = tf.simulate(scene, resolution=w, velocity=0.0, verbose=False)
-    assert ("wetting" in sim.plan.describe().split(";")[0]) == (theta != 90)
-    sim.step(20_000)
-    measured, _ = cap_contact_angle(sim.lattice_fields()["concentration"]["drop"], floor=base)
-    assert abs(measured - theta) < 5, measured
+    r = contact_angle(theta, 128, floor)
+    assert ("wetting" in r.sim.plan.describe().split(";")[0]) == (theta != 90)
+    assert r.error < 5, r.angle
 
 
 @pytest.mark.parametrize("ink", [False, True])

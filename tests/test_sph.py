@@ -2,7 +2,6 @@
 (REFERENCES §2), for the density-contrast formulation and the standard baselines."""
 import itertools
 import re
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,6 +12,7 @@ from helpers import demo_module
 from taichi_fluids.analysis import count_drops, particle_fractions
 from taichi_fluids.sph.grid import NeighbourGrid
 from taichi_fluids.sph.kernels import CubicSpline, Poly6, Spiky
+from taichi_fluids.validation import oscillating_drop, square_drop, tank
 
 
 @ti.kernel
@@ -106,65 +106,6 @@ def test_neighbour_grid_matches_brute_force(dim):
     assert all((np.diff(order[s:s + c]) > 0).all() for s, c in zip(start, count))
 
 
-def tank(ratio, formulation, n=20, duration=1.0, dim=2, width=1.0):
-    """Two layers in a 0.1 m box (walls below and above, periodic across, ``width``
-    times as wide as high), without
-    interface tension or diffusion: ρ_bottom = 1000, ρ_top = 1000/ratio, ν = 10⁻³ m²/s;
-    gravity ramped up over 0.3 s with a drag of 20/s, held 0.2 s, then 0.5 s
-    undamped. Each particle's pressure is averaged over the last tenth of the run
-    (every 50 steps: the acoustic noise averages out). Returns, as attributes: the
-    pressure ``error`` of the profile (L2 over rows one spacing high of the rows'
-    mean pressure against the analytic profile, up to a constant, over
-    ρ_bottom g H) and the particles' ``scatter`` (the same L2 over the particles:
-    a disordered packing spreads their pressures about the profile), the ``gap``
-    across the interface (in spacings, mean over the columns), the ``fastest`` speed
-    in the undamped window (every 200 steps), whether every particle stayed
-    ``inside`` the box, and the solver ``sim``; None for the first four and
-    ``inside`` False after a blow-up
-    (``SimulationDiverged``: a particle through a wall, or faster than the signal
-    speed c_eff = 28√(ρ_bottom/ρ_top) m/s)."""
-    size, g = 0.1, 9.81
-    top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
-    across = (size * width,) * (dim - 1)
-    scene = tf.Scene(size=across[:1] + (size,) + across[1:], fluids=[top, bottom], fill="top",
-                     pairs={("top", "bottom"): tf.Miscible(0.0)},
-                     regions=[tf.Region("bottom", tf.Box((-1,) * dim, (1, size / 2) + (1,) * (dim - 2)))],
-                     boundary={"x": "periodic", "z": "periodic"} if dim == 3 else {"x": "periodic"},
-                     gravity=(0, -g) + (0,) * (dim - 2))
-    sim = tf.simulate(scene, method="sph", spacing=size / n, formulation=formulation,
-                      damping=20.0, verbose=False)
-
-    fastest, pressures = 0.0, []
-    try:
-        while sim.time < duration:
-            sim.gravity_scale = min(1.0, sim.time / (0.3 * duration))
-            sim.damping = 20.0 if sim.time < 0.5 * duration else 0.0
-            sim.step(10)
-            if sim.time > 0.5 * duration and sim.steps_done % 200 == 0:
-                fastest = max(fastest, float(np.linalg.norm(sim.fields()["velocity"], axis=1).max()))
-            if sim.time > 0.9 * duration and sim.steps_done % 50 == 0:
-                pressures.append(sim.fields()["pressure"])
-    except tf.SimulationDiverged:
-        return SimpleNamespace(error=None, scatter=None, gap=None, fastest=None, inside=False, sim=sim)
-    f = sim.fields()
-    inside = not sim.leaked(f["position"].astype(np.float64)).any()
-    y, p, kind = f["position"][:, 1], np.mean(pressures, axis=0), f["fluid"]
-    exact = np.where(y > size / 2, 1000 / ratio * g * (size - y),
-                     1000 / ratio * g * size / 2 + 1000 * g * (size / 2 - y))
-    deviation = (p - exact - (p - exact).mean()) / (1000 * g * size)
-    rows = np.floor(y / sim.spacing).astype(int)
-    profile = np.array([deviation[rows == r].mean() for r in np.unique(rows)])
-    across = np.delete(f["position"], 1, axis=1)
-    columns = round(n * width)
-    column = np.ravel_multi_index(np.floor(across / sim.spacing).astype(int).T % columns,
-                                  (columns,) * (dim - 1))
-    gap = np.mean([y[(kind == 0) & (column == c)].min() - y[(kind == 1) & (column == c)].max()
-                   for c in range(columns ** (dim - 1))]) / sim.spacing
-    return SimpleNamespace(error=float(np.sqrt((profile ** 2).mean())),
-                           scatter=float(np.sqrt((deviation ** 2).mean())), gap=float(gap),
-                           fastest=fastest, inside=inside, sim=sim)
-
-
 def test_two_layer_tank_is_hydrostatic():
     """Density ratio 10, density contrast: after settling the pressure profile is
     within 3 % of ρ_bottom g H of the two-layer hydrostatic one and each particle's
@@ -228,30 +169,12 @@ def test_three_dimensional_tank(formulation):
 @pytest.mark.parametrize("across, tolerance", [(40, 0.10), (60, 0.05)])
 def test_square_drop_relaxes_to_the_laplace_jump(across, tolerance):
     """A square drop (side 0.3 in a periodic unit box, σ = 1 N/m, ρ = 1, ν = 0.05)
-    relaxes to a circle: the pressure jump averaged over t = 1-2 s is within 10 % of
-    σ/R = 5.908 Pa at 40 particles across (−2.0 %) and within 5 % at 60 (−1.8 %);
-    spurious speeds stay below 0.1 m/s (0.065, 0.034)."""
-    import math
-    drop, host = tf.Fluid("drop", 1.0, 0.05), tf.Fluid("host", 1.0, 0.05)
-    scene = tf.Scene(size=(1.0, 1.0), fluids=[drop, host], fill="host",
-                     pairs={("drop", "host"): tf.Immiscible(1.0)},
-                     regions=[tf.Region("drop", tf.Box((0.35, 0.35), (0.65, 0.65)))],
-                     boundary={"x": "periodic", "y": "periodic"})
-    sim = tf.simulate(scene, method="sph", spacing=1 / across, verbose=False)
-    assert sim.tension and "surface tension" in sim.describe().split(";")[0]
-    radius = 0.3 / math.sqrt(math.pi)
-    jumps, fastest = [], 0.0
-    while sim.time < 2.0:
-        sim.advance(0.05)
-        f = sim.fields()
-        r = np.linalg.norm(f["position"] - 0.5, axis=1)
-        inner = f["pressure"][(f["fluid"] == 0) & (r < radius / 2)].mean()
-        outer = f["pressure"][(f["fluid"] == 1) & (r > radius + 0.15)].mean()
-        if sim.time > 1.0:
-            jumps.append(inner - outer)
-            fastest = max(fastest, float(np.linalg.norm(f["velocity"], axis=1).max()))
-    assert abs(np.mean(jumps) * radius - 1) < tolerance, np.mean(jumps) * radius
-    assert fastest < 0.1, fastest
+    relaxes to a circle (``validation.square_drop``): the pressure jump averaged over
+    t = 1-2 s is within 10 % of σ/R = 5.908 Pa at 40 particles across (−2.0 %) and
+    within 5 % at 60 (−1.8 %); spurious speeds stay below 0.1 m/s (0.065, 0.034)."""
+    r = square_drop(across)
+    assert r.sim.tension and "surface tension" in r.sim.describe().split(";")[0]
+    assert r.error < tolerance and r.fastest < 0.1, (r.error, r.fastest)
 
 
 def test_three_fluids_give_each_pair_its_tension():
@@ -315,38 +238,13 @@ def test_spherical_drop_holds_the_laplace_jump_3d():
 
 def test_oscillating_drop_period():
     """A drop r = R(1 + ε cos 2θ) (R = 0.2, ε = 0.25, σ = 1 N/m, ρ = 1 inside and out,
-    ν = 0.005 m²/s, periodic unit box, 40 particles across) released at rest
-    oscillates in mode 2; the first period, from the zero crossings of
-    ⟨x²⟩ - ⟨y²⟩ about the drop's centre, against 2π/ω with
-    ω² = 6σ/((ρ_in + ρ_out)R³) (T = 0.324 s): within 10 % (+6.4 %; +7.8 % at 80
+    ν = 0.005 m²/s, periodic unit box, 40 particles across; ``validation.oscillating_drop``)
+    released at rest oscillates in mode 2: its first period against 2π/ω with
+    ω² = 6σ/((ρ_in + ρ_out)R³) (T = 0.324 s) within 10 % (+6.4 %; +7.8 % at 80
     across; without the background pressure +19 % here and +75 % at 80, as the
     interface particles clump and tear)."""
-    radius, eps = 0.2, 0.25
-
-    def shape(p):
-        d = p[..., :2] - 0.5
-        return np.linalg.norm(d, axis=-1) - radius * (1 + eps * np.cos(2 * np.arctan2(d[..., 1], d[..., 0])))
-    drop, host = tf.Fluid("drop", 1.0, 0.005), tf.Fluid("host", 1.0, 0.005)
-    scene = tf.Scene(size=(1.0, 1.0), fluids=[drop, host], fill="host",
-                     pairs={("drop", "host"): tf.Immiscible(1.0)},
-                     regions=[tf.Region("drop", tf.SDF(shape))],
-                     boundary={"x": "periodic", "y": "periodic"})
-    sim = tf.simulate(scene, method="sph", spacing=1 / 40, verbose=False)
-    period = 2 * np.pi / np.sqrt(6 / (2 * radius ** 3))
-    times, moment = [], []
-    while sim.time < 2.0 * period:
-        sim.advance(period / 40)
-        f = sim.fields()
-        x = f["position"][f["fluid"] == 0]
-        x = x - x.mean(0)
-        times.append(sim.time)
-        moment.append((x[:, 0] ** 2).mean() - (x[:, 1] ** 2).mean())
-    t, m = np.array(times), np.array(moment)
-    k = np.nonzero(np.diff(np.sign(m)) != 0)[0]
-    crossings = t[k] - m[k] * (t[k + 1] - t[k]) / (m[k + 1] - m[k])
-    assert len(crossings) >= 3, crossings
-    measured = crossings[2] - crossings[0]
-    assert abs(measured / period - 1) < 0.10, measured / period
+    r = oscillating_drop(40)
+    assert r.crossings >= 3 and r.error < 0.10, (r.crossings, r.period / r.expected)
 
 
 def test_drop_onto_a_wedge_splits_and_leaks_nothing():

@@ -1,0 +1,233 @@
+"""Speed against error: every validation case (``validation``) at several
+resolutions and with each relevant option, its wall time, throughput and error
+against the analytic or published value, in one run.
+
+Writes under ``--out`` (default ``benchmarks/results``): a JSON file per run
+(machine, backend, versions, date and every run's numbers), ``speed_vs_error.md``
+(a table per case) and, with matplotlib, ``speed_vs_error_<case>.png`` (error
+against wall time, log-log, one line per option). ``--quick`` runs every option
+once at a small size (it checks the harness, not the speed).
+
+    python benchmarks/speed_vs_error.py [--quick] [--arch cuda] [--only laplace_lbm,...]
+    taichi-fluids bench [the same options]
+"""
+import argparse
+import datetime
+import json
+import math
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import validation
+
+RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+
+
+@dataclass(frozen=True)
+class Case:
+    """A validation case: ``run(size, **option)`` for each option (label -> keyword
+    arguments) at each of ``sizes`` (or of ``sizes[option]``), measured against
+    ``expected``, with what its ``error`` is and what its ``size`` counts.
+    ``--quick`` runs each option at ``quick`` with ``shorter`` added to its
+    arguments."""
+    name: str
+    title: str
+    expected: str
+    error: str
+    size: str
+    run: object
+    options: dict
+    sizes: object
+    quick: int
+    shorter: dict = field(default_factory=dict)
+
+    def unit(self, option):
+        method = self.options[option].get("method", "sph" if "particles" in self.title else "lbm")
+        return "MLUPS" if method == "lbm" else "M particle-steps/s"
+
+
+CASES = (
+    Case("laplace_lbm", "Laplace law, 2D drop at rest (lattice)", "Δp = σ/R", "|Δp R/σ - 1|",
+         "R (cells)", validation.laplace_lattice,
+         {"TRT": {}, "BGK": {"collision": "bgk"}, "TRT, ratio 1000": {"ratio": 1000.0},
+          "BGK, ratio 1000": {"collision": "bgk", "ratio": 1000.0}},
+         (8, 16, 32), 8, {"steps": 500}),
+    Case("laplace_sph", "Laplace law, 2D square drop relaxing (particles)", "Δp = σ/R",
+         "|Δp R/σ - 1| over t = 1-2 s", "particles across", validation.square_drop,
+         {"SP08": {}, "SP08, support 3": {"support": 3.0}, "Mon92": {"formulation": "mon92"},
+          "MCG03": {"formulation": "mcg03"}},
+         (20, 40, 60), 20, {"duration": 1.1}),
+    Case("layered_poiseuille", "Two-layer Poiseuille, viscosity ratio 10 (lattice)",
+         "piecewise parabola", "relative L2 of u", "cells across", validation.layered_poiseuille,
+         {"TRT": {}, "BGK": {"collision": "bgk"}}, (16, 32, 64, 128), 16),
+    Case("fickian_mixing", "Fickian mixing of a miscible layer (lattice)", "erf profile",
+         "max |c - c_exact|", "cells along the line", validation.fickian_layer,
+         {"TRT, W = 4": {}}, (32, 64, 128, 256), 32),
+    Case("contact_angle", "Contact angle 60° of a cap on a wall (lattice)", "θ = 60°",
+         "|θ - 60°| (degrees)", "cells across", validation.contact_angle,
+         {"TRT": {}}, (48, 64, 96, 128), 32),
+    Case("tank_sph", "Two-layer hydrostatic tank, density ratio 10 (particles)",
+         "two-layer hydrostatic pressure", "L2 of the pressure profile / ρgH", "particles across",
+         lambda n, **o: validation.tank(10.0, n=n, **o),
+         {"SP08": {}, "Mon92": {"formulation": "mon92"}, "MCG03": {"formulation": "mcg03"}},
+         (10, 20, 30), 10, {"duration": 0.3}),
+    Case("oscillating_drop", "Oscillating 2D drop, mode 2 (particles)",
+         "T = 2π/ω, ω² = 6σ/((ρ_in+ρ_out)R³)", "|T/T_exact - 1|", "particles across",
+         validation.oscillating_drop, {"SP08": {}, "Mon92": {"formulation": "mon92"}},
+         (20, 40, 80), 20),
+    Case("drop_split", "The demo: a drop at ratio 100 splits on a wedge", "two drops",
+         "|drops - 2| at 90 ms", "cells or particles across",
+         lambda n, **o: validation.drop_split(resolution=n, **o),
+         {"lattice": {"method": "lbm"}, "particles": {"method": "sph"}},
+         {"lattice": (32, 64, 128), "particles": (24, 48)}, 32, {"duration": 0.002}),
+)
+
+
+def run_case(case, size, option, quick=False):
+    """One run: its numbers, or why it failed (diverged or refused)."""
+    kwargs = {**case.options[option], **(case.shorter if quick else {})}
+    record = {"case": case.name, "option": option, "size": size}
+    t0 = time.perf_counter()
+    try:
+        r = case.run(size, **kwargs)
+    except Exception as e:           # a diverged or refused run is a result too
+        record.update(status=f"{type(e).__name__}: {str(e).splitlines()[0]}", wall=time.perf_counter() - t0)
+        return record
+    error = None if r.error is None or not math.isfinite(r.error) else float(r.error)
+    details = {k: _number(v) for k, v in r.details.items()}
+    record.update(status="ok" if error is not None else details.get("failure", "no result"),
+                  error=error, seconds=r.seconds, work=int(r.work),
+                  throughput=r.work / r.seconds if r.seconds > 0 else None,
+                  wall=time.perf_counter() - t0, details=details)
+    return record
+
+
+def _number(v):
+    """Floats as JSON takes them (NaN and infinities as None)."""
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    return v
+
+
+def sizes(case, option, quick=False):
+    if quick:
+        return (case.quick,)
+    return case.sizes[option] if isinstance(case.sizes, dict) else case.sizes
+
+
+def _machine(arch):
+    import taichi as ti
+    import taichi_fluids as tf
+    return {"node": platform.node(), "processor": platform.processor() or platform.machine(),
+            "cores": os.cpu_count(), "backend": arch, "python": platform.python_version(),
+            "taichi": ".".join(str(v) for v in ti.__version__), "numpy": np.__version__,
+            "taichi_fluids": tf.__version__,
+            "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+
+
+def markdown(report):
+    """The runs as one table per case."""
+    m = report["machine"]
+    lines = [f"Speed against error: {m['date']}, {m['backend']} on {m['processor']} "
+             f"({m['cores']} cores), taichi {m['taichi']}{', quick' if report['quick'] else ''}.", ""]
+    for case in CASES:
+        runs = [r for r in report["runs"] if r["case"] == case.name]
+        if not runs:
+            continue
+        lines += [f"**{case.title}** — against {case.expected}; error {case.error}", "",
+                  f"| option | {case.size} | error | wall time (s) | throughput | notes |",
+                  "|---|---|---|---|---|---|"]
+        for r in runs:
+            if r["status"] != "ok":
+                lines.append(f"| {r['option']} | {r['size']} | — | — | — | {r['status'][:90]} |")
+                continue
+            unit = case.unit(r["option"])
+            notes = ", ".join(f"{k} {_short(v)}" for k, v in r["details"].items())
+            lines.append(f"| {r['option']} | {r['size']} | {r['error']:.3g} | {r['seconds']:.3g} | "
+                         f"{r['throughput'] / 1e6:.3g} {unit} | {notes} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _short(v):
+    return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+
+def plots(report, out):
+    """Error against wall time per case (log-log, a line per option); the files
+    written, or None without matplotlib."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("speed_vs_error: matplotlib is not installed; no plots (pip install -e '.[bench]')")
+        return None
+    written = []
+    for case in CASES:
+        runs = [r for r in report["runs"] if r["case"] == case.name and r["status"] == "ok"
+                and r["error"] and r["seconds"] > 0]
+        if not runs or case.name == "drop_split":
+            continue
+        fig, ax = plt.subplots(figsize=(5, 3.6), dpi=100)
+        for option in case.options:
+            pts = sorted((r["seconds"], r["error"], r["size"]) for r in runs if r["option"] == option)
+            if pts:
+                ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=option)
+                for s, e, n in pts:
+                    ax.annotate(str(n), (s, e), textcoords="offset points", xytext=(3, 3), fontsize=7)
+        ax.set_xlabel("wall time (s)")
+        ax.set_ylabel(case.error)
+        ax.set_title(case.title, fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        path = out / f"speed_vs_error_{case.name}.png"
+        fig.savefig(path)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="speed_vs_error", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="every option once, small (checks the harness)")
+    ap.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal")
+    ap.add_argument("--out", default=None, help=f"results folder (default {RESULTS}; --quick: out/bench-quick)")
+    ap.add_argument("--only", default=None, help="comma-separated case names: "
+                    + ", ".join(c.name for c in CASES))
+    args = ap.parse_args(argv)
+    import taichi_fluids as tf
+    names = args.only.split(",") if args.only else [c.name for c in CASES]
+    unknown = sorted(set(names) - {c.name for c in CASES})
+    if unknown:
+        ap.error(f"--only: unknown cases {unknown}; choose from {[c.name for c in CASES]}")
+    out = Path(args.out or ("out/bench-quick" if args.quick else RESULTS))
+    out.mkdir(parents=True, exist_ok=True)
+    arch = tf.init(args.arch, quiet=True)
+    report = {"machine": _machine(arch), "quick": args.quick, "runs": []}
+    for case in (c for c in CASES if c.name in names):
+        for option in case.options:
+            for size in sizes(case, option, args.quick):
+                record = run_case(case, size, option, args.quick)
+                report["runs"].append(record)
+                shown = (f"error {record['error']:.3g}, {record['seconds']:.3g} s"
+                         if record["status"] == "ok" else record["status"][:100])
+                print(f"{case.name:20} {option:18} {size:>4}: {shown}", flush=True)
+    stamp = report["machine"]["date"].replace(":", "").replace("-", "")[:13]
+    (out / f"speed_vs_error_{stamp}.json").write_text(json.dumps(report, indent=1))
+    (out / "speed_vs_error.md").write_text(markdown(report))
+    written = plots(report, out)
+    print(f"results in {out}/ ({len(report['runs'])} runs"
+          + (f", {len(written)} plots" if written else "") + ")")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,360 @@
+"""Validation cases, each against an analytic or published value (REFERENCES'
+validation cases), shared by the tests (which assert a tolerance) and the
+speed-against-error report (which runs them at several resolutions and options).
+
+Every case returns a ``Result``: ``error`` (relative to the expected value unless
+its docstring says otherwise), ``seconds`` (wall time of the run, measurements
+included, after a first step or span that compiles the kernels), ``work``
+(cell-steps or fluid particle-steps in that time), the solver ``sim`` and the
+case's own ``details``.
+
+Lattice scenes are in SI units chosen so that lattice values are round:
+Δx = 0.1 mm at the reference resolution, ν = 10⁻⁶ m²/s, Δt = Δx²/(6ν) (τ = 1).
+"""
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import taichi as ti
+
+import taichi_fluids as tf
+from .analysis import cap_contact_angle, count_drops
+
+DX, NU, RHO = 1e-4, 1e-6, 1000.0
+DT = DX * DX / (6 * NU)
+SCENES = Path(__file__).resolve().parents[1] / "scenes"
+
+
+@dataclass
+class Result:
+    error: float
+    seconds: float
+    work: int
+    sim: object = None
+    details: dict = field(default_factory=dict)
+
+    def __getattr__(self, name):
+        """A detail by name: ``result.gap`` for ``result.details['gap']``."""
+        try:
+            return self.__dict__["details"][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+
+class Stopwatch:
+    """Wall time of the stepping: ``start()`` after the compiling first step,
+    ``seconds()`` after a sync."""
+
+    def start(self):
+        ti.sync()
+        self.t0 = time.perf_counter()
+        return self
+
+    def seconds(self):
+        ti.sync()
+        return time.perf_counter() - self.t0
+
+
+def sigma_si(sigma_lu, rho_ref):
+    """σ in N/m that is ``sigma_lu`` in lattice units with ``rho_ref`` as lattice
+    density 1 (at Δx = DX, Δt = DT)."""
+    return sigma_lu * rho_ref * DX ** 3 / DT ** 2
+
+
+def drop(n, radius, dim=2, ratio=1.0, sigma_lu=0.01, **scene):
+    """A drop of ``radius`` cells at the centre of a periodic box of ``n`` cells,
+    ``ratio`` times denser than its host (the host has lattice density 1)."""
+    host = tf.Fluid("host", RHO / ratio, NU)
+    size = (n * DX,) * dim
+    return tf.Scene(size=size, fluids=[tf.Fluid("drop", RHO, NU), host], fill="host",
+                    pairs={("drop", "host"): tf.Immiscible(sigma_si(sigma_lu, RHO / ratio))},
+                    regions=[tf.Region("drop", tf.Sphere((n * DX / 2,) * dim, radius * DX))],
+                    boundary={a: "periodic" for a in "xyz"[:dim]}, **scene)
+
+
+def pressure_jump(sim):
+    f = sim.lattice_fields()
+    c = f["concentration"]["drop"]
+    return f["p"][c > 0.99].mean() - f["p"][c < 0.01].mean()
+
+
+def max_speed(sim):
+    return float(np.sqrt((sim.lattice_fields()["u"] ** 2).sum(-1)).max())
+
+
+def _lattice_run(sim, steps):
+    sim.step(1)
+    clock = Stopwatch().start()
+    sim.step(steps - 1)
+    return clock.seconds(), int(np.prod(sim.shape)) * steps
+
+
+def laplace_lattice(radius, n=None, steps=8000, dim=2, ratio=1.0, collision="trt"):
+    """Laplace's law on the lattice: a drop of ``radius`` cells (box 2.4 radii + 24
+    cells unless ``n``) at rest after ``steps``; error of Δp against σ/R (2D) or
+    2σ/R (3D), σ the energy's own; details: the largest spurious speed (lattice)."""
+    n = n or int(2.4 * radius + 24)
+    sim = tf.simulate(drop(n, radius, dim=dim, ratio=ratio), resolution=n, velocity=0.0,
+                      collision=collision, verbose=False)
+    seconds, work = _lattice_run(sim, steps)
+    expected = (dim - 1) * sim.energy.surface_tension() / radius
+    return Result(abs(pressure_jump(sim) / expected - 1), seconds, work, sim,
+                  {"spurious": max_speed(sim), "sigma": sim.energy.surface_tension()})
+
+
+def layered_poiseuille(n=64, collision="trt", viscosity_ratio=10.0):
+    """Layers of dynamic viscosity μ₁ (y < 0) and μ₂ = μ₁/ratio between walls at ±h,
+    ``n`` cells across, driven along x, after 1.5 diffusion times of the thinner
+    layer: u = G h²/(2μ_k) [-(y/h)² + (μ₁-μ₂)/(μ₁+μ₂) y/h + 2μ_k/(μ₁+μ₂)]; error:
+    relative L2 of u."""
+    dx, g = 64 * DX / n, 1e-3
+    h = n // 2 * dx
+    syrup, water = tf.Fluid("syrup", RHO, viscosity_ratio * NU), tf.Fluid("water", RHO, NU)
+    scene = tf.Scene(size=(2 * dx, n * dx), fluids=[syrup, water], fill="water",
+                     pairs={("syrup", "water"): tf.Immiscible(sigma_si(0.001, RHO))},
+                     regions=[tf.Region("syrup", tf.Box((-1.0, -1.0), (1.0, h)))],
+                     boundary={"x": "periodic"}, gravity=(g, 0.0))
+    sim = tf.simulate(scene, resolution=2, collision=collision, verbose=False)
+    seconds, work = _lattice_run(sim, sim.units.steps(1.5 * h * h / NU))
+    y = (np.arange(n) + 0.5) * dx - h
+    m1, m2 = RHO * viscosity_ratio * NU, RHO * NU
+    mk = np.where(y < 0, m1, m2)
+    expected = RHO * g * h * h / (2 * mk) * (-(y / h) ** 2 + (m1 - m2) / (m1 + m2) * y / h
+                                             + 2 * mk / (m1 + m2))
+    u = sim.fields()["velocity"][0, :, 0]
+    return Result(float(np.linalg.norm(u - expected) / np.linalg.norm(expected)), seconds, work, sim)
+
+
+_erf = np.vectorize(math.erf)
+
+
+def diffused_layer(x, a, b, diffusivity, t, length, width):
+    """A layer a < x < b of a periodic line of ``length`` after diffusing for ``t``:
+    ½[erf((x-a)/2√(Dτ)) - erf((x-b)/2√(Dτ))] summed over the periodic images, the
+    age τ = t + width²/(4πD) counting the initial tanh profile of ``width`` (m) as
+    an erf profile of that age."""
+    spread = 2 * math.sqrt(diffusivity * (t + width ** 2 / (4 * math.pi * diffusivity)))
+    return sum(0.5 * (_erf((x - a + m * length) / spread) - _erf((x - b + m * length) / spread))
+               for m in (-2, -1, 0, 1, 2))
+
+
+def fickian_layer(n=128, width=4.0):
+    """A miscible layer (ink between x = L/4 and 3L/4 of a periodic L = 12.8 mm,
+    D = 3·10⁻⁷ m²/s: 0.05 in lattice units) spreading for 4.1 s (4000 steps at
+    128 cells) as ``diffused_layer``. Error: the largest |c - c_exact| (absolute); details: the ink's
+    total against L/2 in cells (exact)."""
+    dx = 128 * DX / n
+    diffusivity = 0.05 * DX * DX / DT
+    length = n * dx
+    a_, b_ = length / 4, 3 * length / 4
+    ink, water = tf.Fluid("ink", RHO, NU), tf.Fluid("water", RHO, NU)
+    scene = tf.Scene(size=(length, 2 * dx), fluids=[ink, water], fill="water",
+                     pairs={("ink", "water"): tf.Miscible(diffusivity=diffusivity)},
+                     regions=[tf.Region("ink", tf.Box((a_, -1.0), (b_, 1.0)))],
+                     boundary={"x": "periodic", "y": "periodic"})
+    sim = tf.simulate(scene, resolution=n, interface_width=width, verbose=False)
+    seconds, work = _lattice_run(sim, sim.units.steps(4000 * DT))
+    x = (np.arange(n) + 0.5) * dx
+    expected = diffused_layer(x, a_, b_, diffusivity, sim.time, length, width * dx)
+    c = sim.lattice_fields()["concentration"]["ink"][:, 0]
+    return Result(float(np.abs(c - expected).max()), seconds, work, sim,
+                  {"total_error": float(c.sum() - n / 2)})
+
+
+def contact_angle(theta=60.0, n=128, floor="wall"):
+    """A half-disc drop (radius 20/128 of the box's width, on its floor, box twice
+    as wide as high, periodic along x) relaxes to a cap meeting the floor at θ:
+    20 000 steps at 128 cells (the same time at any ``n``). ``floor`` 'wall' (the
+    domain's) or 'obstacle' (a solid box 4/128 of the width deep). Error: |θ - θ_cap|
+    in degrees, θ_cap from a circle fitted to the c = ½ contour."""
+    dx = 128 * DX / n
+    w, h, r = n, n // 2, 20 * n / 128
+    base = 0 if floor == "wall" else round(4 * n / 128)
+    drop_, host = tf.Fluid("drop", RHO, NU), tf.Fluid("host", RHO, NU)
+    obstacles = [tf.Box((-1.0, -1.0), (1.0, base * dx))] if base else []
+    scene = tf.Scene(size=(w * dx, h * dx), fluids=[drop_, host], fill="host",
+                     pairs={("drop", "host"): tf.Immiscible(sigma_si(0.01, RHO))},
+                     regions=[tf.Region("drop", tf.Circle((w / 2 * dx, base * dx), r * dx))],
+                     boundary={"x": "periodic"}, obstacles=obstacles,
+                     contact_angles={"drop": theta})
+    sim = tf.simulate(scene, resolution=w, velocity=0.0, verbose=False)
+    seconds, work = _lattice_run(sim, sim.units.steps(20_000 * DT))
+    measured, _ = cap_contact_angle(sim.lattice_fields()["concentration"]["drop"], floor=base)
+    return Result(abs(measured - theta), seconds, work, sim, {"angle": measured})
+
+
+def _sph_run(sim, until, every, measure):
+    """Advance ``sim`` to time ``until`` in spans of ``every`` seconds, calling
+    ``measure(fields)`` after each; returns (seconds, particle-steps) after the
+    first span (which compiles the kernels)."""
+    clock, first = None, 0
+    while sim.time < until:
+        sim.advance(every)
+        measure(sim.fields())
+        if clock is None:
+            clock, first = Stopwatch().start(), sim.steps_done
+    return clock.seconds(), sim.n_fluid * (sim.steps_done - first)
+
+
+def square_drop(across=40, formulation="sp08", support=2.0, duration=2.0):
+    """SPH Laplace's law: a square drop (side 0.3 in a periodic unit box, σ = 1 N/m,
+    ρ = 1, ν = 0.05 m²/s, ``across`` particles per metre) relaxes to a circle; the
+    pressure jump averaged over the second half of ``duration`` (1-2 s) against
+    σ/R = 5.908 Pa; details: the fastest speed in that half (m/s)."""
+    drop_, host = tf.Fluid("drop", 1.0, 0.05), tf.Fluid("host", 1.0, 0.05)
+    scene = tf.Scene(size=(1.0, 1.0), fluids=[drop_, host], fill="host",
+                     pairs={("drop", "host"): tf.Immiscible(1.0)},
+                     regions=[tf.Region("drop", tf.Box((0.35, 0.35), (0.65, 0.65)))],
+                     boundary={"x": "periodic", "y": "periodic"})
+    sim = tf.simulate(scene, method="sph", spacing=1 / across, formulation=formulation,
+                      support=support, verbose=False)
+    radius = 0.3 / math.sqrt(math.pi)
+    jumps, fastest = [], [0.0]
+
+    def measure(f):
+        r = np.linalg.norm(f["position"] - 0.5, axis=1)
+        if sim.time > duration / 2:
+            jumps.append(f["pressure"][(f["fluid"] == 0) & (r < radius / 2)].mean()
+                         - f["pressure"][(f["fluid"] == 1) & (r > radius + 0.15)].mean())
+            fastest[0] = max(fastest[0], float(np.linalg.norm(f["velocity"], axis=1).max()))
+    seconds, work = _sph_run(sim, duration, 0.05, measure)
+    return Result(abs(np.mean(jumps) * radius - 1), seconds, work, sim, {"fastest": fastest[0]})
+
+
+def oscillating_drop(across=40, formulation="sp08", periods=2.0):
+    """A 2D drop r = R(1 + ε cos 2θ) (R = 0.2, ε = 0.25, σ = 1 N/m, ρ = 1 inside and
+    out, ν = 0.005 m²/s, periodic unit box) released at rest oscillates in mode 2
+    for ``periods``: the first period, from the zero crossings of ⟨x²⟩ - ⟨y²⟩
+    about the drop's centre, against 2π/ω with ω² = 6σ/((ρ_in + ρ_out)R³)
+    (T = 0.324 s); NaN with fewer than three crossings."""
+    radius, eps = 0.2, 0.25
+
+    def shape(p):
+        d = p[..., :2] - 0.5
+        return np.linalg.norm(d, axis=-1) - radius * (1 + eps * np.cos(2 * np.arctan2(d[..., 1], d[..., 0])))
+    drop_, host = tf.Fluid("drop", 1.0, 0.005), tf.Fluid("host", 1.0, 0.005)
+    scene = tf.Scene(size=(1.0, 1.0), fluids=[drop_, host], fill="host",
+                     pairs={("drop", "host"): tf.Immiscible(1.0)},
+                     regions=[tf.Region("drop", tf.SDF(shape))],
+                     boundary={"x": "periodic", "y": "periodic"})
+    sim = tf.simulate(scene, method="sph", spacing=1 / across, formulation=formulation, verbose=False)
+    period = 2 * np.pi / np.sqrt(6 / (2 * radius ** 3))
+    times, moment = [], []
+
+    def measure(f):
+        x = f["position"][f["fluid"] == 0]
+        x = x - x.mean(0)
+        times.append(sim.time)
+        moment.append((x[:, 0] ** 2).mean() - (x[:, 1] ** 2).mean())
+    seconds, work = _sph_run(sim, periods * period, period / 40, measure)
+    t, m = np.array(times), np.array(moment)
+    k = np.nonzero(np.diff(np.sign(m)) != 0)[0]
+    crossings = t[k] - m[k] * (t[k + 1] - t[k]) / (m[k + 1] - m[k])
+    measured = crossings[2] - crossings[0] if len(crossings) >= 3 else float("nan")
+    return Result(abs(measured / period - 1), seconds, work, sim,
+                  {"period": measured, "expected": period, "crossings": len(crossings)})
+
+
+def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0):
+    """Two layers in a 0.1 m box (walls below and above, periodic across, ``width``
+    times as wide as high), without interface tension or diffusion:
+    ρ_bottom = 1000, ρ_top = 1000/ratio, ν = 10⁻³ m²/s; gravity ramped up over 0.3 s
+    with a drag of 20/s, held 0.2 s, then 0.5 s undamped. Each particle's pressure
+    is averaged over the last tenth of the run (every 50 steps: the acoustic noise
+    averages out). ``error``: the pressure profile's (L2 over rows one spacing high
+    of the rows' mean pressure against the analytic profile, up to a constant, over
+    ρ_bottom g H); details: the particles' ``scatter`` (the same L2 over the
+    particles: a disordered packing spreads their pressures about the profile), the
+    ``gap`` across the interface (in spacings, mean over the columns), the
+    ``fastest`` speed in the undamped window (every 200 steps), whether every
+    particle stayed ``inside`` the box; after a blow-up (``SimulationDiverged``: a
+    particle through a wall, or faster than the signal speed) the error and those
+    are None and ``inside`` False."""
+    size, g = 0.1, 9.81
+    top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
+    across = (size * width,) * (dim - 1)
+    scene = tf.Scene(size=across[:1] + (size,) + across[1:], fluids=[top, bottom], fill="top",
+                     pairs={("top", "bottom"): tf.Miscible(0.0)},
+                     regions=[tf.Region("bottom", tf.Box((-1,) * dim, (1, size / 2) + (1,) * (dim - 2)))],
+                     boundary={"x": "periodic", "z": "periodic"} if dim == 3 else {"x": "periodic"},
+                     gravity=(0, -g) + (0,) * (dim - 2))
+    sim = tf.simulate(scene, method="sph", spacing=size / n, formulation=formulation,
+                      damping=20.0, verbose=False)
+    fastest, pressures, clock, first = 0.0, [], None, 0
+    try:
+        while sim.time < duration:
+            sim.gravity_scale = min(1.0, sim.time / (0.3 * duration))
+            sim.damping = 20.0 if sim.time < 0.5 * duration else 0.0
+            sim.step(10)
+            if clock is None:
+                clock, first = Stopwatch().start(), sim.steps_done
+            if sim.time > 0.5 * duration and sim.steps_done % 200 == 0:
+                fastest = max(fastest, float(np.linalg.norm(sim.fields()["velocity"], axis=1).max()))
+            if sim.time > 0.9 * duration and sim.steps_done % 50 == 0:
+                pressures.append(sim.fields()["pressure"])
+    except tf.SimulationDiverged as e:
+        return Result(None, 0.0, 0, sim,
+                      {"scatter": None, "gap": None, "fastest": None, "inside": False, "failure": str(e)})
+    seconds, work = clock.seconds(), sim.n_fluid * (sim.steps_done - first)
+    f = sim.fields()
+    inside = not sim.leaked(f["position"].astype(np.float64)).any()
+    y, p, kind = f["position"][:, 1], np.mean(pressures, axis=0), f["fluid"]
+    exact = np.where(y > size / 2, 1000 / ratio * g * (size - y),
+                     1000 / ratio * g * size / 2 + 1000 * g * (size / 2 - y))
+    deviation = (p - exact - (p - exact).mean()) / (1000 * g * size)
+    rows = np.floor(y / sim.spacing).astype(int)
+    profile = np.array([deviation[rows == r].mean() for r in np.unique(rows)])
+    across = np.delete(f["position"], 1, axis=1)
+    columns = round(n * width)
+    column = np.ravel_multi_index(np.floor(across / sim.spacing).astype(int).T % columns,
+                                  (columns,) * (dim - 1))
+    gap = np.mean([y[(kind == 0) & (column == c)].min() - y[(kind == 1) & (column == c)].max()
+                   for c in range(columns ** (dim - 1))]) / sim.spacing
+    return Result(float(np.sqrt((profile ** 2).mean())), seconds, work, sim,
+                  {"scatter": float(np.sqrt((deviation ** 2).mean())), "gap": float(gap),
+                   "fastest": fastest, "inside": inside})
+
+
+def drop_split(method="lbm", resolution=128, duration=None):
+    """The demo's scene (``scenes/drop_split.toml``: a drop a hundred times denser
+    than the fill falls onto a wedge, σ = 0.072 N/m) on the lattice (``resolution``
+    cells across) or with particles (as many across), for its 90 ms. ``error``:
+    the drop count's distance from two; details: the drop count, each fluid's
+    amount drift (largest, relative) and the time of the split."""
+    scene, run = tf.scenefile.load(SCENES / "drop_split.toml")
+    duration = duration or run["duration"]
+    if method == "lbm":
+        sim = tf.simulate(scene, resolution=resolution, verbose=False)
+        amounts = lambda: sim.amounts()                              # noqa: E731
+        fraction = lambda: sim.fields()["concentration"]["drop"]      # noqa: E731
+    else:
+        sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / resolution,
+                          **{k: v for k, v in run["sph"].items() if k != "spacing"}, verbose=False)
+        amounts = lambda: {k: v["mass"] for k, v in sim.amounts().items()}   # noqa: E731
+
+        def fraction():
+            from .analysis import particle_fractions
+            f = sim.fields()
+            return particle_fractions(scene, f["position"], f["fluid"], sim.spacing)[0][0]
+    start = amounts()
+    split, drops, chunks = None, 1, 18
+    total = sim.units.steps(duration) if method == "lbm" else None
+    clock, first = None, 0
+    for k in range(1, chunks + 1):
+        if method == "lbm":
+            sim.step(round(k * total / chunks) - sim.steps_done)
+        elif sim.time < k * duration / chunks:
+            sim.advance(k * duration / chunks - sim.time)
+        drops = count_drops(fraction())
+        if drops >= 2 and split is None:
+            split = sim.time
+        if clock is None:
+            clock, first = Stopwatch().start(), sim.steps_done
+    seconds = clock.seconds()
+    points = int(np.prod(sim.shape)) if method == "lbm" else sim.n_fluid
+    end = amounts()
+    drift = max(abs(end[f.name] / start[f.name] - 1) for f in scene.fluids)
+    return Result(abs(drops - 2), seconds, points * (sim.steps_done - first), sim,
+                  {"drops": drops, "drift": drift, "split": split})
