@@ -17,7 +17,7 @@ import common
 import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops
 
-BASE, RUN, RESOLUTION = common.scene_file("ink", lbm_3d=48, sph_3d=32)
+BASE, RUN, RESOLUTION = common.scene_file("ink", lbm_3d=64, sph_3d=32)
 DIFFUSIVITY = BASE.pairs[("water", "ink")].diffusivity
 
 

@@ -6,8 +6,7 @@ from . import export, render, render3d, scenefile
 from .runtime import init
 from .scene import Fluid, Immiscible, Miscible, Region, Scene
 from .shapes import SDF, Box, Circle, Sphere, Wedge
-from .lbm.units import UnstableParameters
-from .physics import SimulationDiverged
+from .physics import SimulationDiverged, UnstableParameters
 
 __version__ = "0.1.0"
 

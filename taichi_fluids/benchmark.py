@@ -10,6 +10,8 @@ once at a small size (it checks the harness, not the speed).
 
     python benchmarks/speed_vs_error.py [--quick] [--arch cuda] [--only laplace_lbm,...]
     taichi-fluids bench [the same options]
+
+``--only`` runs those cases again into the latest report in ``--out``.
 """
 import argparse
 import datetime
@@ -52,9 +54,16 @@ class Case:
         return "MLUPS" if method == "lbm" else "M particle-steps/s"
 
 
+def _laplace(radius, steps=None, **option):
+    """8000 steps up to R = 16, longer in proportion to R² beyond (the drop relaxes
+    viscously over R²/ν)."""
+    return validation.laplace_lattice(radius, steps=steps or round(8000 * max(1.0, (radius / 16) ** 2)),
+                                      **option)
+
+
 CASES = (
     Case("laplace_lbm", "Laplace law, 2D drop at rest (lattice)", "Δp = σ/R", "|Δp R/σ - 1|",
-         "R (cells)", validation.laplace_lattice,
+         "R (cells)", _laplace,
          {"TRT": {}, "BGK": {"collision": "bgk"}, "TRT, ratio 1000": {"ratio": 1000.0},
           "BGK, ratio 1000": {"collision": "bgk", "ratio": 1000.0}},
          (8, 16, 32), 8, {"steps": 500}),
@@ -70,12 +79,13 @@ CASES = (
          "max |c - c_exact|", "cells along the line", validation.fickian_layer,
          {"TRT, W = 4": {}}, (32, 64, 128, 256), 32),
     Case("contact_angle", "Contact angle 60° of a cap on a wall (lattice)", "θ = 60°",
-         "|θ - 60°| (degrees)", "cells across", validation.contact_angle,
+         "|θ - 60°| (degrees)", "cells across", lambda n, **o: validation.contact_angle(n=n, **o),
          {"TRT": {}}, (48, 64, 96, 128), 32),
     Case("tank_sph", "Two-layer hydrostatic tank, density ratio 10 (particles)",
          "two-layer hydrostatic pressure", "L2 of the pressure profile / ρgH", "particles across",
          lambda n, **o: validation.tank(10.0, n=n, **o),
-         {"SP08": {}, "Mon92": {"formulation": "mon92"}, "MCG03": {"formulation": "mcg03"}},
+         {"SP08": {}, "Mon92": {"formulation": "mon92"},
+          "MCG03": {"formulation": "mcg03", "refuse_unstable": False}},
          (10, 20, 30), 10, {"duration": 0.3}),
     Case("oscillating_drop", "Oscillating 2D drop, mode 2 (particles)",
          "T = 2π/ω, ω² = 6σ/((ρ_in+ρ_out)R³)", "|T/T_exact - 1|", "particles across",
@@ -122,11 +132,11 @@ def sizes(case, option, quick=False):
 
 
 def _machine(arch):
-    import taichi as ti
     import taichi_fluids as tf
+    from .cli import taichi_version
     return {"node": platform.node(), "processor": platform.processor() or platform.machine(),
             "cores": os.cpu_count(), "backend": arch, "python": platform.python_version(),
-            "taichi": ".".join(str(v) for v in ti.__version__), "numpy": np.__version__,
+            "taichi": taichi_version(), "numpy": np.__version__,
             "taichi_fluids": tf.__version__,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
 
@@ -134,8 +144,9 @@ def _machine(arch):
 def markdown(report):
     """The runs as one table per case."""
     m = report["machine"]
-    lines = [f"Speed against error: {m['date']}, {m['backend']} on {m['processor']} "
-             f"({m['cores']} cores), taichi {m['taichi']}{', quick' if report['quick'] else ''}.", ""]
+    lines = [f"Speed against error: {m.get('earlier', m['date'])}, {m['backend']} on {m['processor']} "
+             f"({m['cores']} cores), taichi {m['taichi']}{', quick' if report['quick'] else ''}"
+             + (f"; {', '.join(m['updated'])} run again {m['date']}" if "updated" in m else "") + ".", ""]
     for case in CASES:
         runs = [r for r in report["runs"] if r["case"] == case.name]
         if not runs:
@@ -166,6 +177,7 @@ def plots(report, out):
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
     except ImportError:
         print("speed_vs_error: matplotlib is not installed; no plots (pip install -e '.[bench]')")
         return None
@@ -182,6 +194,8 @@ def plots(report, out):
                 ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=option)
                 for s, e, n in pts:
                     ax.annotate(str(n), (s, e), textcoords="offset points", xytext=(3, 3), fontsize=7)
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("wall time (s)")
         ax.set_ylabel(case.error)
         ax.set_title(case.title, fontsize=9)
@@ -212,6 +226,13 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     arch = tf.init(args.arch, quiet=True)
     report = {"machine": _machine(arch), "quick": args.quick, "runs": []}
+    earlier = sorted(out.glob("speed_vs_error_*.json"))
+    if args.only and earlier:            # the latest report, with these cases run again
+        kept = json.loads(earlier[-1].read_text())
+        if kept["quick"] == args.quick:
+            report["runs"] = [r for r in kept["runs"] if r["case"] not in names]
+            report["machine"]["updated"] = names
+            report["machine"]["earlier"] = kept["machine"]["date"]
     for case in (c for c in CASES if c.name in names):
         for option in case.options:
             for size in sizes(case, option, args.quick):

@@ -11,6 +11,11 @@ import numpy as np
 from .scene import Immiscible
 
 
+class UnstableParameters(ValueError):
+    """The requested parameters would run into instability or large error; raised
+    before any field is allocated, with the reason and the fix."""
+
+
 class SimulationDiverged(RuntimeError):
     """The run became non-finite or too fast; the last good state was restored."""
 

@@ -12,6 +12,7 @@ nearest fluid cell, so that where they meet the line follows the obstacle's
 smooth surface. Both look through one ``Camera``, by default
 framed on the scene's bounds from above and in front of the side facing +z.
 """
+import importlib.util
 from dataclasses import dataclass
 
 import numpy as np
@@ -143,9 +144,7 @@ def _dominance(c, k):
 
 def _missing_skimage():
     """Why GGUI's meshes cannot be made (said once), or None."""
-    try:
-        import skimage.measure  # noqa: F401
-    except ImportError:
+    if importlib.util.find_spec("skimage") is None:
         if not _notice["said"]:
             print("taichi_fluids: scikit-image is not installed; 3D views are ray-marched by the "
                   "built-in renderer (pip install scikit-image for GGUI's meshes)")

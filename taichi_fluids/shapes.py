@@ -4,7 +4,7 @@ Every shape maps points of shape (..., dim) in metres to signed distances
 (negative inside) with numpy, and gives a bounding box so the scene can check
 regions for emptiness and overlap. 2D shapes extrude along z in 3D scenes.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Optional
 
 import numpy as np

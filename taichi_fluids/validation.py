@@ -257,7 +257,7 @@ def oscillating_drop(across=40, formulation="sp08", periods=2.0):
                   {"period": measured, "expected": period, "crossings": len(crossings)})
 
 
-def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0):
+def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **options):
     """Two layers in a 0.1 m box (walls below and above, periodic across, ``width``
     times as wide as high), without interface tension or diffusion:
     ρ_bottom = 1000, ρ_top = 1000/ratio, ν = 10⁻³ m²/s; gravity ramped up over 0.3 s
@@ -271,7 +271,7 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0):
     ``fastest`` speed in the undamped window (every 200 steps), whether every
     particle stayed ``inside`` the box; after a blow-up (``SimulationDiverged``: a
     particle through a wall, or faster than the signal speed) the error and those
-    are None and ``inside`` False."""
+    are None and ``inside`` False. ``options`` go to the solver."""
     size, g = 0.1, 9.81
     top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
     across = (size * width,) * (dim - 1)
@@ -281,7 +281,7 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0):
                      boundary={"x": "periodic", "z": "periodic"} if dim == 3 else {"x": "periodic"},
                      gravity=(0, -g) + (0,) * (dim - 2))
     sim = tf.simulate(scene, method="sph", spacing=size / n, formulation=formulation,
-                      damping=20.0, verbose=False)
+                      damping=20.0, verbose=False, **options)
     fastest, pressures, clock, first = 0.0, [], None, 0
     try:
         while sim.time < duration:

@@ -94,7 +94,7 @@ def test_puddle_smoke_both_methods_2d_and_3d(tmp_path, arch):
     and contact angle lines and exact amounts, and write the snapshots; particles
     say that they have no wetting model."""
     for method, stdout, _ in mixing_demo_runs("puddle", tmp_path, arch, (
-            ("lbm", 2, 48), ("lbm", 3, 24), ("sph", 2, 40), ("sph", 3, 20))):
+            ("lbm", 2, 64), ("lbm", 3, 64), ("sph", 2, 40), ("sph", 3, 20))):
         assert "contact angle" in stdout and "(scene 50°)" in stdout, stdout
         assert ("; not in SPH: wetting" in stdout) == (method == "sph")
 
@@ -104,7 +104,7 @@ def test_ink_smoke_both_methods_2d_and_3d(tmp_path, arch):
     spread, the diffusivity line, one oil drop and exact amounts, and write the
     snapshots; particles say that they have no Fickian mixing model."""
     for method, stdout, _ in mixing_demo_runs("ink", tmp_path, arch, (
-            ("lbm", 2, 48), ("lbm", 3, 24), ("sph", 2, 40), ("sph", 3, 20))):
+            ("lbm", 2, 64), ("lbm", 3, 64), ("sph", 2, 40), ("sph", 3, 20))):
         assert "ink σ_y" in stdout and "oil drops at the end 1" in stdout, stdout
         assert ("; not in SPH: Fickian mixing" in stdout) == (method == "sph")
 

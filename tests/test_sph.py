@@ -142,8 +142,12 @@ def test_standard_formulations_open_a_gap_or_blow_up(formulation, ratio):
     """Standard density summation smears the density across the interface: with the
     Mon92 forces a gap of 20 % of the spacing opens at ratio 2 (1.28 spacings, where
     SP08 keeps 1.00) and of 50 % at 10 (1.61), unless it blows up; with the MCG03
-    forces the tank blows up from ratio 2."""
-    t = tank(ratio, formulation)
+    forces the tank blows up from ratio 2, which is refused up front unless
+    ``refuse_unstable=False``."""
+    if formulation == "mcg03":
+        with pytest.raises(tf.UnstableParameters, match="'mcg03' blows up at density ratio"):
+            tank(ratio, formulation)
+    t = tank(ratio, formulation, refuse_unstable=False)
     if formulation == "mon92" and ratio == 2.0:
         assert t.inside and t.gap > 1.15, t.gap
     else:
@@ -288,7 +292,7 @@ def test_blow_up_is_reported_and_the_last_good_state_kept():
                      regions=[tf.Region("bottom", tf.Box((-1, -1), (1, 0.05)))],
                      boundary={"x": "periodic"}, gravity=(0, -9.81))
     sim = tf.simulate(scene, method="sph", spacing=0.005, formulation="mcg03", check_every=20,
-                      verbose=False)
+                      verbose=False, refuse_unstable=False)
     with pytest.raises(tf.SimulationDiverged, match=r"diverged by step \d+ .*particle \d+ .* at x = ") as e:
         sim.step(20000)
     failed = int(re.search(r"by step (\d+)", str(e.value)).group(1))

@@ -24,7 +24,7 @@ from .boundary import Boundaries, Neighbours
 from .collision import COLLISIONS, equilibrium
 from .forcing import contrast_source, guo_source
 from .lattice import CS2, for_dim, scalar_for_dim
-from .phasefield import (FIXED_POINT, TAU_G, FreeEnergy, ch_equilibrium, energy_for, gradient,
+from .phasefield import (FIXED_POINT, TAU_G, ch_equilibrium, energy_for, gradient,
                          laplacian, wall_cosines, wetting_ghosts)
 
 SPEED_LIMIT = 0.3   # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
@@ -49,14 +49,18 @@ class LBMSolver:
     ``resolution`` is the number of cells along x; ``collision`` is 'bgk' or
     'trt'; ``velocity`` (m/s) overrides the speed the time step is chosen for;
     ``dt`` (s) forces the time step; every ``check_every`` steps the state is
-    checked for blow-up and kept as the last good state.
+    checked for blow-up and kept as the last good state. Parameters that the
+    unit checks refuse (``units.choose``) raise UnstableParameters before any
+    field exists; ``refuse_unstable=False`` runs them anyway, for stability
+    studies (``stability``), and ``describe()`` lists what was passed over.
     """
 
     def __init__(self, scene, resolution, collision="bgk", velocity=None, dt=None,
-                 check_every=200, verbose=True):
+                 check_every=200, verbose=True, refuse_unstable=True):
         self.scene = scene
         self.plan = physics.plan(scene)
-        self.units = lbm_units.choose(scene, resolution, collision, velocity=velocity, dt=dt)
+        self.units = lbm_units.choose(scene, resolution, collision, velocity=velocity, dt=dt,
+                                      refuse=refuse_unstable)
         self.lattice = lat = for_dim(scene.dim)
         self.shape = tuple(max(1, round(s / self.units.dx)) for s in scene.size)
         self.collision = COLLISIONS[collision]()
@@ -96,6 +100,8 @@ class LBMSolver:
         size = tuple(n * self.units.dx for n in self.shape)
         if any(abs(a - b) > 1e-6 * b for a, b in zip(size, self.scene.size)):
             text += f"\n  the lattice covers {tuple(round(s, 9) for s in size)} m (whole cells)"
+        for problem in self.units.overridden:
+            text += f"\n  refusal overridden (refuse_unstable=False): {problem.split(':')[0]}"
         return text
 
     def cell_centres(self):

@@ -12,16 +12,18 @@ u_lu = u Δt/Δx, Ma = u_lu/c_s, g_lu = g Δt²/Δx.
 import math
 from dataclasses import dataclass
 
+from ..physics import UnstableParameters
 from .lattice import CS2
 
 MACH_MAX = 0.1
 MACH_TARGET = 0.05
 TAU_MIN = {"bgk": 0.51, "trt": 0.505}
 HYDROSTATIC_MAX = 0.1
-
-
-class UnstableParameters(ValueError):
-    """The requested lattice parameters would run into instability or large error."""
+# two or more fluids: the stability map's boundaries (``_mapped_limits``)
+TAU_MAPPED = 1e-3                                  # τ - ½, the lowest mapped
+BGK_RATIO_TAU = ((1.0, 0.01), (10.0, 0.1))         # above this density ratio, at least this τ - ½
+SIGMA_STRONG = 0.05                                # σ/ρ̄ (lattice) past which the stricter limit holds
+CAPILLARY_SPEED = {"trt": (15.0, 2.9), "bgk": (math.inf, 5.5)}   # σ/(ρ̄ν) up to / past SIGMA_STRONG
 
 
 @dataclass(frozen=True)
@@ -32,6 +34,7 @@ class LatticeUnits:
     tau: float         # of the least viscous fluid (the one nearest the bound)
     velocity: float    # the speed the step was chosen for, m/s
     mach: float        # lattice Mach number at that speed
+    overridden: tuple = ()   # refusals passed over with refuse=False
 
     def speed(self, u):
         return u * self.dt / self.dx
@@ -88,13 +91,14 @@ def capillary_step(scene, dx):
     return min(limits, default=math.inf)
 
 
-def choose(scene, resolution, collision="bgk", velocity=None, dt=None):
+def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=True):
     """Lattice units for ``scene`` at ``resolution`` cells along x.
 
     ``velocity`` (m/s) overrides the estimated top speed; ``dt`` (s) forces the
     time step. τ ≤ 1 applies to the most viscous fluid, the safe bound on τ to
     the least viscous one, the capillary limit to every immiscible pair.
-    Raises UnstableParameters with the reason and the fix.
+    Raises UnstableParameters with the reason and the fix; ``refuse=False``
+    (stability studies) records the reasons in ``overridden`` instead.
     """
     if collision not in TAU_MIN:
         raise ValueError(f"collision={collision!r} is unknown; choose one of {sorted(TAU_MIN)}")
@@ -125,34 +129,79 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None):
             dt = min(dt, MACH_TARGET * math.sqrt(CS2) * dx / u)
         dt = max(dt, dt_tau_min)
     tau, mach = tau_of(dt, nu_lo), mach_of(dt)
-    if tau < tau_min:
-        raise UnstableParameters(
-            f"relaxation time τ = {tau:.4f} is below the safe bound {tau_min} for {collision.upper()} "
-            f"(ν = {nu_lo:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
-            f"{dt_tau_min:.3g} s (or leave dt unset), a finer resolution, or collision='trt' "
-            "(τ - ½ = ν Δt / (c_s² Δx²))")
+    problems = []
+    floor = tau_min if len(scene.fluids) == 1 else 0.5 + TAU_MAPPED
+    if tau < floor * (1 - 1e-12):
+        problems.append(
+            f"relaxation time τ = {tau:.4f} is below the safe bound {floor:.4g} for {collision.upper()} "
+            + ("" if len(scene.fluids) == 1 else "(the lowest the stability map covers) ")
+            + f"(ν = {nu_lo:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
+            f"{(floor - 0.5) * CS2 * dx ** 2 / nu_lo:.3g} s (or leave dt unset), a finer resolution"
+            + (", or collision='trt'" if len(scene.fluids) == 1 and collision == "bgk" else "")
+            + " (τ - ½ = ν Δt / (c_s² Δx²))")
     if mach > MACH_MAX:
-        raise UnstableParameters(
+        problems.append(
             f"lattice Mach number {mach:.3f} exceeds {MACH_MAX} at the expected speed {u:.3g} m/s "
             f"(Δx = {dx:.3g} m, Δt = {dt:.3g} s, τ = {tau:.4f}, ν = {nu_lo:.3g} m²/s): "
             + ("use a smaller time step" if dt > dt_tau_min * 1.000001 else
                f"raise the resolution (Δt ∝ Δx² at fixed τ: about {_resolution_for(resolution, mach)} "
                "cells along x), lower the speed, or raise the viscosity"))
     if dt > dt_cap * 1.000001:
-        raise UnstableParameters(
+        problems.append(
             f"the time step {dt:.3g} s exceeds the capillary limit √(ρ̄Δx³/2πσ) = {dt_cap:.3g} s "
             f"(Δx = {dx:.3g} m): "
             + ("use a smaller time step" if dt > dt_tau_min * 1.000001 else
                "raise the resolution, use collision='trt', or lower the surface tension"))
+    if len(scene.fluids) > 1:
+        problems += _mapped_limits(scene, collision, tau, dt, dx)
     walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim))
               if not scene.periodic(a)]
     hydro = sum(abs(g) * s for g, s in walled) * dt ** 2 / dx ** 2 / CS2
     if hydro > HYDROSTATIC_MAX:
-        raise UnstableParameters(
+        problems.append(
             f"gravity compresses the lattice fluid by {100 * hydro:.1f} % over the domain "
             f"(Σ g_lu H/c_s² = {hydro:.3f} > {HYDROSTATIC_MAX}; Δt = {dt:.3g} s): use a smaller "
             "time step or a higher resolution")
-    return LatticeUnits(dx=dx, dt=dt, rho0=rho0, tau=tau, velocity=u, mach=mach)
+    if problems and refuse:
+        raise UnstableParameters(problems[0])
+    return LatticeUnits(dx=dx, dt=dt, rho0=rho0, tau=tau, velocity=u, mach=mach, overridden=tuple(problems))
+
+
+def _mapped_limits(scene, collision, tau, dt, dx):
+    """Refusals of two or more fluids from the stability map (``stability``: a drop
+    in a sheared periodic box, τ - ½ from 10⁻³ to 0.3, density ratio 1 to 1000, σ
+    from 10⁻³ to 0.1 in lattice units), each threshold between a run that blew up
+    and one that ran. BGK with unequal densities blows up below τ - ½ = 0.01, and
+    above a ratio of 10 below 0.1 (``BGK_RATIO_TAU``). A pair's capillary speed
+    σ/(ρ̄ν) (lattice units, ρ̄ its mean density) has a limit (``CAPILLARY_SPEED``):
+    with σ/ρ̄ up to SIGMA_STRONG, TRT ran at 10 and blew up at 18 (BGK held 30);
+    past it TRT ran at 1.0 and at 2.87 (the ink demo's oil drop at 64 cells) and
+    blew up at 3.0 and 3.3 (the ink demo at 48 cells), BGK ran at 3 and blew up
+    at 10."""
+    from ..scene import Immiscible
+    problems = []
+    rho = [f.density for f in scene.fluids]
+    ratio = max(rho) / min(rho)
+    if collision == "bgk":
+        need = max((t for r, t in BGK_RATIO_TAU if ratio > r * (1 + 1e-9)), default=0.0)
+        if tau - 0.5 < need * (1 - 1e-9):
+            problems.append(
+                f"BGK at density ratio {ratio:.3g} blows up below τ = {0.5 + need:g} (here τ = {tau:.4f}): "
+                "use collision='trt', or raise the viscosity")
+    rho0 = scene.fluid(scene.fill).density
+    for (a, b), kind in scene.pairs.items():
+        if not isinstance(kind, Immiscible):
+            continue
+        sigma = kind.surface_tension * dt ** 2 / (rho0 * dx ** 3)
+        mean = (scene.fluid(a).density + scene.fluid(b).density) / 2 / rho0
+        nu = min(scene.fluid(a).viscosity, scene.fluid(b).viscosity) * dt / dx ** 2
+        limit = CAPILLARY_SPEED[collision][sigma > SIGMA_STRONG * mean]
+        if sigma / (mean * nu) > limit:
+            problems.append(
+                f"the capillary speed σ/(ρ̄ν) of {a}/{b} is {sigma / (mean * nu):.3g} in lattice units "
+                f"(σ/ρ̄ = {sigma / mean:.3g}), over the {limit:g} that {collision.upper()} holds there: "
+                "raise the resolution (it falls as Δx), raise the viscosity, or lower σ")
+    return problems
 
 
 def _resolution_for(resolution, mach):

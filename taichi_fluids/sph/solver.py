@@ -35,7 +35,7 @@ import taichi as ti
 
 from .. import physics, runtime
 from .boundary import lattice
-from ..physics import SimulationDiverged, spreading_coefficients
+from ..physics import SimulationDiverged, UnstableParameters, spreading_coefficients
 from ..scene import Immiscible
 from .formulations import FORMULATIONS, tait
 from .grid import NeighbourGrid
@@ -44,27 +44,67 @@ from .passes import Sums
 from .tension import THRESHOLD
 
 LIMITS = ("acoustic", "force", "viscous", "capillary")
+MON92_RATIO_MAX = 10.0          # the stability map's boundaries (``refusals``)
+COURANT_MAX = 2.0
 UNSUPPORTED = ("wetting", "Fickian mixing")      # scene terms this solver has no model of
+
+
+def refusals(formulation, contrast, dt_factor):
+    """Why these inputs would blow up (the stability map's measured boundaries,
+    ``stability``: the two-layer tank), each with the fix; empty when they run.
+    MCG03's forces blow the tank up at every density ratio from 2 on and at every
+    resolution tried (10, 20, 30 across); Mon92's from ratio 100 on within 200
+    steps. (Mon92 at ratio 10 blows up at 10 across and runs at 20 and 30 with a
+    gap of 61 %: not refused.) A time-step factor f puts the acoustic step at a
+    Courant number 0.4 f / s with the densest fluid's sound speed, s = 2√ratio the
+    stiffening (1 without contrast): 1.6 ran and 3.2 blew up (f = 4 and 8 at ratio
+    1), ratio 10 ran at f = 16 (1.0); above COURANT_MAX it is refused."""
+    problems = []
+    if formulation == "mcg03" and contrast > 1 + 1e-9:
+        problems.append(f"formulation 'mcg03' blows up at density ratio {contrast:.3g} (it does from "
+                        "ratio 2 on): use 'sp08' (density contrast), or refuse_unstable=False to "
+                        "measure the baseline")
+    if formulation == "mon92" and contrast > MON92_RATIO_MAX:
+        problems.append(f"formulation 'mon92' blows up at density ratio {contrast:.3g} (above "
+                        f"{MON92_RATIO_MAX:g}): use 'sp08' (density contrast), or refuse_unstable=False "
+                        "to measure the baseline")
+    stiffening = 2 * math.sqrt(contrast) if contrast > 1 else 1.0
+    if 0.4 * dt_factor / stiffening > COURANT_MAX:
+        problems.append(f"dt_factor={dt_factor:g} puts the acoustic step at a Courant number of "
+                        f"{0.4 * dt_factor / stiffening:.3g} with the densest fluid's sound speed, over "
+                        f"{COURANT_MAX:g}: use at most {COURANT_MAX * stiffening / 0.4:.3g} (1: the stated limits)")
+    return problems
 
 
 @ti.data_oriented
 class SPHSolver:
     """``spacing``: particle spacing in metres; ``formulation``: 'sp08' (default),
     'mon92' or 'mcg03'; ``support``: kernel support in spacings; ``speed``: the
-    flow speed (m/s) the sound speed is set from; ``damping`` (1/s): a drag
+    flow speed (m/s) the sound speed is set from; ``dt_factor``: a factor on every
+    time-step limit; ``damping`` (1/s): a drag
     -damping·v for settling. ``damping`` and ``gravity_scale`` (a factor on
     gravity, to ramp it up while a layered scene settles) may change between steps.
     Every ``check_every`` steps the state is checked for blow-up (a non-finite value,
     a speed past the signal speed c_eff of the acoustic limit, a fluid particle
-    through a wall or into an obstacle: ``leaked``) and kept as the last good state."""
+    through a wall or into an obstacle: ``leaked``) and kept as the last good state.
+    Inputs that the stability map shows blowing up (``refusals``) raise
+    UnstableParameters before any field exists; ``refuse_unstable=False`` runs
+    them anyway (to measure a baseline)."""
 
     def __init__(self, scene, spacing, formulation="sp08", support=2.0, speed=None, damping=0.0,
-                 check_every=200, verbose=True):
+                 dt_factor=1.0, check_every=200, verbose=True, refuse_unstable=True):
         if formulation not in FORMULATIONS:
             raise ValueError(f"formulation={formulation!r} is unknown; choose one of "
                              f"{sorted(FORMULATIONS)}")
         if not spacing > 0:
             raise ValueError(f"spacing={spacing} must be a positive length in metres")
+        if not dt_factor > 0:
+            raise ValueError(f"dt_factor={dt_factor} must be positive (1: the stated limits)")
+        rho0 = np.array([f.density for f in scene.fluids])
+        self.overridden = refusals(formulation, float(rho0.max() / rho0.min()), dt_factor)
+        if self.overridden and refuse_unstable:
+            raise UnstableParameters(self.overridden[0])
+        self.dt_factor = float(dt_factor)
         runtime.require()
         self.scene = scene
         self.plan = physics.plan(scene)
@@ -83,7 +123,6 @@ class SPHSolver:
         self.sound = 10 * max(self.speed, 1e-12)
         self.damping = float(damping)
         self.gravity_scale = 1.0
-        rho0 = np.array([f.density for f in scene.fluids])
         nu = np.array([f.viscosity for f in scene.fluids])
         contrast = float(rho0.max() / rho0.min())
         self.stiffening = 2 * math.sqrt(contrast) if contrast > 1 else 1.0
@@ -204,7 +243,9 @@ class SPHSolver:
                 f"  {self.formulation.name}, {self.dim}D, "
                 f"{self.n_fluid} fluid particles ({counts}) and {self.n - self.n_fluid} boundary "
                 f"particles, spacing {self.spacing:.3g} m, support {self.h:.3g} m "
-                f"({runtime.arch()}, {runtime.precision()}); sound speed {self.sound:.3g} m/s")
+                f"({runtime.arch()}, {runtime.precision()}); sound speed {self.sound:.3g} m/s"
+                + "".join(f"\n  refusal overridden (refuse_unstable=False): {p.split(':')[0]}"
+                          for p in self.overridden))
 
     # ---------------------------------------------------------------- kernels
     @ti.func
@@ -316,7 +357,7 @@ class SPHSolver:
             for j in ti.static(range(1, 4)):
                 if limits[j] < limits[k]:
                     k = j
-            self.dt_field[None] = limits[k]
+            self.dt_field[None] = self.dt_factor * limits[k]
             self.limit_index[None] = k
 
     @ti.kernel

@@ -1,0 +1,122 @@
+"""Stability maps (``taichi_fluids.stability``): the lattice over τ - ½, density
+ratio and surface tension for BGK and TRT; particles over density ratio and the
+time-step factor for the three formulations. Each point: refused up front or
+not, stable or not. Writes ``stability.json``, ``stability.md`` and
+``stability_lbm.png`` / ``stability_sph.png`` under ``--out``
+(default benchmarks/results).
+
+    python benchmarks/stability.py [--only lbm|sph] [--arch cuda]
+"""
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+import taichi_fluids as tf
+from taichi_fluids import stability
+from taichi_fluids.benchmark import RESULTS
+
+MARKS = {  # (refused, stable): marker, colour, label
+    (False, True): ("o", "tab:green", "accepted, stable"),
+    (True, False): ("x", "0.45", "refused, unstable"),
+    (False, False): ("X", "tab:red", "accepted, unstable"),
+    (True, True): ("o", "tab:orange", "refused, stable"),
+}
+
+
+def table(points, rows, columns, panel):
+    """A markdown table per panel: rows × columns of S (stable) / U (unstable),
+    refused ones in brackets."""
+    lines = []
+    for key in sorted({panel(p) for p in points}, key=str):
+        mine = [p for p in points if panel(p) == key]
+        cols = sorted({columns(p) for p in mine})
+        lines += [f"**{key}**", "", "| | " + " | ".join(f"{c:g}" for c in cols) + " |",
+                  "|---" * (len(cols) + 1) + "|"]
+        for r in sorted({rows(p) for p in mine}):
+            cells = []
+            for c in cols:
+                [p] = [p for p in mine if rows(p) == r and columns(p) == c]
+                mark = "S" if p.stable else "U"
+                cells.append(f"({mark})" if p.refused else mark)
+            lines.append(f"| {r:g} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return lines
+
+
+def plot(points, path, x, y, panel, xlabel, ylabel):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    keys = sorted({panel(p) for p in points}, key=str)
+    cols = min(3, len(keys))
+    rows = -(-len(keys) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 2.8 * rows), dpi=100, squeeze=False)
+    for ax, key in zip(axes.flat, keys):
+        for (refused, stable), (marker, color, label) in MARKS.items():
+            mine = [p for p in points if panel(p) == key and (p.refused is not None) == refused
+                    and p.stable == stable]
+            ax.scatter([x(p) for p in mine], [y(p) for p in mine], marker=marker, c=color, s=40,
+                       label=label)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(str(key), fontsize=9)
+        ax.set_xlabel(xlabel, fontsize=8)
+        ax.set_ylabel(ylabel, fontsize=8)
+    for ax in list(axes.flat)[len(keys):]:
+        ax.axis("off")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", choices=("lbm", "sph"), default=None)
+    ap.add_argument("--arch", default=None)
+    ap.add_argument("--out", default=str(RESULTS))
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tf.init(args.arch, quiet=True)
+    maps, lines = {}, ["Stability maps: S stable, U unstable, (…) refused up front.", ""]
+    if args.only in (None, "lbm"):
+        t0 = time.perf_counter()
+        points = stability.lattice_map()
+        maps["lbm"] = points
+        lines += ["Lattice: a drop in a shear flow, rows density ratio, columns τ - ½", ""]
+        lines += table(points, lambda p: p.inputs["ratio"], lambda p: p.inputs["tau_excess"],
+                       lambda p: f"{p.inputs['collision'].upper()}, σ = {p.inputs['sigma']:g}")
+        plot(points, out / "stability_lbm.png", lambda p: p.inputs["tau_excess"],
+             lambda p: p.inputs["ratio"], lambda p: f"{p.inputs['collision'].upper()}, σ = {p.inputs['sigma']:g}",
+             "τ - ½", "density ratio")
+        print(f"lattice map: {len(points)} points in {time.perf_counter() - t0:.0f} s")
+    if args.only in (None, "sph"):
+        t0 = time.perf_counter()
+        points = stability.particle_map()
+        maps["sph"] = points
+        lines += ["Particles: the two-layer tank, rows density ratio, columns time-step factor", ""]
+        lines += table(points, lambda p: p.inputs["ratio"], lambda p: p.inputs["dt_factor"],
+                       lambda p: p.inputs["formulation"].upper())
+        plot(points, out / "stability_sph.png", lambda p: p.inputs["dt_factor"],
+             lambda p: p.inputs["ratio"], lambda p: p.inputs["formulation"].upper(),
+             "time-step factor", "density ratio")
+        print(f"particle map: {len(points)} points in {time.perf_counter() - t0:.0f} s")
+    for name, points in maps.items():
+        wrong = [p for p in points if not p.agrees]
+        lines.append(f"{name}: {len(points)} points, {len(wrong)} where the refusal and the run disagree"
+                     + "".join(f"\n- {p.inputs}: {'refused' if p.refused else 'accepted'}, "
+                               f"{'stable' if p.stable else 'unstable'} ({p.reason})" for p in wrong))
+    (out / "stability.md").write_text("\n".join(lines) + "\n")
+    (out / "stability.json").write_text(json.dumps(
+        {k: [dataclasses.asdict(p) for p in v] for k, v in maps.items()}, indent=1))
+    print("\n".join(lines[-len(maps):]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

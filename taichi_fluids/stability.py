@@ -1,0 +1,112 @@
+"""Stability maps on the hard cases: which inputs run and which blow up, and
+whether the up-front refusals agree.
+
+Lattice: a drop in a sheared periodic box (R = 8 cells in 32², u_x = U sin(2πy/L)
+with U = 0.02 lattice, Ma = 0.035, for the time the fastest layer needs to
+cross the box: 1600 steps) over the
+relaxation time (τ - ½ from 10⁻³ to 0.3, both fluids), the density ratio (1 to
+1000) and the surface tension (lattice units), for BGK and TRT. Particles: the
+two-layer tank (``validation.tank``, 10 particles across, 1 s) over the density
+ratio (1 to 1000) and a factor on the time step, for the three formulations.
+
+A run is stable when it reaches its end with finite fields and every velocity
+below a stated bound: on the lattice |u| < 5U = 0.1 (lattice units, Ma 0.17:
+a run that blows up passes it within a few steps), for the tank the free-fall
+speed √(2gH) = 1.4 m/s (a tank at rest whose fluid moves as fast as it would
+falling the whole height is broken; settled tanks stay below 0.2 m/s).
+Each point is also put to the solver's own checks: ``refused`` holds the
+message of an up-front refusal, and the run then goes ahead with
+``refuse_unstable=False`` to see whether the refusal was right.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+import taichi_fluids as tf
+from . import validation
+from .physics import UnstableParameters
+
+TAU_EXCESS = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3)
+RATIOS = (1.0, 10.0, 100.0, 1000.0)
+SIGMAS = (1e-3, 1e-2, 1e-1)
+COLLISIONS = ("bgk", "trt")
+DT_FACTORS = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
+FORMULATIONS = ("sp08", "mon92", "mcg03")
+ADVECTION = 0.02                        # lattice units
+TANK_SPEED_BOUND = math.sqrt(2 * 9.81 * 0.1)
+
+
+@dataclass
+class Point:
+    """One run of a map: its inputs, the refusal (None if accepted), and whether it ran
+    stably (with the reason when not)."""
+    inputs: dict
+    refused: str = None
+    stable: bool = False
+    reason: str = ""
+
+    @property
+    def agrees(self):
+        """A refusal of an unstable run, or an accepted run that was stable."""
+        return (self.refused is not None) != self.stable
+
+
+def sheared_drop(tau_excess, ratio, sigma_lu, collision, n=32, radius=8, passes=1.0, **options):
+    """The lattice map's scene and solver options: ν from τ - ½ at Δt = DT."""
+    nu = tau_excess / 3 * validation.DX ** 2 / validation.DT
+    u = ADVECTION * validation.DX / validation.DT
+    host = tf.Fluid("host", validation.RHO / ratio, nu)
+    size = (n * validation.DX,) * 2
+    scene = tf.Scene(size=size, fluids=[tf.Fluid("drop", validation.RHO, nu), host], fill="host",
+                     pairs={("drop", "host"): tf.Immiscible(validation.sigma_si(sigma_lu, validation.RHO / ratio))},
+                     regions=[tf.Region("drop", tf.Circle((size[0] / 2, size[1] / 2), radius * validation.DX))],
+                     boundary={"x": "periodic", "y": "periodic"},
+                     velocity=lambda p: np.stack([u * np.sin(2 * np.pi * p[..., 1] / size[1]),
+                                                  0 * p[..., 1]], -1))
+    steps = round(passes * n / ADVECTION)
+    return scene, dict(resolution=n, collision=collision, dt=validation.DT, **options), steps
+
+
+def lattice_point(tau_excess, ratio, sigma_lu, collision, **kw):
+    scene, options, steps = sheared_drop(tau_excess, ratio, sigma_lu, collision, **kw)
+    point = Point({"tau_excess": tau_excess, "ratio": ratio, "sigma": sigma_lu, "collision": collision})
+    try:
+        sim = tf.simulate(scene, verbose=False, **options)
+    except UnstableParameters as e:
+        point.refused = str(e).split(":")[0]
+        sim = tf.simulate(scene, verbose=False, refuse_unstable=False, **options)
+    try:
+        sim.step(steps)
+    except tf.SimulationDiverged as e:
+        point.reason = str(e).split(";")[0]
+        return point
+    u = sim.lattice_fields()["u"]
+    fastest = float(np.sqrt((u ** 2).sum(-1)).max())
+    point.stable = bool(np.isfinite(u).all()) and fastest < 5 * ADVECTION
+    point.reason = f"|u| ≤ {fastest / ADVECTION:.2g} U"
+    return point
+
+
+def particle_point(ratio, dt_factor, formulation, n=10):
+    point = Point({"ratio": ratio, "dt_factor": dt_factor, "formulation": formulation})
+    try:
+        t = validation.tank(ratio, formulation, n=n, dt_factor=dt_factor)
+    except UnstableParameters as e:
+        point.refused = str(e).split(":")[0]
+        t = validation.tank(ratio, formulation, n=n, dt_factor=dt_factor, refuse_unstable=False)
+    if t.error is None:
+        point.reason = t.failure.split(";")[0]
+        return point
+    point.stable = t.inside and t.fastest < TANK_SPEED_BOUND
+    point.reason = f"fastest {t.fastest:.2g} m/s" + ("" if t.inside else ", left the box")
+    return point
+
+
+def lattice_map(**kw):
+    return [lattice_point(t, r, s, c, **kw) for c in COLLISIONS for s in SIGMAS for r in RATIOS
+            for t in TAU_EXCESS]
+
+
+def particle_map(**kw):
+    return [particle_point(r, f, m, **kw) for m in FORMULATIONS for r in RATIOS for f in DT_FACTORS]
