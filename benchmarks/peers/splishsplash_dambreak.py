@@ -1,0 +1,46 @@
+"""SPlisHSPlasH's 3D dam break (its DamBreakModel scene, WCSPH, no GUI) for
+``simulated`` seconds: prints its fluid particle count, and the steps and wall
+time after the first step (which builds the boundary maps) as JSON. Run by ``peers.py`` with the wheel's own GL libraries preloaded: beside a
+system libGLX (mesa, for Vulkan) its bundled libGLdispatch crashes on import.
+
+    python benchmarks/peers/splishsplash_dambreak.py [simulated seconds]
+"""
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy  # noqa: F401  (loaded before pysplishsplash, which crashes without it)
+import pysplishsplash as sph
+
+
+def main():
+    simulated = float(sys.argv[1]) if len(sys.argv) > 1 else 0.2
+    original = Path(sys.executable).resolve().parent / sph.Extras.Scenes.DamBreakModel  # beside python
+    scene = json.loads(original.read_text())
+    scene["Configuration"]["simulationMethod"] = 0            # WCSPH
+    for body in scene.get("RigidBodies", []):
+        body["geometryFile"] = str((original.parent / body["geometryFile"]).resolve())
+    folder = Path(tempfile.mkdtemp())
+    (folder / "DamBreakWCSPH.json").write_text(json.dumps(scene))
+    base = sph.Exec.SimulatorBase()
+    base.init(useGui=False, outputDir=str(folder), sceneFile=str(folder / "DamBreakWCSPH.json"))
+    base.setValueFloat(base.STOP_AT, simulated)
+    count = {"steps": 0, "particles": 0}
+    clock = []
+
+    def step():            # the simulation's objects live only while it runs
+        clock.append(time.perf_counter())
+        count["particles"] = sph.Simulation.getCurrent().getFluidModel(0).numActiveParticles()
+    base.setTimeStepCB(step)
+    base.run()
+    # from the end of the first step (boundary maps built) to the end of the last
+    count["steps"], count["seconds"] = len(clock) - 1, clock[-1] - clock[0]
+    print(json.dumps(count), flush=True)
+    os._exit(0)          # its teardown crashes after the run
+
+
+if __name__ == "__main__":
+    main()
