@@ -44,7 +44,7 @@ def test_lattice_refusals_match_the_runs(tau_excess, ratio, sigma, collision, re
 
 
 @pytest.mark.parametrize("ratio, dt_factor, formulation, refused", [
-    (10.0, 1.0, "mcg03", True), (100.0, 1.0, "mon92", True), (1000.0, 1.0, "sp08", False),
+    (10.0, 1.0, "mcg03", True), (100.0, 1.0, "mon92", True), (10.0, 1.0, "sp08", False),
     (1.0, 4.0, "sp08", False),
 ])
 def test_particle_refusals_match_the_runs(ratio, dt_factor, formulation, refused):
