@@ -26,6 +26,14 @@ MARKS = {  # (refused, stable): marker, colour, label
 }
 
 
+MAPS = {  # name: (run, title, column input, its label, panel of a point)
+    "lbm": (stability.lattice_map, "Lattice: a drop in a shear flow", "tau_excess", "τ - ½",
+            lambda p: f"{p.inputs['collision'].upper()}, σ = {p.inputs['sigma']:g}"),
+    "sph": (stability.particle_map, "Particles: the two-layer tank", "dt_factor", "time-step factor",
+            lambda p: p.inputs["formulation"].upper()),
+}
+
+
 def table(points, rows, columns, panel):
     """A markdown table per panel: rows × columns of S (stable) / U (unstable),
     refused ones in brackets."""
@@ -76,7 +84,7 @@ def plot(points, path, x, y, panel, xlabel, ylabel):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", choices=("lbm", "sph"), default=None)
+    ap.add_argument("--only", choices=tuple(MAPS), default=None)
     ap.add_argument("--arch", default=None)
     ap.add_argument("--out", default=str(RESULTS))
     args = ap.parse_args(argv)
@@ -84,28 +92,16 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     tf.init(args.arch, quiet=True)
     maps, lines = {}, ["Stability maps: S stable, U unstable, (…) refused up front.", ""]
-    if args.only in (None, "lbm"):
+    for name, (run, title, column, label, panel) in MAPS.items():
+        if args.only not in (None, name):
+            continue
         t0 = time.perf_counter()
-        points = stability.lattice_map()
-        maps["lbm"] = points
-        lines += ["Lattice: a drop in a shear flow, rows density ratio, columns τ - ½", ""]
-        lines += table(points, lambda p: p.inputs["ratio"], lambda p: p.inputs["tau_excess"],
-                       lambda p: f"{p.inputs['collision'].upper()}, σ = {p.inputs['sigma']:g}")
-        plot(points, out / "stability_lbm.png", lambda p: p.inputs["tau_excess"],
-             lambda p: p.inputs["ratio"], lambda p: f"{p.inputs['collision'].upper()}, σ = {p.inputs['sigma']:g}",
-             "τ - ½", "density ratio")
-        print(f"lattice map: {len(points)} points in {time.perf_counter() - t0:.0f} s")
-    if args.only in (None, "sph"):
-        t0 = time.perf_counter()
-        points = stability.particle_map()
-        maps["sph"] = points
-        lines += ["Particles: the two-layer tank, rows density ratio, columns time-step factor", ""]
-        lines += table(points, lambda p: p.inputs["ratio"], lambda p: p.inputs["dt_factor"],
-                       lambda p: p.inputs["formulation"].upper())
-        plot(points, out / "stability_sph.png", lambda p: p.inputs["dt_factor"],
-             lambda p: p.inputs["ratio"], lambda p: p.inputs["formulation"].upper(),
-             "time-step factor", "density ratio")
-        print(f"particle map: {len(points)} points in {time.perf_counter() - t0:.0f} s")
+        points = maps[name] = run()
+        lines += [f"{title}, rows density ratio, columns {label}", ""]
+        lines += table(points, lambda p: p.inputs["ratio"], lambda p: p.inputs[column], panel)
+        plot(points, out / f"stability_{name}.png", lambda p: p.inputs[column],
+             lambda p: p.inputs["ratio"], panel, label, "density ratio")
+        print(f"{name} map: {len(points)} points in {time.perf_counter() - t0:.0f} s")
     for name, points in maps.items():
         wrong = [p for p in points if not p.agrees]
         lines.append(f"{name}: {len(points)} points, {len(wrong)} where the refusal and the run disagree"

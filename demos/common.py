@@ -6,7 +6,6 @@ import dataclasses
 import time
 from pathlib import Path
 
-import numpy as np
 
 import taichi_fluids as tf
 from taichi_fluids.analysis import fluid_fractions
@@ -73,13 +72,11 @@ class Run:
             total = args.steps if args.steps is not None else self.sim.units.steps(duration)
             print(f"{total} steps of {self.sim.units.dt:.3g} s")
             self._chunks = self.sim.chunks(total, args.snapshots)
-            self.points, self.unit = int(np.prod(self.sim.shape)), "MLUPS"
         else:
             self.sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / n, **options)
             print(f"{duration:g} s in adaptive steps"
                   + (f" (at most {args.steps})" if args.steps is not None else ""))
             self._chunks = self.sim.chunks(duration, args.snapshots, max_steps=args.steps)
-            self.points, self.unit = self.sim.n_fluid, "M particle-steps/s"
         self.out = Path(args.out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.start, self.wall = self.sim.amounts(), time.perf_counter()
@@ -120,9 +117,9 @@ class Run:
         print("\nsummary")
         for line in lines:
             print(f"  {line}")
-        print(f"  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items()) + f" ({exact})")
-        print(f"  {self.scene.dim}D {self.method}, {self.points} {unit}, {self.steps} steps on {arch}: "
-              f"{self.points * self.steps / self.seconds / 1e6:.1f} {self.unit}, "
+        print("  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items()) + f" ({exact})")
+        print(f"  {self.scene.dim}D {self.method}, {self.sim.points} {unit}, {self.steps} steps on {arch}: "
+              f"{self.sim.points * self.steps / self.seconds / 1e6:.1f} {self.sim.RATE_UNIT}, "
               f"wall time {time.perf_counter() - self.wall:.1f} s")
         print(f"  snapshots in {self.out}/")
         return drift

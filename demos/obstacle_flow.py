@@ -55,7 +55,7 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    cells = int(np.prod(sim.shape))
+    cells = sim.points
     kernel_time = 0.0
     for done, kernel_time in sim.chunks(steps, args.snapshots):
         f = sim.fields()

@@ -44,7 +44,6 @@ def run(args):
     end, and on SIGINT/SIGTERM, after the block of steps under way) that
     ``--resume`` continues from bit for bit, a summary; a blow-up is reported with
     its place."""
-    import numpy as np
     import taichi as ti
     from tqdm import tqdm
 
@@ -118,7 +117,10 @@ def run(args):
         else:
             tf.export.write(out / f"lattice_{tag}.vtu", tf.export.lattice_mesh(sim, f))
 
-    start = sim.amounts() if hasattr(sim, "amounts") else sim.mass()
+    def amounts():           # each fluid's amount, or the single fluid's mass
+        return sim.amounts() if hasattr(sim, "amounts") else sim.mass()
+
+    start = amounts()
     wall, stepping, first = time.perf_counter(), 0.0, sim.steps_done
     last = first
     bar = tqdm(total=duration, unit="s", unit_scale=False, dynamic_ncols=True,
@@ -157,12 +159,10 @@ def run(args):
         frames = next(f for f in frames + [[]] if f)
         if tf.render.animate(frames, out / "animation.gif"):
             print(f"animation of {len(frames)} frames: {out / 'animation.gif'}")
-    end = sim.amounts() if hasattr(sim, "amounts") else sim.mass()
-    points = sim.n_fluid if method == "sph" else int(np.prod(sim.shape))
-    unit = "M particle-steps/s" if method == "sph" else "MLUPS"
+    end = amounts()
     kept = "amounts unchanged" if end == start else f"amounts {start} -> {end}"
     print(f"{method} on {arch}: {sim.steps_done} steps to t = {sim.time:.4g} s, "
-          f"{points * (sim.steps_done - first) / max(stepping, 1e-12) / 1e6:.2f} {unit}, wall time "
+          f"{sim.points * (sim.steps_done - first) / max(stepping, 1e-12) / 1e6:.2f} {sim.RATE_UNIT}, wall time "
           f"{time.perf_counter() - wall:.1f} s; {kept}; files in {out}/")
     return 0
 

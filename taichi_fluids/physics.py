@@ -16,6 +16,11 @@ class UnstableParameters(ValueError):
     before any field is allocated, with the reason and the fix."""
 
 
+def overridden(problems):
+    """The lines ``describe()`` adds for refusals passed over (``refuse_unstable=False``)."""
+    return "".join(f"\n  refusal overridden (refuse_unstable=False): {p.split(':')[0]}" for p in problems)
+
+
 class SimulationDiverged(RuntimeError):
     """The run became non-finite or too fast; the last good state was restored."""
 

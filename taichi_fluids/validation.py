@@ -20,7 +20,7 @@ import numpy as np
 import taichi as ti
 
 import taichi_fluids as tf
-from .analysis import cap_contact_angle, count_drops
+from .analysis import cap_contact_angle, count_drops, fluid_fractions
 
 DX, NU, RHO = 1e-4, 1e-6, 1000.0
 DT = DX * DX / (6 * NU)
@@ -44,17 +44,19 @@ class Result:
 
 
 class Stopwatch:
-    """Wall time of the stepping: ``start()`` after the compiling first step,
-    ``seconds()`` after a sync."""
+    """Wall time and work of the stepping after the first chunk of steps (which
+    compiles the kernels): ``lap(sim)`` after every chunk, ``result(sim)`` at the
+    end for (seconds, cell- or particle-steps) since the first lap."""
+    t0 = None
 
-    def start(self):
-        ti.sync()
-        self.t0 = time.perf_counter()
-        return self
+    def lap(self, sim):
+        if self.t0 is None:
+            ti.sync()
+            self.t0, self.first = time.perf_counter(), sim.steps_done
 
-    def seconds(self):
+    def result(self, sim):
         ti.sync()
-        return time.perf_counter() - self.t0
+        return time.perf_counter() - self.t0, sim.points * (sim.steps_done - self.first)
 
 
 def sigma_si(sigma_lu, rho_ref):
@@ -85,10 +87,11 @@ def max_speed(sim):
 
 
 def _lattice_run(sim, steps):
+    clock = Stopwatch()
     sim.step(1)
-    clock = Stopwatch().start()
+    clock.lap(sim)
     sim.step(steps - 1)
-    return clock.seconds(), int(np.prod(sim.shape)) * steps
+    return clock.result(sim)
 
 
 def laplace_lattice(radius, n=None, steps=8000, dim=2, ratio=1.0, collision="trt"):
@@ -189,13 +192,12 @@ def _sph_run(sim, until, every, measure):
     """Advance ``sim`` to time ``until`` in spans of ``every`` seconds, calling
     ``measure(fields)`` after each; returns (seconds, particle-steps) after the
     first span (which compiles the kernels)."""
-    clock, first = None, 0
+    clock = Stopwatch()
     while sim.time < until:
         sim.advance(every)
         measure(sim.fields())
-        if clock is None:
-            clock, first = Stopwatch().start(), sim.steps_done
-    return clock.seconds(), sim.n_fluid * (sim.steps_done - first)
+        clock.lap(sim)
+    return clock.result(sim)
 
 
 def square_drop(across=40, formulation="sp08", support=2.0, duration=2.0):
@@ -282,14 +284,13 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **opti
                      gravity=(0, -g) + (0,) * (dim - 2))
     sim = tf.simulate(scene, method="sph", spacing=size / n, formulation=formulation,
                       damping=20.0, verbose=False, **options)
-    fastest, pressures, clock, first = 0.0, [], None, 0
+    fastest, pressures, clock = 0.0, [], Stopwatch()
     try:
         while sim.time < duration:
             sim.gravity_scale = min(1.0, sim.time / (0.3 * duration))
             sim.damping = 20.0 if sim.time < 0.5 * duration else 0.0
             sim.step(10)
-            if clock is None:
-                clock, first = Stopwatch().start(), sim.steps_done
+            clock.lap(sim)
             if sim.time > 0.5 * duration and sim.steps_done % 200 == 0:
                 fastest = max(fastest, float(np.linalg.norm(sim.fields()["velocity"], axis=1).max()))
             if sim.time > 0.9 * duration and sim.steps_done % 50 == 0:
@@ -297,7 +298,7 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **opti
     except tf.SimulationDiverged as e:
         return Result(None, 0.0, 0, sim,
                       {"scatter": None, "gap": None, "fastest": None, "inside": False, "failure": str(e)})
-    seconds, work = clock.seconds(), sim.n_fluid * (sim.steps_done - first)
+    seconds, work = clock.result(sim)
     f = sim.fields()
     inside = not sim.leaked(f["position"].astype(np.float64)).any()
     y, p, kind = f["position"][:, 1], np.mean(pressures, axis=0), f["fluid"]
@@ -328,33 +329,24 @@ def drop_split(method="lbm", resolution=128, duration=None):
     if method == "lbm":
         sim = tf.simulate(scene, resolution=resolution, verbose=False)
         amounts = lambda: sim.amounts()                              # noqa: E731
-        fraction = lambda: sim.fields()["concentration"]["drop"]      # noqa: E731
     else:
         sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / resolution,
                           **{k: v for k, v in run["sph"].items() if k != "spacing"}, verbose=False)
         amounts = lambda: {k: v["mass"] for k, v in sim.amounts().items()}   # noqa: E731
-
-        def fraction():
-            from .analysis import particle_fractions
-            f = sim.fields()
-            return particle_fractions(scene, f["position"], f["fluid"], sim.spacing)[0][0]
     start = amounts()
     split, drops, chunks = None, 1, 18
     total = sim.units.steps(duration) if method == "lbm" else None
-    clock, first = None, 0
+    clock = Stopwatch()
     for k in range(1, chunks + 1):
         if method == "lbm":
             sim.step(round(k * total / chunks) - sim.steps_done)
         elif sim.time < k * duration / chunks:
             sim.advance(k * duration / chunks - sim.time)
-        drops = count_drops(fraction())
+        drops = count_drops(fluid_fractions(sim, sim.fields())[0][0])     # the drop is fluid 0
         if drops >= 2 and split is None:
             split = sim.time
-        if clock is None:
-            clock, first = Stopwatch().start(), sim.steps_done
-    seconds = clock.seconds()
-    points = int(np.prod(sim.shape)) if method == "lbm" else sim.n_fluid
+        clock.lap(sim)
+    seconds, work = clock.result(sim)
     end = amounts()
     drift = max(abs(end[f.name] / start[f.name] - 1) for f in scene.fluids)
-    return Result(abs(drops - 2), seconds, points * (sim.steps_done - first), sim,
-                  {"drops": drops, "drift": drift, "split": split})
+    return Result(abs(drops - 2), seconds, work, sim, {"drops": drops, "drift": drift, "split": split})

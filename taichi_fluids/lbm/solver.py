@@ -55,6 +55,8 @@ class LBMSolver:
     studies (``stability``), and ``describe()`` lists what was passed over.
     """
 
+    RATE_UNIT = "MLUPS"          # of points (cells) × steps per second, in millions
+
     def __init__(self, scene, resolution, collision="bgk", velocity=None, dt=None,
                  check_every=200, verbose=True, refuse_unstable=True):
         self.scene = scene
@@ -63,6 +65,7 @@ class LBMSolver:
                                       refuse=refuse_unstable)
         self.lattice = lat = for_dim(scene.dim)
         self.shape = tuple(max(1, round(s / self.units.dx)) for s in scene.size)
+        self.points = int(np.prod(self.shape))          # cells advanced per step
         self.collision = COLLISIONS[collision]()
         self.gravity = tuple(self.units.acceleration(g) for g in scene.gravity)
         self.check_every = int(check_every)
@@ -100,9 +103,7 @@ class LBMSolver:
         size = tuple(n * self.units.dx for n in self.shape)
         if any(abs(a - b) > 1e-6 * b for a, b in zip(size, self.scene.size)):
             text += f"\n  the lattice covers {tuple(round(s, 9) for s in size)} m (whole cells)"
-        for problem in self.units.overridden:
-            text += f"\n  refusal overridden (refuse_unstable=False): {problem.split(':')[0]}"
-        return text
+        return text + physics.overridden(self.units.overridden)
 
     def cell_centres(self):
         axes = [(np.arange(n) + 0.5) * self.units.dx for n in self.shape]

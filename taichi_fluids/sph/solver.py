@@ -44,6 +44,7 @@ from .passes import Sums
 from .tension import THRESHOLD
 
 LIMITS = ("acoustic", "force", "viscous", "capillary")
+ACOUSTIC = 0.4                  # the acoustic limit's Courant number, Δt = 0.4 Δx / (c_eff + |v|max)
 MON92_RATIO_MAX = 10.0          # the stability map's boundaries (``refusals``)
 COURANT_MAX = 2.0
 UNSUPPORTED = ("wetting", "Fickian mixing")      # scene terms this solver has no model of
@@ -68,12 +69,17 @@ def refusals(formulation, contrast, dt_factor):
         problems.append(f"formulation 'mon92' blows up at density ratio {contrast:.3g} (above "
                         f"{MON92_RATIO_MAX:g}): use 'sp08' (density contrast), or refuse_unstable=False "
                         "to measure the baseline")
-    stiffening = 2 * math.sqrt(contrast) if contrast > 1 else 1.0
-    if 0.4 * dt_factor / stiffening > COURANT_MAX:
+    courant = ACOUSTIC * dt_factor / stiffening(contrast)
+    if courant > COURANT_MAX:
         problems.append(f"dt_factor={dt_factor:g} puts the acoustic step at a Courant number of "
-                        f"{0.4 * dt_factor / stiffening:.3g} with the densest fluid's sound speed, over "
-                        f"{COURANT_MAX:g}: use at most {COURANT_MAX * stiffening / 0.4:.3g} (1: the stated limits)")
+                        f"{courant:.3g} with the densest fluid's sound speed, over {COURANT_MAX:g}: use "
+                        f"at most {dt_factor * COURANT_MAX / courant:.3g} (1: the stated limits)")
     return problems
+
+
+def stiffening(contrast):
+    """c_eff / c at density ratio ``contrast``: 2√ratio, 1 without contrast (module docstring)."""
+    return 2 * math.sqrt(contrast) if contrast > 1 else 1.0
 
 
 @ti.data_oriented
@@ -91,6 +97,8 @@ class SPHSolver:
     UnstableParameters before any field exists; ``refuse_unstable=False`` runs
     them anyway (to measure a baseline)."""
 
+    RATE_UNIT = "M particle-steps/s"     # of points (fluid particles) × steps per second
+
     def __init__(self, scene, spacing, formulation="sp08", support=2.0, speed=None, damping=0.0,
                  dt_factor=1.0, check_every=200, verbose=True, refuse_unstable=True):
         if formulation not in FORMULATIONS:
@@ -101,7 +109,8 @@ class SPHSolver:
         if not dt_factor > 0:
             raise ValueError(f"dt_factor={dt_factor} must be positive (1: the stated limits)")
         rho0 = np.array([f.density for f in scene.fluids])
-        self.overridden = refusals(formulation, float(rho0.max() / rho0.min()), dt_factor)
+        contrast = float(rho0.max() / rho0.min())
+        self.overridden = refusals(formulation, contrast, dt_factor)
         if self.overridden and refuse_unstable:
             raise UnstableParameters(self.overridden[0])
         self.dt_factor = float(dt_factor)
@@ -119,14 +128,13 @@ class SPHSolver:
         self.formulation = FORMULATIONS[formulation](dim, self.h, 1.0 / probe["cubic"])
         self.rest_sum = probe["poly6"] if formulation == "mcg03" else probe["cubic"]
         self.n_fluid, self.n = len(xf), len(xf) + len(xb)
+        self.points = self.n_fluid                      # particles advanced per step
         self.speed = float(speed) if speed is not None else self._expected_speed()
         self.sound = 10 * max(self.speed, 1e-12)
         self.damping = float(damping)
         self.gravity_scale = 1.0
         nu = np.array([f.viscosity for f in scene.fluids])
-        contrast = float(rho0.max() / rho0.min())
-        self.stiffening = 2 * math.sqrt(contrast) if contrast > 1 else 1.0
-        self.signal = self.sound * self.stiffening      # c_eff
+        self.signal = self.sound * stiffening(contrast)      # c_eff
         self.nu_max = float(nu.max())
         real = runtime.real()
         self.dtype = np.float32 if real == ti.f32 else np.float64
@@ -244,8 +252,7 @@ class SPHSolver:
                 f"{self.n_fluid} fluid particles ({counts}) and {self.n - self.n_fluid} boundary "
                 f"particles, spacing {self.spacing:.3g} m, support {self.h:.3g} m "
                 f"({runtime.arch()}, {runtime.precision()}); sound speed {self.sound:.3g} m/s"
-                + "".join(f"\n  refusal overridden (refuse_unstable=False): {p.split(':')[0]}"
-                          for p in self.overridden))
+                + physics.overridden(self.overridden))
 
     # ---------------------------------------------------------------- kernels
     @ti.func
@@ -293,9 +300,10 @@ class SPHSolver:
             unit = normal * 0
             for k in ti.static(range(len(self.scene.fluids))):
                 row = ti.Vector([normal[k, d] for d in ti.static(range(self.dim))])
-                if row.norm() > THRESHOLD / self.h:
+                norm = row.norm()
+                if norm > THRESHOLD / self.h:
                     for d in ti.static(range(self.dim)):
-                        unit[k, d] = row[d] / row.norm()
+                        unit[k, d] = row[d] / norm
             self.unit_normal[i] = unit
 
     @ti.func
@@ -350,7 +358,7 @@ class SPHSolver:
         """dt from the limits, and which one is active (an index into LIMITS)."""
         for _ in range(1):
             a_max, v_max = self.extremes[None][0], self.extremes[None][1]
-            limits = ti.Vector([0.4 * self.spacing / (self.signal + v_max),
+            limits = ti.Vector([ACOUSTIC * self.spacing / (self.signal + v_max),
                                 0.25 * ti.sqrt(self.spacing / ti.max(a_max, 1e-30)),
                                 0.125 * self.spacing ** 2 / self.nu_max, self.capillary_dt])
             k = 0
