@@ -1,11 +1,14 @@
 """Stability maps (``taichi_fluids.stability``): the lattice over τ - ½, density
-ratio and surface tension for BGK and TRT; particles over density ratio and the
-time-step factor for the three formulations. Each point: refused up front or
-not, stable or not. Writes ``stability.json``, ``stability.md`` and
-``stability_lbm.png`` / ``stability_sph.png`` under ``--out``
-(default benchmarks/results).
+ratio and surface tension for BGK and TRT and both density formulations; the
+demo's falling drop over density ratio and resolution; particles over density
+ratio and the time-step factor for the three formulations. Each point: refused
+up front or not, stable or not. Writes ``stability.json``, ``stability.md`` and
+``stability_lbm.png`` / ``stability_fall.png`` / ``stability_sph.png`` under
+``--out`` (default benchmarks/results).
 
-    python benchmarks/stability.py [--only lbm|sph] [--arch cuda]
+    python benchmarks/stability.py [--only lbm|fall|sph] [--arch cuda]
+
+``--only`` runs that map again and keeps the others from the latest ``stability.json``.
 """
 import argparse
 import dataclasses
@@ -28,7 +31,9 @@ MARKS = {  # (refused, stable): marker, colour, label
 
 MAPS = {  # name: (run, title, column input, its label, panel of a point)
     "lbm": (stability.lattice_map, "Lattice: a drop in a shear flow", "tau_excess", "τ - ½",
-            lambda p: f"{p.inputs['collision'].upper()}, σ = {p.inputs['sigma']:g}"),
+            lambda p: f"{p.inputs['collision'].upper()}, {p.inputs['formulation']}, σ = {p.inputs['sigma']:g}"),
+    "fall": (stability.falling_map, "Lattice: the demo's drop falling onto its wedge", "resolution",
+             "cells across", lambda p: "TRT, pressure formulation, the solver's time step"),
     "sph": (stability.particle_map, "Particles: the two-layer tank", "dt_factor", "time-step factor",
             lambda p: p.inputs["formulation"].upper()),
 }
@@ -61,7 +66,8 @@ def plot(points, path, x, y, panel, xlabel, ylabel):
     keys = sorted({panel(p) for p in points}, key=str)
     cols = min(3, len(keys))
     rows = -(-len(keys) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 2.8 * rows), dpi=100, squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(max(3.3 * cols, 6.6), 2.8 * rows), dpi=100,
+                             squeeze=False)
     for ax, key in zip(axes.flat, keys):
         for (refused, stable), (marker, color, label) in MARKS.items():
             mine = [p for p in points if panel(p) == key and (p.refused is not None) == refused
@@ -70,6 +76,9 @@ def plot(points, path, x, y, panel, xlabel, ylabel):
                        label=label)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ticks = sorted({x(p) for p in points if panel(p) == key})
+        ax.set_xticks(ticks, [f"{t:g}" for t in ticks], fontsize=7)
+        ax.minorticks_off()
         ax.set_title(str(key), fontsize=9)
         ax.set_xlabel(xlabel, fontsize=8)
         ax.set_ylabel(ylabel, fontsize=8)
@@ -91,17 +100,21 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     tf.init(args.arch, quiet=True)
+    earlier = json.loads((out / "stability.json").read_text()) if args.only and (out / "stability.json").exists() else {}
     maps, lines = {}, ["Stability maps: S stable, U unstable, (…) refused up front.", ""]
     for name, (run, title, column, label, panel) in MAPS.items():
-        if args.only not in (None, name):
+        if args.only in (None, name):
+            t0 = time.perf_counter()
+            points = maps[name] = run()
+            print(f"{name} map: {len(points)} points in {time.perf_counter() - t0:.0f} s")
+        elif name in earlier:
+            points = maps[name] = [stability.Point(**p) for p in earlier[name]]
+        else:
             continue
-        t0 = time.perf_counter()
-        points = maps[name] = run()
         lines += [f"{title}, rows density ratio, columns {label}", ""]
         lines += table(points, lambda p: p.inputs["ratio"], lambda p: p.inputs[column], panel)
         plot(points, out / f"stability_{name}.png", lambda p: p.inputs[column],
              lambda p: p.inputs["ratio"], panel, label, "density ratio")
-        print(f"{name} map: {len(points)} points in {time.perf_counter() - t0:.0f} s")
     for name, points in maps.items():
         wrong = [p for p in points if not p.agrees]
         lines.append(f"{name}: {len(points)} points, {len(wrong)} where the refusal and the run disagree"

@@ -64,8 +64,10 @@ def _laplace(radius, steps=None, **option):
 CASES = (
     Case("laplace_lbm", "Laplace law, 2D drop at rest (lattice)", "Δp = σ/R", "|Δp R/σ - 1|",
          "R (cells)", _laplace,
-         {"TRT": {}, "BGK": {"collision": "bgk"}, "TRT, ratio 1000": {"ratio": 1000.0},
-          "BGK, ratio 1000": {"collision": "bgk", "ratio": 1000.0}},
+         {"TRT": {}, "BGK": {"collision": "bgk"}, "TRT, ratio 10": {"ratio": 10.0},
+          "TRT, ratio 1000": {"ratio": 1000.0}, "BGK, ratio 1000": {"collision": "bgk", "ratio": 1000.0},
+          "TRT, simple ρ": {"formulation": "density"},
+          "TRT, simple ρ, ratio 10": {"formulation": "density", "ratio": 10.0}},
          (8, 16, 32), 8, {"steps": 500}),
     Case("laplace_sph", "Laplace law, 2D square drop relaxing (particles)", "Δp = σ/R",
          "|Δp R/σ - 1| over t = 1-2 s", "particles across", validation.square_drop,
@@ -94,8 +96,10 @@ CASES = (
     Case("drop_split", "The demo: a drop at ratio 100 splits on a wedge", "two drops",
          "|drops - 2| at 90 ms", "cells or particles across",
          lambda n, **o: validation.drop_split(resolution=n, **o),
-         {"lattice": {"method": "lbm"}, "particles": {"method": "sph"}},
-         {"lattice": (32, 64, 128), "particles": (24, 48)}, 32, {"duration": 0.002}),
+         {"lattice": {"method": "lbm"}, "particles": {"method": "sph"},
+          "lattice, simple ρ": {"method": "lbm", "formulation": "density", "refuse_unstable": False}},
+         {"lattice": (32, 64, 128), "particles": (24, 48), "lattice, simple ρ": (64, 128)}, 32,
+         {"duration": 0.002}),
 )
 
 

@@ -3,9 +3,10 @@ whether the up-front refusals agree.
 
 Lattice: a drop in a sheared periodic box (R = 8 cells in 32², u_x = U sin(2πy/L)
 with U = 0.02 lattice, Ma = 0.035, for the time the fastest layer needs to
-cross the box: 1600 steps) over the
-relaxation time (τ - ½ from 10⁻³ to 0.3, both fluids), the density ratio (1 to
-1000) and the surface tension (lattice units), for BGK and TRT. Particles: the
+cross the box: 1600 steps) over the relaxation time (τ - ½ from 10⁻³ to 0.3,
+both fluids), the density ratio (1 to 1000) and the surface tension (lattice
+units), for BGK and TRT, with the pressure formulation and the simple density
+one (``PhaseFieldSolver``). Particles: the
 two-layer tank (``validation.tank``, 10 particles across, 1 s) over the density
 ratio (1 to 1000) and a factor on the time step, for the three formulations.
 
@@ -14,10 +15,14 @@ below a stated bound: on the lattice |u| < 5U = 0.1 (lattice units, Ma 0.17:
 a run that blows up passes it within a few steps), for the tank the free-fall
 speed √(2gH) = 1.4 m/s (a tank at rest whose fluid moves as fast as it would
 falling the whole height is broken; settled tanks stay below 0.2 m/s).
+The demo's drop falling onto its wedge (``falling_point``) adds what a shear
+flow does not have, an impact, over the density ratio and the resolution (the
+Mach number and σ in lattice units follow from it).
 Each point is also put to the solver's own checks: ``refused`` holds the
 message of an up-front refusal, and the run then goes ahead with
 ``refuse_unstable=False`` to see whether the refusal was right.
 """
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -31,6 +36,9 @@ TAU_EXCESS = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3)
 RATIOS = (1.0, 10.0, 100.0, 1000.0)
 SIGMAS = (1e-3, 1e-2, 1e-1)
 COLLISIONS = ("bgk", "trt")
+LATTICE_FORMULATIONS = ("pressure", "density")
+FALL_RATIOS = (10.0, 100.0, 1000.0)
+FALL_RESOLUTIONS = (32, 48, 64, 128)
 DT_FACTORS = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 FORMULATIONS = ("sp08", "mon92", "mcg03")
 ADVECTION = 0.02                        # lattice units
@@ -68,14 +76,21 @@ def sheared_drop(tau_excess, ratio, sigma_lu, collision, n=32, radius=8, passes=
     return scene, dict(resolution=n, collision=collision, dt=validation.DT, **options), steps
 
 
-def lattice_point(tau_excess, ratio, sigma_lu, collision, **kw):
-    scene, options, steps = sheared_drop(tau_excess, ratio, sigma_lu, collision, **kw)
-    point = Point({"tau_excess": tau_excess, "ratio": ratio, "sigma": sigma_lu, "collision": collision})
+def _simulate(point, scene, **options):
+    """The solver, built even where refused (the refusal noted in ``point``)."""
     try:
-        sim = tf.simulate(scene, verbose=False, **options)
+        return tf.simulate(scene, verbose=False, **options)
     except UnstableParameters as e:
         point.refused = str(e).split(":")[0]
-        sim = tf.simulate(scene, verbose=False, refuse_unstable=False, **options)
+        return tf.simulate(scene, verbose=False, refuse_unstable=False, **options)
+
+
+def lattice_point(tau_excess, ratio, sigma_lu, collision, formulation="pressure", **kw):
+    scene, options, steps = sheared_drop(tau_excess, ratio, sigma_lu, collision,
+                                         formulation=formulation, **kw)
+    point = Point({"tau_excess": tau_excess, "ratio": ratio, "sigma": sigma_lu, "collision": collision,
+                   "formulation": formulation})
+    sim = _simulate(point, scene, **options)
     try:
         sim.step(steps)
     except tf.SimulationDiverged as e:
@@ -85,6 +100,31 @@ def lattice_point(tau_excess, ratio, sigma_lu, collision, **kw):
     fastest = float(np.sqrt((u ** 2).sum(-1)).max())
     point.stable = bool(np.isfinite(u).all()) and fastest < 5 * ADVECTION
     point.reason = f"|u| ≤ {fastest / ADVECTION:.2g} U"
+    return point
+
+
+def falling_point(ratio, resolution):
+    """The demo's drop (``scenes/drop_split.toml``) at density ``ratio`` to the fill
+    falling onto the wedge for its 90 ms at ``resolution`` cells across, with the
+    time step the solver picks (τ at its floor 0.505 and Ma = 0.099 at 32 cells,
+    Ma falling as 1/N to 0.05); stable when every |u| stays below twice the
+    free-fall speed √(2gH) the step was chosen for."""
+    scene, run = tf.scenefile.load(validation.SCENES / "drop_split.toml")
+    drop, light = scene.fluids
+    scene = dataclasses.replace(scene, fluids=[drop, dataclasses.replace(light, density=drop.density / ratio)])
+    point = Point({"ratio": ratio, "resolution": resolution})
+    sim = _simulate(point, scene, resolution=resolution)
+    point.inputs.update(mach=sim.units.mach, tau_excess=sim.units.tau - 0.5,
+                        sigma=sim.units.surface_tension(scene.pairs[("drop", "light")].surface_tension))
+    try:
+        sim.advance(run["duration"])
+    except tf.SimulationDiverged as e:
+        point.reason = str(e).split(";")[0]
+        return point
+    u = sim.lattice_fields()["u"]
+    fastest = float(np.sqrt((u ** 2).sum(-1)).max()) / sim.units.speed(sim.units.velocity)
+    point.stable = bool(np.isfinite(u).all()) and fastest < 2
+    point.reason = f"|u| ≤ {fastest:.2g} √(2gH)"
     return point
 
 
@@ -104,8 +144,12 @@ def particle_point(ratio, dt_factor, formulation, n=10):
 
 
 def lattice_map(**kw):
-    return [lattice_point(t, r, s, c, **kw) for c in COLLISIONS for s in SIGMAS for r in RATIOS
-            for t in TAU_EXCESS]
+    return [lattice_point(t, r, s, c, f, **kw) for f in LATTICE_FORMULATIONS for c in COLLISIONS
+            for s in SIGMAS for r in RATIOS for t in TAU_EXCESS]
+
+
+def falling_map():
+    return [falling_point(r, n) for r in FALL_RATIOS for n in FALL_RESOLUTIONS]
 
 
 def particle_map(**kw):

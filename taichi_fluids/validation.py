@@ -94,13 +94,14 @@ def _lattice_run(sim, steps):
     return clock.result(sim)
 
 
-def laplace_lattice(radius, n=None, steps=8000, dim=2, ratio=1.0, collision="trt"):
+def laplace_lattice(radius, n=None, steps=8000, dim=2, ratio=1.0, collision="trt", **options):
     """Laplace's law on the lattice: a drop of ``radius`` cells (box 2.4 radii + 24
     cells unless ``n``) at rest after ``steps``; error of Δp against σ/R (2D) or
-    2σ/R (3D), σ the energy's own; details: the largest spurious speed (lattice)."""
+    2σ/R (3D), σ the energy's own; details: the largest spurious speed (lattice).
+    ``options`` go to the solver (``formulation``, ``refuse_unstable``)."""
     n = n or int(2.4 * radius + 24)
     sim = tf.simulate(drop(n, radius, dim=dim, ratio=ratio), resolution=n, velocity=0.0,
-                      collision=collision, verbose=False)
+                      collision=collision, verbose=False, **options)
     seconds, work = _lattice_run(sim, steps)
     expected = (dim - 1) * sim.energy.surface_tension() / radius
     return Result(abs(pressure_jump(sim) / expected - 1), seconds, work, sim,
@@ -318,16 +319,16 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **opti
                    "fastest": fastest, "inside": inside})
 
 
-def drop_split(method="lbm", resolution=128, duration=None):
+def drop_split(method="lbm", resolution=128, duration=None, **options):
     """The demo's scene (``scenes/drop_split.toml``: a drop a hundred times denser
     than the fill falls onto a wedge, σ = 0.072 N/m) on the lattice (``resolution``
-    cells across) or with particles (as many across), for its 90 ms. ``error``:
-    the drop count's distance from two; details: the drop count, each fluid's
-    amount drift (largest, relative) and the time of the split."""
+    cells across; ``options`` to its solver) or with particles (as many across),
+    for its 90 ms. ``error``: the drop count's distance from two; details: the drop
+    count, each fluid's amount drift (largest, relative) and the time of the split."""
     scene, run = tf.scenefile.load(SCENES / "drop_split.toml")
     duration = duration or run["duration"]
     if method == "lbm":
-        sim = tf.simulate(scene, resolution=resolution, verbose=False)
+        sim = tf.simulate(scene, resolution=resolution, verbose=False, **options)
         amounts = lambda: sim.amounts()                              # noqa: E731
     else:
         sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / resolution,

@@ -52,6 +52,29 @@ def test_static_drop_at_density_ratio(ratio):
     assert abs(pressure_jump(sim) / (sim.energy.surface_tension() / 16) - 1) < 0.05
 
 
+def test_simple_density_formulation_is_the_measured_baseline():
+    """Σf = ρ with the c_s²∇ρ(c) force: the same Laplace pressure as the pressure
+    formulation at ratio 1 (0.8 % at R = 16), off by several times σ/R at ratio 10
+    (4.3: the Cahn-Hilliard flux moves c and not mass, and the difference is
+    pressure), mass kept, and refused where it blows up."""
+    ours = laplace_lattice(16, steps=8000)
+    simple = laplace_lattice(16, steps=8000, formulation="density")
+    assert simple.error == pytest.approx(ours.error, abs=1e-3) and ours.error < 0.02
+    assert "density formulation" in simple.sim.describe()
+    heavy = laplace_lattice(16, steps=2000, ratio=10.0, formulation="density")
+    assert heavy.error > 1.0, heavy.error
+    assert laplace_lattice(16, steps=2000, ratio=10.0).error < 0.05
+    start = heavy.sim.mass()
+    heavy.sim.step(200)
+    assert heavy.sim.mass() == pytest.approx(start, rel=1e-5)
+    with pytest.raises(tf.UnstableParameters, match=r"density formulation .* blows up above density "
+                                                     r"ratio 100 \(here 1e\+03\): use formulation='pressure'"):
+        tf.simulate(drop(32, 8, ratio=1000.0), resolution=32, velocity=0.0, formulation="density",
+                    verbose=False)
+    with pytest.raises(ValueError, match=r"formulation='mass' is unknown"):
+        tf.simulate(drop(32, 8), resolution=32, formulation="mass", verbose=False)
+
+
 def test_amount_of_each_fluid_is_exact_with_walls_and_obstacles():
     """The fixed-point populations make each fluid's amount an integer invariant."""
     n = 48

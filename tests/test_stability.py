@@ -14,31 +14,45 @@ MAPS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "stabili
 # 10 (runs at 20 and 30 across, blows up at the map's 10) and MCG03 at ratio 1 (its
 # tank leaks through the floor 0.4-0.75 s in; its square drop runs)
 UNPREDICTED = {("mon92", 10.0), ("mcg03", 1.0)}
+# the demo's falling drop blows up where it lands at ratio 100 on 32 cells (it runs on
+# 32 cells with a smaller time step, and on 40) and at ratio 1000 at every
+# resolution, time step (σ/ρ_light 0.05-0.5 in lattice units, Ma 0.016-0.1) and
+# viscosity tried (τ - ½ up to 0.15); nothing in the inputs tells these apart from
+# runs that land whole (the tests' water drop in air at ratio 1000)
+UNPREDICTED_FALLS = {(100.0, 32), (1000.0, 32), (1000.0, 48), (1000.0, 64), (1000.0, 128)}
 
 
 def test_committed_maps_refuse_exactly_what_blows_up():
     maps = json.loads(MAPS.read_text())
     assert len(maps["lbm"]) == len(stability.TAU_EXCESS) * len(stability.RATIOS) * len(
-        stability.SIGMAS) * len(stability.COLLISIONS)
+        stability.SIGMAS) * len(stability.COLLISIONS) * len(stability.LATTICE_FORMULATIONS)
+    assert len(maps["fall"]) == len(stability.FALL_RATIOS) * len(stability.FALL_RESOLUTIONS)
     assert len(maps["sph"]) == len(stability.RATIOS) * len(stability.DT_FACTORS) * len(stability.FORMULATIONS)
     for name, points in maps.items():
         refused_stable = [p["inputs"] for p in points if p["refused"] and p["stable"]]
         assert not refused_stable, (name, refused_stable)
-        holes = {(p["inputs"].get("formulation"), p["inputs"]["ratio"]) for p in points
+        key = {"lbm": "formulation", "fall": "resolution", "sph": "formulation"}[name]
+        holes = {(p["inputs"]["ratio"], p["inputs"][key]) if name == "fall" else
+                 (p["inputs"][key], p["inputs"]["ratio"]) for p in points
                  if not p["refused"] and not p["stable"]}
-        assert holes <= (UNPREDICTED if name == "sph" else set()), (name, holes)
+        assert holes <= {"lbm": set(), "fall": UNPREDICTED_FALLS, "sph": UNPREDICTED}[name], (name, holes)
     assert sum(p["refused"] is not None for p in maps["lbm"]) >= 40   # the map reaches past the bounds
+    assert {(p["inputs"]["ratio"], p["inputs"]["resolution"]) for p in maps["fall"] if p["stable"]} >= {
+        (10.0, 32), (100.0, 48), (100.0, 128)}
 
 
-@pytest.mark.parametrize("tau_excess, ratio, sigma, collision, refused", [
-    (0.003, 10.0, 0.01, "bgk", True), (0.01, 10.0, 0.01, "bgk", False),       # BGK, unequal densities
-    (0.03, 100.0, 0.01, "bgk", True), (0.1, 100.0, 0.01, "bgk", False),       # BGK above ratio 10
-    (0.001, 1.0, 0.01, "trt", True), (0.003, 1.0, 0.01, "trt", False),       # capillary speed 30 / 10
-    (0.1, 1.0, 0.1, "trt", True), (0.3, 1.0, 0.1, "trt", False),             # σ/ρ̄ = 0.1
-    (0.001, 1000.0, 0.01, "trt", False),                                     # TRT at ratio 1000, τ - ½ = 10⁻³
+@pytest.mark.parametrize("tau_excess, ratio, sigma, collision, formulation, refused", [
+    (0.003, 10.0, 0.01, "bgk", "pressure", True), (0.01, 10.0, 0.01, "bgk", "pressure", False),
+    (0.03, 100.0, 0.01, "bgk", "pressure", True), (0.1, 100.0, 0.01, "bgk", "pressure", False),
+    (0.001, 1.0, 0.01, "trt", "pressure", True), (0.003, 1.0, 0.01, "trt", "pressure", False),  # σ/(ρ̄ν) 30 / 10
+    (0.1, 1.0, 0.1, "trt", "pressure", True), (0.3, 1.0, 0.1, "trt", "pressure", False),        # σ/ρ̄ = 0.1
+    (0.001, 1000.0, 0.01, "trt", "pressure", False),              # TRT at ratio 1000, τ - ½ = 10⁻³
+    (0.03, 10.0, 0.01, "trt", "density", True), (0.1, 10.0, 0.01, "trt", "density", False),
+    (0.1, 100.0, 0.01, "trt", "density", True), (0.3, 100.0, 0.01, "trt", "density", False),
+    (0.3, 1000.0, 0.01, "trt", "density", True),                  # the density formulation's limits
 ])
-def test_lattice_refusals_match_the_runs(tau_excess, ratio, sigma, collision, refused):
-    p = stability.lattice_point(tau_excess, ratio, sigma, collision)
+def test_lattice_refusals_match_the_runs(tau_excess, ratio, sigma, collision, formulation, refused):
+    p = stability.lattice_point(tau_excess, ratio, sigma, collision, formulation)
     assert (p.refused is not None) == refused, p.refused
     assert p.stable != refused, p.reason
 
@@ -51,3 +65,9 @@ def test_particle_refusals_match_the_runs(ratio, dt_factor, formulation, refused
     p = stability.particle_point(ratio, dt_factor, formulation)
     assert (p.refused is not None) == refused, p.refused
     assert p.stable != refused, p.reason
+
+
+@pytest.mark.parametrize("ratio, resolution", [(10.0, 32), (100.0, 48)])
+def test_the_demo_drop_lands_where_accepted(ratio, resolution):
+    p = stability.falling_point(ratio, resolution)
+    assert p.refused is None and p.stable, p.reason

@@ -4,6 +4,10 @@ skipped with a note):
 
 - lbmpy (pystencils' generated C, OpenMP on every core): D2Q9 and D3Q19 BGK in a
   periodic box, f32, MLUPS, against ``throughput.py``'s single-phase box;
+- lbmpy's phase-field two-phase model: a static 2D drop (R = 16 cells, periodic
+  62² box, density ratio 1, σ = 0.01, interface width 4 cells, our mobility,
+  8000 steps, f32, lbmpy on one thread): the Laplace error |Δp/(σ/R) - 1| of
+  both, their largest spurious speeds, and MLUPS, against ``validation.laplace_lattice``;
 - SPlisHSPlasH (pysplishsplash): its 3D dam break with WCSPH, fluid
   particle-steps per second, against our SP08 step in a 3D two-layer tank of
   about 10⁴ particles (``throughput.py``; neighbour counts alike).
@@ -25,6 +29,7 @@ sys.path.insert(0, str(HERE.parent))
 import throughput  # noqa: E402  (benchmarks/throughput.py: our side)
 
 import taichi_fluids as tf  # noqa: E402
+from taichi_fluids import validation  # noqa: E402
 
 
 def lbmpy_mlups(dim, n, steps, reps):
@@ -45,6 +50,50 @@ def lbmpy_mlups(dim, n, steps, reps):
         step.run(steps)
         times.append(time.perf_counter() - t0)
     return n ** dim * steps / statistics.median(times) / 1e6
+
+
+def lbmpy_laplace(radius, n, steps, mobility, reps, sigma=0.01, alpha=1.0):
+    """Laplace error, largest spurious speed and median MLUPS (over ``reps`` parts
+    of the run after a warm-up step) of lbmpy's phase-field model with two phases: a drop of ``radius``
+    cells in a periodic n² box after ``steps``, f32, one thread; one Cahn-Hilliard
+    D2Q9 lattice at ω = 1 with mobility γ(1/ω - ½) = ``mobility``, a D2Q9 hydrodynamic
+    lattice at ω = 1 forced by F = -∇·P. Its energy (``free_energy_functional_n_phases``,
+    N = 2, τ = σ) is f = A φ²(1-φ)² + ½κ|∇φ|², A = 3σ/α, κ = 6ασ (ours: β = 12σ/W,
+    κ = 1.5σW, the same at W = 4α): profile ½(1 + tanh(x/2α)), surface tension
+    ∫κφ'² dx = √(2Aκ)/6 = σ. Δp: of the total pressure p = ρ/3 + tr(P)/2, between
+    φ > 0.99 and φ < 0.01."""
+    import numpy as np
+    import pystencils as ps
+    from lbmpy.phasefield.scenarios import create_n_phase_model
+    dh = ps.create_data_handling((n, n), periodicity=True)
+    add, fill = dh.add_array, dh.fill
+    # f32: PhaseFieldStep adds φ, μ, F and P as float64, which double_precision=False refuses
+    dh.add_array = lambda *a, dtype=np.float32, **kw: add(*a, dtype=dtype, **kw)
+    # a single order parameter is a scalar array, which lbmpy 2.0 fills with value_idx=0 (an assertion)
+    dh.fill = lambda name, val, value_idx=None, **kw: fill(
+        name, val, value_idx if dh.values_per_cell(name) else None, **kw)
+    # one thread: at n = 62 its six kernels a step are too short for OpenMP, which ran 200 times
+    # slower while another process held one of 2 cores (0.28 MLUPS against 57 on one thread)
+    sc = create_n_phase_model(alpha=alpha, num_phases=2, surface_tensions=lambda i, j: sigma if i != j else 0,
+                              data_handling=dh, cahn_hilliard_gammas=2 * mobility,
+                              optimization={"openmp": False, "double_precision": False})
+    for b in dh.iterate(ghost_layers=False):
+        x, y = b.midpoint_arrays
+        r = np.hypot(x - n / 2, y - n / 2)
+        b[sc.phi_field_name][...] = 0.5 - 0.5 * np.tanh((r - radius) / (2 * alpha))
+    sc.set_pdf_fields_from_macroscopic_values()
+    sc.run(1)
+    rates = []
+    for part in np.array_split(range(steps - 1), reps):
+        t0 = time.perf_counter()
+        sc.run(len(part))
+        rates.append(n * n * len(part) / (time.perf_counter() - t0) / 1e6)
+    rho, P, phi = (dh.gather_array(sc.hydro_lbm_step.density_data_name),
+                   dh.gather_array(sc.pressure_tensor_field_name), sc.phi[:, :])  # P: xx, xy, yy
+    p = rho / 3 + (P[..., 0] + P[..., 2]) / 2
+    dp = p[phi > 0.99].mean() - p[phi < 0.01].mean()
+    spurious = float(np.sqrt((dh.gather_array(sc.vel_field_name) ** 2).sum(-1)).max())
+    return float(abs(dp * radius / sigma - 1)), spurious, statistics.median(rates)
 
 
 def splishsplash_rate(simulated, reps):
@@ -75,13 +124,21 @@ def main(argv=None):
 
     def pair(name, peer, ours, unit):
         results["pairs"].append({"case": name, "peer": peer, "ours": ours, "unit": unit})
-        print(f"{name:44} peer {peer:8.3g}  ours {ours:8.3g} {unit}   ours/peer {ours / peer:.2f}")
+        ratio = f"   ours/peer {ours / peer:.2f}" if unit in ("MLUPS", "M particle-steps/s") else ""
+        print(f"{name:44} peer {peer:8.3g}  ours {ours:8.3g} {unit}{ratio}")
 
     if importlib.util.find_spec("lbmpy"):
         for dim, n, steps in ((2, 512, 200), (3, 128, 40)):
             ours = throughput.lbm_mlups(1, dim, n, "bgk", False, steps, args.reps)
             pair(f"lbmpy D{dim}Q{9 if dim == 2 else 19} BGK {n}^{dim} f32", lbmpy_mlups(dim, n, steps, args.reps),
                  ours, "MLUPS")
+        radius, n, steps = 16, 62, 8000
+        runs = [validation.laplace_lattice(radius, n, steps) for _ in range(args.reps)]
+        error, spurious, mlups = lbmpy_laplace(radius, n, steps, runs[0].sim.energy.mobility, args.reps)
+        name = f"lbmpy phase-field drop R={radius} {n}^2 f32"
+        pair(name, error, float(runs[0].error), "Laplace error")
+        pair(name, spurious, runs[0].spurious, "largest spurious speed (lattice)")
+        pair(name, mlups, statistics.median(r.work / r.seconds / 1e6 for r in runs), "MLUPS")
     else:
         print("lbmpy is not installed: skipped (pip install lbmpy)")
     if importlib.util.find_spec("pysplishsplash"):

@@ -56,13 +56,14 @@ class LBMSolver:
     """
 
     RATE_UNIT = "MLUPS"          # of points (cells) × steps per second, in millions
+    formulation = "density"      # Σf = ρ (the phase field's own default is "pressure")
 
     def __init__(self, scene, resolution, collision="bgk", velocity=None, dt=None,
                  check_every=200, verbose=True, refuse_unstable=True):
         self.scene = scene
         self.plan = physics.plan(scene)
         self.units = lbm_units.choose(scene, resolution, collision, velocity=velocity, dt=dt,
-                                      refuse=refuse_unstable)
+                                      refuse=refuse_unstable, formulation=self.formulation)
         self.lattice = lat = for_dim(scene.dim)
         self.shape = tuple(max(1, round(s / self.units.dx)) for s in scene.size)
         self.points = int(np.prod(self.shape))          # cells advanced per step
@@ -347,17 +348,30 @@ class PhaseFieldSolver(LBMSolver):
     The first N-1 fluids' concentrations are evolved (one fixed-point D2Q5/D3Q7
     lattice each), the last is 1 - Σc. Two fluids use ``FreeEnergy`` (immiscible
     or miscible, wetting), three or more ``ConsistentEnergy`` (immiscible).
+    ``formulation='density'`` is the simple one, kept as a measured baseline:
+    the populations carry the mixture's mass, Σf = ρ, with the textbook
+    equilibrium and u = (Σ f e + F/2)/ρ; the force c_s²∇ρ(c) takes the jump
+    c_s²Δρ out of the lattice pressure, p = c_s²(ρ - ρ(c)). ρ follows the flow
+    and ρ(c) the concentration, and what parts them (the Cahn-Hilliard flux moves
+    c, not mass) is pressure: it holds small ratios and blows up at large ones
+    (``units.RATIO_TAU``).
     TRT is the default collision here: BGK lets the spurious currents of a static
     drop at density ratio 1000 grow. ``interface_width`` W is in cells;
     ``mobility`` (default: half the explicit step's stability limit) and
     ``kappa`` (the gradient energy of a miscible pair) in lattice units.
     """
 
+    FORMULATIONS = ("pressure", "density")
+
     def __init__(self, scene, resolution, interface_width=4.0, mobility=None, kappa=None,
-                 **options):
+                 formulation="pressure", **options):
         if not interface_width >= 2:
             raise ValueError(f"interface_width={interface_width} cells is too thin to resolve; "
                              "use 3 to 5 cells")
+        if formulation not in self.FORMULATIONS:
+            raise ValueError(f"formulation={formulation!r} is unknown; choose one of {self.FORMULATIONS}")
+        self.formulation = formulation
+        self.density_based = formulation == "density"
         self.interface_width = float(interface_width)
         self._mobility = mobility
         self._kappa = kappa
@@ -423,7 +437,12 @@ class PhaseFieldSolver(LBMSolver):
 
     def _load_concentration(self, c, u):
         """The first N-1 fluids' c (cells × N-1; 0 in solids) as the evolved variables,
-        μ, and g at equilibrium."""
+        μ, and g at equilibrium; with the density formulation also f, at rest density ρ(c)."""
+        if self.density_based:
+            share = np.concatenate([c, 1 - c.sum(-1, keepdims=True)], -1)
+            rho = share @ np.array(self.rho_k) - 1
+            self._init_kernel(self.f[self.current], np.where(self.solid_mask(), 0, rho).astype(self.dtype),
+                              np.asarray(u, self.dtype))
         c = self.energy.to_variables(c)
         c = np.where(self.solid_mask()[..., None], 0, c).astype(self.dtype)
         self.c.from_numpy(c)
@@ -452,7 +471,8 @@ class PhaseFieldSolver(LBMSolver):
     def set_concentration(self, c):
         """Replace the first N-1 fluids' concentrations (array over the cells, with a last
         axis of N-1 entries; for two fluids the first fluid's c alone) and put the
-        concentration populations at equilibrium with them and the current flow."""
+        concentration populations at equilibrium with them and the current flow (with the
+        density formulation, the flow's populations too, at the new ρ(c))."""
         c = np.asarray(c, dtype=self.dtype)
         if c.shape == self.shape and self.n_evolved == 1:
             c = c[..., None]
@@ -466,7 +486,7 @@ class PhaseFieldSolver(LBMSolver):
         names = [f.name for f in self.scene.fluids]
         return (super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
                 f"{self.energy.describe(names)} (lattice); "
-                f"density ratio {max(self.rho_k) / min(self.rho_k):.4g}")
+                f"density ratio {max(self.rho_k) / min(self.rho_k):.4g}, {self.formulation} formulation")
 
     # ---------------------------------------------------------------- kernels
     @ti.kernel
@@ -539,35 +559,50 @@ class PhaseFieldSolver(LBMSolver):
 
     @ti.func
     def _flow(self, src: ti.template(), x):
-        """Arriving h, their sum δ = p/c_s² - 1, ρ(c), u, force density F, τ and ∇ρ at x."""
+        """Arriving h, their sum δ = Σh, the density ρ the momentum uses (ρ(c), or 1 + δ
+        with the density formulation), u, force density F, τ, ∇ρ(c) and the lattice
+        pressure p (relative to the rest state) at x."""
         h, delta, j = self._pull(src, x)
-        rho, nu = self._mixture(self.energy.fluids(self.c[x]))
+        rho_c, nu = self._mixture(self.energy.fluids(self.c[x]))
+        rho = rho_c
+        if ti.static(self.density_based):
+            rho = 1 + delta
         tau = nu / CS2 + 0.5
         grad_c = gradient(self.lattice, self, x)
         force = self.energy.capillary(self.mu[x], grad_c)
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
+        grad_rho = ti.Vector([0.0] * self.lattice.dim)
+        if ti.static(self.plan.density_contrast):
+            for i in ti.static(range(1, self.lattice.q)):
+                rho_i, _ = self._mixture(self.energy.fluids(self.near(x, i)))
+                for d in ti.static(range(self.lattice.dim)):
+                    if ti.static(self.lattice.c[i][d] != 0):
+                        grad_rho[d] += self.lattice.w[i] * self.lattice.c[i][d] * rho_i
+            grad_rho /= CS2
+        if ti.static(self.density_based):
+            force += CS2 * grad_rho
         u = (j + force / 2) / rho
-        grad_rho = ti.Vector([0.0] * self.lattice.dim)     # of the ρ(c) the momentum uses
-        for i in ti.static(range(1, self.lattice.q)):
-            rho_i, _ = self._mixture(self.energy.fluids(self.near(x, i)))
-            for d in ti.static(range(self.lattice.dim)):
-                if ti.static(self.lattice.c[i][d] != 0):
-                    grad_rho[d] += self.lattice.w[i] * self.lattice.c[i][d] * rho_i
-        grad_rho /= CS2
-        return h, delta, rho, u, force, tau, grad_rho
+        p = CS2 * delta
+        if ti.static(self.density_based):
+            p = CS2 * (rho - rho_c)
+        elif ti.static(self.plan.density_contrast):
+            p += CS2 * u.dot(grad_rho) / 2
+        return h, delta, rho, u, force, tau, grad_rho, p
 
     @ti.kernel
     def _phase_step_kernel(self, cur: ti.template()):
         fsrc, fdst = ti.static(self.f[cur], self.f[1 - cur])
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
-                h, delta, rho, u, force, tau, grad_rho = self._flow(fsrc, x)
+                h, delta, rho, u, force, tau, grad_rho, p = self._flow(fsrc, x)
                 s_even, s_odd = guo_source(self.lattice, u, force)
-                if ti.static(self.plan.density_contrast):
-                    delta += u.dot(grad_rho) / 2
-                    s_even += contrast_source(self.lattice, u, grad_rho)
-                eq_even, eq_odd = equilibrium(self.lattice, delta, rho, u)
+                zeroth = delta                     # Σf^eq - 1: ρ - 1 ...
+                if ti.static(not self.density_based):
+                    zeroth = p / CS2               # ... or p/c_s² - 1
+                    if ti.static(self.plan.density_contrast):
+                        s_even += contrast_source(self.lattice, u, grad_rho)
+                eq_even, eq_odd = equilibrium(self.lattice, zeroth, rho, u)
                 h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
                 for i in ti.static(range(self.lattice.q)):
                     fdst[i, x] = h[i]
@@ -589,10 +624,7 @@ class PhaseFieldSolver(LBMSolver):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             r, v, pr = 1.0, ti.Vector([0.0] * self.lattice.dim), 0.0
             if self._is_fluid(x):
-                h, delta, r, v, force, tau, grad_rho = self._flow(src, x)
-                pr = CS2 * delta
-                if ti.static(self.plan.density_contrast):
-                    pr += CS2 * v.dot(grad_rho) / 2
+                h, delta, r, v, force, tau, grad_rho, pr = self._flow(src, x)
             rho[x] = r
             p[x] = pr
             for d in ti.static(range(self.lattice.dim)):

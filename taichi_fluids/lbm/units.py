@@ -21,7 +21,10 @@ TAU_MIN = {"bgk": 0.51, "trt": 0.505}
 HYDROSTATIC_MAX = 0.1
 # two or more fluids: the stability map's boundaries (``_mapped_limits``)
 TAU_MAPPED = 1e-3                                  # τ - ½, the lowest mapped
-BGK_RATIO_TAU = ((1.0, 0.01), (10.0, 0.1))         # above this density ratio, at least this τ - ½
+RATIO_TAU = {  # above each density ratio, at least this τ - ½ (infinite: refused at any τ)
+    "bgk": ((1.0, 0.01), (10.0, 0.1)),
+    "density": ((1.0, 0.1), (10.0, 0.3), (100.0, math.inf)),     # the density formulation, Σf = ρ
+}
 SIGMA_STRONG = 0.05                                # σ/ρ̄ (lattice) past which the stricter limit holds
 CAPILLARY_SPEED = {"trt": (15.0, 2.9), "bgk": (math.inf, 5.5)}   # σ/(ρ̄ν) up to / past SIGMA_STRONG
 
@@ -91,11 +94,13 @@ def capillary_step(scene, dx):
     return min(limits, default=math.inf)
 
 
-def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=True):
+def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=True,
+           formulation="pressure"):
     """Lattice units for ``scene`` at ``resolution`` cells along x.
 
     ``velocity`` (m/s) overrides the estimated top speed; ``dt`` (s) forces the
-    time step. τ ≤ 1 applies to the most viscous fluid, the safe bound on τ to
+    time step; ``formulation`` is the phase field's ('pressure' or 'density').
+    τ ≤ 1 applies to the most viscous fluid, the safe bound on τ to
     the least viscous one, the capillary limit to every immiscible pair.
     Raises UnstableParameters with the reason and the fix; ``refuse=False``
     (stability studies) records the reasons in ``overridden`` instead.
@@ -153,7 +158,7 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
             + ("use a smaller time step" if dt > dt_tau_min * 1.000001 else
                "raise the resolution, use collision='trt', or lower the surface tension"))
     if len(scene.fluids) > 1:
-        problems += _mapped_limits(scene, collision, tau, dt, dx)
+        problems += _mapped_limits(scene, collision, formulation, tau, dt, dx)
     walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim))
               if not scene.periodic(a)]
     hydro = sum(abs(g) * s for g, s in walled) * dt ** 2 / dx ** 2 / CS2
@@ -167,12 +172,14 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
     return LatticeUnits(dx=dx, dt=dt, rho0=rho0, tau=tau, velocity=u, mach=mach, overridden=tuple(problems))
 
 
-def _mapped_limits(scene, collision, tau, dt, dx):
+def _mapped_limits(scene, collision, formulation, tau, dt, dx):
     """Refusals of two or more fluids from the stability map (``stability``: a drop
     in a sheared periodic box, τ - ½ from 10⁻³ to 0.3, density ratio 1 to 1000, σ
     from 10⁻³ to 0.1 in lattice units), each threshold between a run that blew up
     and one that ran. BGK with unequal densities blows up below τ - ½ = 0.01, and
-    above a ratio of 10 below 0.1 (``BGK_RATIO_TAU``). A pair's capillary speed
+    above a ratio of 10 below 0.1; the density formulation (Σf = ρ) with unequal
+    densities below 0.1, above a ratio of 10 below 0.3, and at 1000 at every τ
+    mapped (``RATIO_TAU``; with either collision). A pair's capillary speed
     σ/(ρ̄ν) (lattice units, ρ̄ its mean density) has a limit (``CAPILLARY_SPEED``):
     with σ/ρ̄ up to SIGMA_STRONG, TRT ran at 10 and blew up at 18 (BGK held 30);
     past it TRT ran at 1.0 and at 2.87 (the ink demo's oil drop at 64 cells) and
@@ -182,12 +189,18 @@ def _mapped_limits(scene, collision, tau, dt, dx):
     problems = []
     rho = [f.density for f in scene.fluids]
     ratio = max(rho) / min(rho)
-    if collision == "bgk":
-        need = max((t for r, t in BGK_RATIO_TAU if ratio > r * (1 + 1e-9)), default=0.0)
-        if tau - 0.5 < need * (1 - 1e-9):
-            problems.append(
-                f"BGK at density ratio {ratio:.3g} blows up below τ = {0.5 + need:g} (here τ = {tau:.4f}): "
-                "use collision='trt', or raise the viscosity")
+    fixes = {"bgk": ("BGK", "use collision='trt', or raise the viscosity"),
+             "density": ("the density formulation (Σf = ρ)", "use formulation='pressure' (the default)")}
+    for key in (collision, formulation):
+        steps = [(r, t) for r, t in RATIO_TAU.get(key, ()) if ratio > r * (1 + 1e-9)]
+        if not steps:
+            continue
+        (above, need), (what, fix) = steps[-1], fixes[key]
+        if math.isinf(need):
+            problems.append(f"{what} blows up above density ratio {above:g} (here {ratio:.3g}): {fix}")
+        elif tau - 0.5 < need * (1 - 1e-9):
+            problems.append(f"{what} at density ratio {ratio:.3g} blows up below τ = {0.5 + need:g} "
+                            f"(here τ = {tau:.4f}): {fix}" + ("" if key == "bgk" else ", or raise the viscosity"))
     rho0 = scene.fluid(scene.fill).density
     for (a, b), kind in scene.pairs.items():
         if not isinstance(kind, Immiscible):
