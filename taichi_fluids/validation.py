@@ -201,18 +201,19 @@ def _sph_run(sim, until, every, measure):
     return clock.result(sim)
 
 
-def square_drop(across=40, formulation="sp08", support=2.0, duration=2.0):
+def square_drop(across=40, formulation="sp08", duration=2.0, **options):
     """SPH Laplace's law: a square drop (side 0.3 in a periodic unit box, σ = 1 N/m,
     ρ = 1, ν = 0.05 m²/s, ``across`` particles per metre) relaxes to a circle; the
     pressure jump averaged over the second half of ``duration`` (1-2 s) against
-    σ/R = 5.908 Pa; details: the fastest speed in that half (m/s)."""
+    σ/R = 5.908 Pa; details: the fastest speed in that half (m/s). ``options`` go
+    to the solver (``support``, ``kernel``)."""
     drop_, host = tf.Fluid("drop", 1.0, 0.05), tf.Fluid("host", 1.0, 0.05)
     scene = tf.Scene(size=(1.0, 1.0), fluids=[drop_, host], fill="host",
                      pairs={("drop", "host"): tf.Immiscible(1.0)},
                      regions=[tf.Region("drop", tf.Box((0.35, 0.35), (0.65, 0.65)))],
                      boundary={"x": "periodic", "y": "periodic"})
     sim = tf.simulate(scene, method="sph", spacing=1 / across, formulation=formulation,
-                      support=support, verbose=False)
+                      verbose=False, **options)
     radius = 0.3 / math.sqrt(math.pi)
     jumps, fastest = [], [0.0]
 
@@ -226,12 +227,12 @@ def square_drop(across=40, formulation="sp08", support=2.0, duration=2.0):
     return Result(abs(np.mean(jumps) * radius - 1), seconds, work, sim, {"fastest": fastest[0]})
 
 
-def oscillating_drop(across=40, formulation="sp08", periods=2.0):
+def oscillating_drop(across=40, formulation="sp08", periods=2.0, **options):
     """A 2D drop r = R(1 + ε cos 2θ) (R = 0.2, ε = 0.25, σ = 1 N/m, ρ = 1 inside and
     out, ν = 0.005 m²/s, periodic unit box) released at rest oscillates in mode 2
     for ``periods``: the first period, from the zero crossings of ⟨x²⟩ - ⟨y²⟩
     about the drop's centre, against 2π/ω with ω² = 6σ/((ρ_in + ρ_out)R³)
-    (T = 0.324 s); NaN with fewer than three crossings."""
+    (T = 0.324 s); NaN with fewer than three crossings. ``options`` go to the solver."""
     radius, eps = 0.2, 0.25
 
     def shape(p):
@@ -242,7 +243,8 @@ def oscillating_drop(across=40, formulation="sp08", periods=2.0):
                      pairs={("drop", "host"): tf.Immiscible(1.0)},
                      regions=[tf.Region("drop", tf.SDF(shape))],
                      boundary={"x": "periodic", "y": "periodic"})
-    sim = tf.simulate(scene, method="sph", spacing=1 / across, formulation=formulation, verbose=False)
+    sim = tf.simulate(scene, method="sph", spacing=1 / across, formulation=formulation, verbose=False,
+                      **options)
     period = 2 * np.pi / np.sqrt(6 / (2 * radius ** 3))
     times, moment = [], []
 

@@ -11,7 +11,7 @@ import taichi_fluids as tf
 from helpers import demo_module
 from taichi_fluids.analysis import count_drops, particle_fractions
 from taichi_fluids.sph.grid import NeighbourGrid
-from taichi_fluids.sph.kernels import CubicSpline, Poly6, Spiky
+from taichi_fluids.sph.kernels import CubicSpline, Poly6, Spiky, WendlandC2
 from taichi_fluids.validation import oscillating_drop, square_drop, tank
 
 
@@ -37,18 +37,22 @@ def _evaluate(kernel, x):
 @pytest.mark.portable
 @pytest.mark.parametrize("dim", [2, 3])
 def test_kernels_normalise_and_reproduce_gradients(dim):
-    """∫W = 1 (midpoint rule, 10⁻⁴); on a lattice of spacing h/2 the gradient sum
-    vanishes and Σ_j V (x_j - x_i) ⊗ ∇W_ij = I within 2.5 % for the cubic spline
-    (1.2 % in 2D, 2.0 % in 3D) and 12 % for the spiky kernel (11.4 %, 4.4 %)."""
+    """∫W = 1 (midpoint rule, 10⁻⁴), and the numpy values equal the kernel's; on a
+    lattice of spacing h/2 the gradient sum vanishes and Σ_j V (x_j - x_i) ⊗ ∇W_ij = I
+    within 2.5 % for the cubic spline (1.2 % in 2D, 2.0 % in 3D), 8 % for Wendland C2
+    (5.9 %, 5.0 %; V from its own sum) and 12 % for the spiky kernel (11.4 %, 4.4 %)."""
     n = 60 if dim == 2 else 30
     axis = (np.arange(-n, n) + 0.5) / n
     points = np.stack(np.meshgrid(*[axis] * dim, indexing="ij"), -1).reshape(-1, dim)
-    for kernel in (CubicSpline(dim, 1.0), Poly6(dim, 1.0)):
+    for kernel in (CubicSpline(dim, 1.0), WendlandC2(dim, 1.0), Poly6(dim, 1.0)):
         w, _ = _evaluate(kernel, points.astype(np.float32))
         assert abs(w.sum() / n ** dim - 1) < 1e-4, type(kernel).__name__
+        assert np.allclose(kernel.values(np.linalg.norm(points, axis=1)), w, rtol=1e-5, atol=1e-6)
     lattice = 0.5 * np.array(list(itertools.product(range(-3, 4), repeat=dim)), np.float32)
-    volume = 1 / _evaluate(CubicSpline(dim, 1.0), lattice)[0].sum()
-    for kernel, tolerance in ((CubicSpline(dim, 1.0), 0.025), (Spiky(dim, 1.0), 0.12)):
+    for kernel, tolerance in ((CubicSpline(dim, 1.0), 0.025), (WendlandC2(dim, 1.0), 0.08),
+                              (Spiky(dim, 1.0), 0.12)):
+        volume = 1 / _evaluate(CubicSpline(dim, 1.0) if kernel.__class__ is Spiky else kernel,
+                               lattice)[0].sum()
         _, grad = _evaluate(kernel, -lattice)
         assert np.abs(grad.sum(0)).max() < 1e-5
         moment = volume * np.einsum("ka,kb->ab", lattice, grad)
@@ -170,15 +174,26 @@ def test_three_dimensional_tank(formulation):
         assert t.gap > 1.15, t.gap
 
 
-@pytest.mark.parametrize("across, tolerance", [(40, 0.10), (60, 0.05)])
-def test_square_drop_relaxes_to_the_laplace_jump(across, tolerance):
+@pytest.mark.parametrize("across, tolerance, options", [
+    (40, 0.10, {}), (60, 0.05, {}), (40, 0.02, {"kernel": "wendland", "support": 2.5})])
+def test_square_drop_relaxes_to_the_laplace_jump(across, tolerance, options):
     """A square drop (side 0.3 in a periodic unit box, σ = 1 N/m, ρ = 1, ν = 0.05)
     relaxes to a circle (``validation.square_drop``): the pressure jump averaged over
     t = 1-2 s is within 10 % of σ/R = 5.908 Pa at 40 particles across (−2.0 %) and
-    within 5 % at 60 (−1.8 %); spurious speeds stay below 0.1 m/s (0.065, 0.034)."""
-    r = square_drop(across)
+    within 5 % at 60 (−1.8 %); with Wendland C2 over 2.5 spacings within 2 % at 40
+    (0.5 %); spurious speeds stay below 0.1 m/s (0.065, 0.034)."""
+    r = square_drop(across, **options)
     assert r.sim.tension and "surface tension" in r.sim.describe().split(";")[0]
+    assert ("WendlandC2" if options else "CubicSpline") in r.sim.describe()
     assert r.error < tolerance and r.fastest < 0.1, (r.error, r.fastest)
+
+
+def test_kernel_choice_is_checked():
+    scene = tf.Scene(size=(1.0, 1.0), fluids=[tf.Fluid("water", 1.0, 0.05)])
+    for formulation, kernel in (("sp08", "gauss"), ("mcg03", "wendland")):
+        with pytest.raises(ValueError, match=f"kernel='{kernel}' is not available for '{formulation}'"):
+            tf.simulate(scene, method="sph", spacing=0.1, formulation=formulation, kernel=kernel,
+                        verbose=False)
 
 
 def test_three_fluids_give_each_pair_its_tension():

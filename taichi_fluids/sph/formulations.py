@@ -11,7 +11,8 @@ x_ij = x_i - x_j, v_ij = v_i - v_j.
 - ``MCG03`` (Müller, Charypar, Gross 2003): ρ_i = Σ_j m_j W_ij + Σ_b ρ0_i V_0 W_ib
   with the poly6 kernel, f_p = -Σ_j m_j (p_i + p_j)/(2ρ_j) ∇W_ij (spiky gradient),
   viscosity f_v = μ Σ_j m_j v_ji/ρ_j ∇²W_ij (viscosity kernel), a = f/ρ_i.
-- ``MON92`` (Monaghan 1992): the same density sum with the cubic spline,
+- ``MON92`` (Monaghan 1992): the same density sum with the cubic spline (or
+  Wendland C2, as SP08: the solver's ``kernel``),
   a_p = -Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij, and Morris's (1997) laminar
   viscosity a_v = Σ_j m_j 2μ̄_ij/(ρ_iρ_j) (x_ij·∇W_ij)/(r² + 0.01h²) v_ij.
 - ``SP08`` (Solenthaler & Pajarola 2008): number density δ_i = Σ_j W_ij +
@@ -47,12 +48,13 @@ class SP08:
     dim: int
     h: float
     v0: float               # rest volume of a particle, 1/δ0
+    smoothing: type = CubicSpline   # or kernels.WendlandC2
     name = "SP08 density contrast"
     key = "sp08"
 
     @property
     def kernel(self):
-        return CubicSpline(self.dim, self.h)
+        return self.smoothing(self.dim, self.h)
 
     @ti.func
     def w_fluid(self, m_j, r):
@@ -119,12 +121,13 @@ class StandardSummation:
 
 @dataclass(frozen=True)
 class MON92(StandardSummation):
+    smoothing: type = CubicSpline   # or kernels.WendlandC2
     name = "standard, Mon92 forces"
     key = "mon92"
 
     @property
     def kernel(self):
-        return CubicSpline(self.dim, self.h)
+        return self.smoothing(self.dim, self.h)
 
     @ti.func
     def pressure_pair(self, x, r, m_i, d_i, p_i, m_j, d_j, p_j, rho_i, rho_j):

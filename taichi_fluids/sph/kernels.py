@@ -3,15 +3,20 @@
 - ``CubicSpline`` (Monaghan 1992, the form of SPlisHSPlasH): q = r/h,
   W = σ [6(q³ - q²) + 1] for q ≤ ½, σ 2(1 - q)³ for ½ < q ≤ 1, with
   σ = 40/(7πh²) in 2D and 8/(πh³) in 3D.
+- ``WendlandC2`` (Wendland 1995; Dehnen & Aly 2012): W = σ (1 - q)⁴ (1 + 4q),
+  σ = 7/(πh²) in 2D and 21/(2πh³) in 3D; its Fourier transform is positive, so
+  particles do not pair up however many neighbours the support holds.
 - [MCG03] (Müller, Charypar, Gross 2003; REFERENCES §2): ``Poly6`` for density,
   the ``Spiky`` gradient for pressure, the ``Viscosity`` kernel's Laplacian.
 
 Each kernel has ``w(r)`` and ``grad(x, r)`` (x the vector from the neighbour to the
-particle, r = |x|); ``Viscosity`` has ``laplacian(r)``.
+particle, r = |x|); ``Viscosity`` has ``laplacian(r)``. The density kernels also
+take numpy arrays of r in ``values(r)`` (the rest sums over a particle lattice).
 """
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import taichi as ti
 
 
@@ -46,6 +51,41 @@ class CubicSpline:
             d /= r
         return d * x
 
+    def values(self, r):
+        q = np.asarray(r) / self.h
+        return self.sigma * np.where(q <= 0.5, 6 * (q ** 3 - q ** 2) + 1,
+                                     np.where(q < 1, 2 * (1 - q) ** 3, 0.0))
+
+
+@dataclass(frozen=True)
+class WendlandC2:
+    dim: int
+    h: float
+
+    @property
+    def sigma(self):
+        return 7 / (math.pi * self.h ** 2) if self.dim == 2 else 21 / (2 * math.pi * self.h ** 3)
+
+    @ti.func
+    def w(self, r):
+        q = r / self.h
+        out = 0.0
+        if q < 1.0:
+            out = self.sigma * (1 - q) ** 4 * (1 + 4 * q)
+        return out
+
+    @ti.func
+    def grad(self, x, r):
+        q = r / self.h
+        d = 0.0
+        if r > 1e-9 * self.h and q < 1.0:
+            d = -20 * self.sigma / self.h * q * (1 - q) ** 3 / r
+        return d * x
+
+    def values(self, r):
+        q = np.minimum(np.asarray(r) / self.h, 1.0)
+        return self.sigma * (1 - q) ** 4 * (1 + 4 * q)
+
 
 @dataclass(frozen=True)
 class Poly6:
@@ -62,6 +102,10 @@ class Poly6:
         if r < self.h:
             out = self.sigma * (self.h * self.h - r * r) ** 3
         return out
+
+    def values(self, r):
+        r = np.asarray(r)
+        return self.sigma * np.where(r < self.h, (self.h * self.h - r * r) ** 3, 0.0)
 
 
 @dataclass(frozen=True)
@@ -96,3 +140,6 @@ class Viscosity:
         if r < self.h:
             out = self.sigma * (self.h - r)
         return out
+
+
+SMOOTHING = {"cubic": CubicSpline, "wendland": WendlandC2}   # the kernels SP08 and Mon92 may use

@@ -39,7 +39,7 @@ from ..physics import SimulationDiverged, UnstableParameters, spreading_coeffici
 from ..scene import Immiscible
 from .formulations import FORMULATIONS, tait
 from .grid import NeighbourGrid
-from .kernels import CubicSpline, Poly6
+from .kernels import SMOOTHING, Poly6
 from .passes import Sums
 from .tension import THRESHOLD
 
@@ -85,7 +85,8 @@ def stiffening(contrast):
 @ti.data_oriented
 class SPHSolver:
     """``spacing``: particle spacing in metres; ``formulation``: 'sp08' (default),
-    'mon92' or 'mcg03'; ``support``: kernel support in spacings; ``speed``: the
+    'mon92' or 'mcg03'; ``kernel``: 'cubic' (default) or 'wendland' (C2) for SP08
+    and Mon92 (MCG03 has its own three); ``support``: kernel support in spacings; ``speed``: the
     flow speed (m/s) the sound speed is set from; ``dt_factor``: a factor on every
     time-step limit; ``damping`` (1/s): a drag
     -damping·v for settling. ``damping`` and ``gravity_scale`` (a factor on
@@ -100,10 +101,14 @@ class SPHSolver:
     RATE_UNIT = "M particle-steps/s"     # of points (fluid particles) × steps per second
 
     def __init__(self, scene, spacing, formulation="sp08", support=2.0, speed=None, damping=0.0,
-                 dt_factor=1.0, check_every=200, verbose=True, refuse_unstable=True):
+                 dt_factor=1.0, check_every=200, verbose=True, refuse_unstable=True, kernel=None):
         if formulation not in FORMULATIONS:
             raise ValueError(f"formulation={formulation!r} is unknown; choose one of "
                              f"{sorted(FORMULATIONS)}")
+        if kernel not in (None, *SMOOTHING) or (formulation == "mcg03" and kernel is not None):
+            raise ValueError(f"kernel={kernel!r} is not available for {formulation!r}: 'sp08' and 'mon92' "
+                             f"take one of {sorted(SMOOTHING)}, 'mcg03' has its own (poly6, spiky, viscosity)")
+        smoothing = SMOOTHING[kernel or "cubic"]
         if not spacing > 0:
             raise ValueError(f"spacing={spacing} must be a positive length in metres")
         if not dt_factor > 0:
@@ -124,9 +129,10 @@ class SPHSolver:
             raise ValueError("no fluid particle fits in the domain: use a finer spacing")
         self.spacing = float(dx.max())
         self.h = support * float(dx.min())
-        probe = self._lattice_sum(dx, support)
-        self.formulation = FORMULATIONS[formulation](dim, self.h, 1.0 / probe["cubic"])
-        self.rest_sum = probe["poly6"] if formulation == "mcg03" else probe["cubic"]
+        probe = self._lattice_sum(dx, support, smoothing)
+        options = {} if formulation == "mcg03" else {"smoothing": smoothing}
+        self.formulation = FORMULATIONS[formulation](dim, self.h, 1.0 / probe["smoothing"], **options)
+        self.rest_sum = probe["poly6"] if formulation == "mcg03" else probe["smoothing"]
         self.n_fluid, self.n = len(xf), len(xf) + len(xb)
         self.points = self.n_fluid                      # particles advanced per step
         self.speed = float(speed) if speed is not None else self._expected_speed()
@@ -158,7 +164,7 @@ class SPHSolver:
             self.normal = ti.Matrix.field(nf, dim, real, self.n_fluid)
             self.unit_normal = ti.Matrix.field(nf, dim, real, self.n_fluid)
             self.curvature = ti.Vector.field(nf, real, self.n_fluid)
-            self.tension_kernel = CubicSpline(dim, self.h)
+            self.tension_kernel = smoothing(dim, self.h)
         self.sums = Sums(self)
         self.limit_index = ti.field(ti.i32, shape=())
         self.rho0 = tuple(float(r) for r in rho0)
@@ -182,19 +188,16 @@ class SPHSolver:
             print(f"taichi_fluids: {self.describe()}")
 
     # ----------------------------------------------------------------- set-up
-    def _lattice_sum(self, dx, support):
-        """Kernel sums over a full lattice neighbourhood: 1/V_0 for the cubic spline,
-        the poly6 sum for MCG03 (each formulation's mass is ρ0 over its sum)."""
+    def _lattice_sum(self, dx, support, smoothing):
+        """Kernel sums over a full lattice neighbourhood: 1/V_0 for the smoothing
+        kernel, the poly6 sum for MCG03 (each formulation's mass is ρ0 over its sum)."""
         h = support * dx.min()
         k = int(math.ceil(support)) + 1
         offsets = np.stack(np.meshgrid(*[np.arange(-k, k + 1) * dx[d] for d in range(self.dim)],
                                        indexing="ij"), -1).reshape(-1, self.dim)
         r = np.linalg.norm(offsets, axis=1)
-        q = r / h
-        cubic = CubicSpline(self.dim, h).sigma * np.where(
-            q <= 0.5, 6 * (q ** 3 - q ** 2) + 1, np.where(q < 1, 2 * (1 - q) ** 3, 0.0))
-        poly6 = Poly6(self.dim, h).sigma * np.where(r < h, (h * h - r * r) ** 3, 0.0)
-        return {"cubic": float(cubic.sum()), "poly6": float(poly6.sum())}
+        return {"smoothing": float(smoothing(self.dim, h).values(r).sum()),
+                "poly6": float(Poly6(self.dim, h).values(r).sum())}
 
     def _fall_height(self):
         """The walled extent along gravity (0 without gravity)."""
@@ -248,7 +251,7 @@ class SPHSolver:
         fluid = self.kind.to_numpy()[:self.n_fluid]
         counts = ", ".join(f"{n} {int((fluid == k).sum())}" for k, n in enumerate(names))
         return (f"{self.plan.describe('SPH', unsupported=UNSUPPORTED)}\n"
-                f"  {self.formulation.name}, {self.dim}D, "
+                f"  {self.formulation.name}, {self.formulation.kernel.__class__.__name__} kernel, {self.dim}D, "
                 f"{self.n_fluid} fluid particles ({counts}) and {self.n - self.n_fluid} boundary "
                 f"particles, spacing {self.spacing:.3g} m, support {self.h:.3g} m "
                 f"({runtime.arch()}, {runtime.precision()}); sound speed {self.sound:.3g} m/s"
