@@ -194,6 +194,8 @@ def test_kernel_choice_is_checked():
         with pytest.raises(ValueError, match=f"kernel='{kernel}' is not available for '{formulation}'"):
             tf.simulate(scene, method="sph", spacing=0.1, formulation=formulation, kernel=kernel,
                         verbose=False)
+    with pytest.raises(ValueError, match=r"support=2 spacings is too narrow .* pass support=2.5"):
+        tf.simulate(scene, method="sph", spacing=0.1, kernel="wendland", verbose=False)
 
 
 def test_three_fluids_give_each_pair_its_tension():

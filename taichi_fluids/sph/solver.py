@@ -40,6 +40,8 @@ from ..scene import Immiscible
 from .formulations import FORMULATIONS, tait
 from .grid import NeighbourGrid
 from .kernels import SMOOTHING, Poly6
+
+WENDLAND_SUPPORT_MIN = 2.5     # spacings (the benchmark's square and oscillating drops)
 from .passes import Sums
 from .tension import THRESHOLD
 
@@ -109,6 +111,10 @@ class SPHSolver:
             raise ValueError(f"kernel={kernel!r} is not available for {formulation!r}: 'sp08' and 'mon92' "
                              f"take one of {sorted(SMOOTHING)}, 'mcg03' has its own (poly6, spiky, viscosity)")
         smoothing = SMOOTHING[kernel or "cubic"]
+        if kernel == "wendland" and support < WENDLAND_SUPPORT_MIN:
+            raise ValueError(f"kernel='wendland' over support={support:g} spacings is too narrow (over 2 "
+                             "the oscillating drop does not oscillate and the square drop misses σ/R by "
+                             f"12 %): pass support={WENDLAND_SUPPORT_MIN:g} or more")
         if not spacing > 0:
             raise ValueError(f"spacing={spacing} must be a positive length in metres")
         if not dt_factor > 0:
