@@ -107,7 +107,7 @@ def falling_point(ratio, resolution):
     """The demo's drop (``scenes/drop_split.toml``) at density ``ratio`` to the fill
     falling onto the wedge for its 90 ms at ``resolution`` cells across, with the
     time step the solver picks (τ at its floor 0.505 and Ma = 0.099 at 32 cells,
-    Ma falling as 1/N to 0.05); stable when every |u| stays below twice the
+    Ma falling as 1/N to 0.05 at 64, τ - ½ = 0.01 at 128 where Ma sets the step); stable when every |u| stays below twice the
     free-fall speed √(2gH) the step was chosen for."""
     scene, run = tf.scenefile.load(validation.SCENES / "drop_split.toml")
     drop, light = scene.fluids

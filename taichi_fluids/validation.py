@@ -324,7 +324,7 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **opti
 def drop_split(method="lbm", resolution=128, duration=None, **options):
     """The demo's scene (``scenes/drop_split.toml``: a drop a hundred times denser
     than the fill falls onto a wedge, σ = 0.072 N/m) on the lattice (``resolution``
-    cells across; ``options`` to its solver) or with particles (as many across),
+    cells across) or with particles (as many across), ``options`` to the solver,
     for its 90 ms. ``error``: the drop count's distance from two; details: the drop
     count, each fluid's amount drift (largest, relative) and the time of the split."""
     scene, run = tf.scenefile.load(SCENES / "drop_split.toml")
@@ -333,8 +333,8 @@ def drop_split(method="lbm", resolution=128, duration=None, **options):
         sim = tf.simulate(scene, resolution=resolution, verbose=False, **options)
         amounts = lambda: sim.amounts()                              # noqa: E731
     else:
-        sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / resolution,
-                          **{k: v for k, v in run["sph"].items() if k != "spacing"}, verbose=False)
+        sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / resolution, verbose=False,
+                          **{**{k: v for k, v in run["sph"].items() if k != "spacing"}, **options})
         amounts = lambda: {k: v["mass"] for k, v in sim.amounts().items()}   # noqa: E731
     start = amounts()
     split, drops, chunks = None, 1, 18

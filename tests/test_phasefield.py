@@ -68,7 +68,7 @@ def test_simple_density_formulation_is_the_measured_baseline():
     heavy.sim.step(200)
     assert heavy.sim.mass() == pytest.approx(start, rel=1e-5)
     with pytest.raises(tf.UnstableParameters, match=r"density formulation .* blows up above density "
-                                                     r"ratio 100 \(here 1e\+03\): use formulation='pressure'"):
+                                                     r"ratio 100 \(here 1000\): use formulation='pressure'"):
         tf.simulate(drop(32, 8, ratio=1000.0), resolution=32, velocity=0.0, formulation="density",
                     verbose=False)
     with pytest.raises(ValueError, match=r"formulation='mass' is unknown"):

@@ -56,7 +56,7 @@ class LBMSolver:
     """
 
     RATE_UNIT = "MLUPS"          # of points (cells) × steps per second, in millions
-    formulation = "density"      # Σf = ρ (the phase field's own default is "pressure")
+    formulation = None           # the phase field's ("pressure" or "density")
 
     def __init__(self, scene, resolution, collision="bgk", velocity=None, dt=None,
                  check_every=200, verbose=True, refuse_unstable=True):
@@ -329,7 +329,8 @@ class PhaseFieldSolver(LBMSolver):
     and the density of the mixture, ρ(c), enters only the momentum part of the
     equilibrium, f_i^eq = w_i [p/c_s² + ρ(c)(e·u/c_s² + (e·u)²/(2c_s⁴) - u²/(2c_s²))],
     and u = (Σ f e + F/2)/ρ(c) with Guo forcing. F = F_s (capillary) + ρ(c)g.
-    A total Σf = ρ(c) instead fails between ratios 5 and 10 (REFERENCES §1).
+    A total Σf = ρ (``formulation='density'``, below) needs τ - ½ ≥ 0.1 with any
+    contrast and blows up above ratio 100 (``units.RATIO_TAU``).
     Where ρ(c) varies, the moments of f^eq carry u·∇ρ terms the flow must not
     see: ∂_t(p/c_s²) gets -u·∇ρ from ∇·(ρu), and the viscous stress
     ν[∇(ρu) + ∇(ρu)ᵀ] gets ν(u∇ρ + ∇ρu + u·∇ρ I). The even source
@@ -438,9 +439,10 @@ class PhaseFieldSolver(LBMSolver):
     def _load_concentration(self, c, u):
         """The first N-1 fluids' c (cells × N-1; 0 in solids) as the evolved variables,
         μ, and g at equilibrium; with the density formulation also f, at rest density ρ(c)."""
-        if self.density_based:
-            share = np.concatenate([c, 1 - c.sum(-1, keepdims=True)], -1)
-            rho = share @ np.array(self.rho_k) - 1
+        if self.density_based:             # ρ(c) as ``_mixture`` forms it
+            share = np.clip(c, 0, 1)
+            share = np.concatenate([share, np.maximum(1 - share.sum(-1, keepdims=True), 0)], -1)
+            rho = share @ np.array(self.rho_k) / share.sum(-1) - 1
             self._init_kernel(self.f[self.current], np.where(self.solid_mask(), 0, rho).astype(self.dtype),
                               np.asarray(u, self.dtype))
         c = self.energy.to_variables(c)
@@ -599,7 +601,7 @@ class PhaseFieldSolver(LBMSolver):
                 s_even, s_odd = guo_source(self.lattice, u, force)
                 zeroth = delta                     # Σf^eq - 1: ρ - 1 ...
                 if ti.static(not self.density_based):
-                    zeroth = p / CS2               # ... or p/c_s² - 1
+                    zeroth = p / CS2               # ... or the lattice pressure over c_s²
                     if ti.static(self.plan.density_contrast):
                         s_even += contrast_source(self.lattice, u, grad_rho)
                 eq_even, eq_odd = equilibrium(self.lattice, zeroth, rho, u)

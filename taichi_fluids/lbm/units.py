@@ -95,11 +95,12 @@ def capillary_step(scene, dx):
 
 
 def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=True,
-           formulation="pressure"):
+           formulation=None):
     """Lattice units for ``scene`` at ``resolution`` cells along x.
 
     ``velocity`` (m/s) overrides the estimated top speed; ``dt`` (s) forces the
-    time step; ``formulation`` is the phase field's ('pressure' or 'density').
+    time step; ``formulation`` is the phase field's ('pressure' or 'density'; None
+    for one fluid).
     τ ≤ 1 applies to the most viscous fluid, the safe bound on τ to
     the least viscous one, the capillary limit to every immiscible pair.
     Raises UnstableParameters with the reason and the fix; ``refuse=False``
@@ -178,8 +179,8 @@ def _mapped_limits(scene, collision, formulation, tau, dt, dx):
     from 10⁻³ to 0.1 in lattice units), each threshold between a run that blew up
     and one that ran. BGK with unequal densities blows up below τ - ½ = 0.01, and
     above a ratio of 10 below 0.1; the density formulation (Σf = ρ) with unequal
-    densities below 0.1, above a ratio of 10 below 0.3, and at 1000 at every τ
-    mapped (``RATIO_TAU``; with either collision). A pair's capillary speed
+    densities below 0.1, above a ratio of 10 below 0.3, and above 100 at any τ
+    (``RATIO_TAU``; with either collision). A pair's capillary speed
     σ/(ρ̄ν) (lattice units, ρ̄ its mean density) has a limit (``CAPILLARY_SPEED``):
     with σ/ρ̄ up to SIGMA_STRONG, TRT ran at 10 and blew up at 18 (BGK held 30);
     past it TRT ran at 1.0 and at 2.87 (the ink demo's oil drop at 64 cells) and
@@ -197,7 +198,7 @@ def _mapped_limits(scene, collision, formulation, tau, dt, dx):
             continue
         (above, need), (what, fix) = steps[-1], fixes[key]
         if math.isinf(need):
-            problems.append(f"{what} blows up above density ratio {above:g} (here {ratio:.3g}): {fix}")
+            problems.append(f"{what} blows up above density ratio {above:g} (here {ratio:.4g}): {fix}")
         elif tau - 0.5 < need * (1 - 1e-9):
             problems.append(f"{what} at density ratio {ratio:.3g} blows up below τ = {0.5 + need:g} "
                             f"(here τ = {tau:.4f}): {fix}" + ("" if key == "bgk" else ", or raise the viscosity"))

@@ -40,13 +40,12 @@ from ..scene import Immiscible
 from .formulations import FORMULATIONS, tait
 from .grid import NeighbourGrid
 from .kernels import SMOOTHING, Poly6
-
-WENDLAND_SUPPORT_MIN = 2.5     # spacings (the benchmark's square and oscillating drops)
 from .passes import Sums
 from .tension import THRESHOLD
 
 LIMITS = ("acoustic", "force", "viscous", "capillary")
 ACOUSTIC = 0.4                  # the acoustic limit's Courant number, Δt = 0.4 Δx / (c_eff + |v|max)
+WENDLAND_SUPPORT_MIN = 2.5      # spacings: over 2 the oscillating drop did not oscillate
 MON92_RATIO_MAX = 10.0          # the stability map's boundaries (``refusals``)
 COURANT_MAX = 2.0
 UNSUPPORTED = ("wetting", "Fickian mixing")      # scene terms this solver has no model of
@@ -98,7 +97,8 @@ class SPHSolver:
     through a wall or into an obstacle: ``leaked``) and kept as the last good state.
     Inputs that the stability map shows blowing up (``refusals``) raise
     UnstableParameters before any field exists; ``refuse_unstable=False`` runs
-    them anyway (to measure a baseline)."""
+    them anyway (to measure a baseline). Wendland C2 over fewer than 2.5 spacings is
+    refused as too narrow (ValueError)."""
 
     RATE_UNIT = "M particle-steps/s"     # of points (fluid particles) × steps per second
 
