@@ -14,8 +14,8 @@ MAPS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "stabili
 # 10 (runs at 20 and 30 across, blows up at the map's 10) and MCG03 at ratio 1 (its
 # tank leaks through the floor 0.4-0.75 s in; its square drop runs)
 UNPREDICTED = {("mon92", 10.0), ("mcg03", 1.0)}
-# the demo's falling drop blows up where it lands at ratio 100 on 32 cells (it runs on
-# 32 cells with a smaller time step, and on 40) and at ratio 1000 at every
+# the demo's falling drop blows up where it lands at ratio 100 on 32 cells (it lands on
+# 40, and on 32 with three times the viscosity) and at ratio 1000 at every
 # resolution, time step (σ/ρ_light 0.05-0.5 in lattice units, Ma 0.016-0.1) and
 # viscosity tried (τ - ½ up to 0.15); nothing in the inputs tells these apart from
 # runs that land whole (the tests' water drop in air at ratio 1000)
