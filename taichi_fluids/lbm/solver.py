@@ -439,15 +439,13 @@ class PhaseFieldSolver(LBMSolver):
     def _load_concentration(self, c, u):
         """The first N-1 fluids' c (cells × N-1; 0 in solids) as the evolved variables,
         μ, and g at equilibrium; with the density formulation also f, at rest density ρ(c)."""
-        if self.density_based:             # ρ(c) as ``_mixture`` forms it
-            share = np.clip(c, 0, 1)
-            share = np.concatenate([share, np.maximum(1 - share.sum(-1, keepdims=True), 0)], -1)
-            rho = share @ np.array(self.rho_k) / share.sum(-1) - 1
-            self._init_kernel(self.f[self.current], np.where(self.solid_mask(), 0, rho).astype(self.dtype),
-                              np.asarray(u, self.dtype))
         c = self.energy.to_variables(c)
         c = np.where(self.solid_mask()[..., None], 0, c).astype(self.dtype)
         self.c.from_numpy(c)
+        if self.density_based:
+            drho = np.zeros(self.shape, self.dtype)
+            self._rest_density_kernel(drho)
+            self._init_kernel(self.f[self.current], drho, np.asarray(u, self.dtype))
         self._potential_kernel()
         for k in range(self.n_evolved):
             self._ch_init_kernel(self.g[k][self.current], u, k)
@@ -491,6 +489,15 @@ class PhaseFieldSolver(LBMSolver):
                 f"density ratio {max(self.rho_k) / min(self.rho_k):.4g}, {self.formulation} formulation")
 
     # ---------------------------------------------------------------- kernels
+    @ti.kernel
+    def _rest_density_kernel(self, drho: ti.types.ndarray()):
+        """ρ(c) - 1 of the loaded concentrations, 0 in solids (the density formulation's
+        flow populations start at rest at it)."""
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                rho, _ = self._mixture(self.energy.fluids(self.c[x]))
+                drho[x] = rho - 1
+
     @ti.kernel
     def _ch_init_kernel(self, dst: ti.template(), u: ti.types.ndarray(), k: ti.template()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
