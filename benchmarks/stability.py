@@ -1,4 +1,4 @@
-"""Stability maps (``taichi_fluids.stability``): the lattice over τ - ½, density
+"""Stability maps (``taichi_fluids.studies.stability``): the lattice over τ - ½, density
 ratio and surface tension for BGK and TRT and both formulations (pressure, density); the
 demo's falling drop over density ratio and resolution; particles over density
 ratio and the time-step factor for the three formulations. Each point: refused
@@ -18,8 +18,9 @@ import time
 from pathlib import Path
 
 import taichi_fluids as tf
-from taichi_fluids import stability
-from taichi_fluids.benchmark import RESULTS
+from taichi_fluids.studies import stability
+
+RESULTS = Path(__file__).resolve().parent / "results"
 
 MARKS = {  # (refused, stable): marker, colour, label
     (False, True): ("o", "tab:green", "accepted, stable"),

@@ -31,7 +31,7 @@ import taichi as ti
 
 import taichi_fluids as tf
 from taichi_fluids import runtime
-from taichi_fluids.cli import taichi_version
+from taichi_fluids.runtime import taichi_version
 from taichi_fluids.lbm.lattice import for_dim, scalar_for_dim
 
 CASES = [  # (fluids, dimension, cells per side, collision, two of the fluids mix)

@@ -6,17 +6,14 @@ import dataclasses
 import time
 from pathlib import Path
 
-
 import taichi_fluids as tf
 from taichi_fluids.analysis import fluid_fractions
 
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
-
 
 def scene_file(name, lbm_3d, sph_3d):
-    """``scenes/<name>.toml``: its Scene, its [run] table, and the default resolution
+    """The package scene ``name`` (``scenefile.builtin``): its Scene, its [run] table, and the default resolution
     per (method, dim): 2D from the file's [run] table, 3D as given."""
-    base, run = tf.scenefile.load(SCENES / f"{name}.toml")
+    base, run = tf.scenefile.load(name)
     resolution = {("lbm", 2): run["lbm"]["resolution"], ("lbm", 3): lbm_3d,
                   ("sph", 2): round(base.size[0] / run["sph"]["spacing"]), ("sph", 3): sph_3d}
     return base, run, resolution
@@ -53,30 +50,26 @@ def arguments(doc, resolution, snapshots=8, out="out/demo"):
 
 
 class Run:
-    """``scene`` on the lattice or with particles as the command line ``args`` ask
-    (``resolution``: the defaults per (method, dim)), advanced in ``args.snapshots``
-    chunks of ``settings['duration']`` (or of ``args.steps`` steps), with the solver
-    options of the scene file's [run] table ``settings`` other than its resolution
-    or spacing; snapshots go to ``out``. Iterate for (steps done, seconds stepping);
-    ``snapshot(prefix)`` writes the pictures and gives each fluid's concentration (or
-    share of the particles) per cell and the solid mask."""
+    """``scene`` with the method the command line ``args`` ask for (``resolution``: the
+    defaults per (method, dim), cells or particles along x), advanced in
+    ``args.snapshots`` chunks of ``settings['duration']`` (at most ``args.steps``
+    steps), with the solver options of the scene file's [run] table ``settings``
+    other than its resolution or spacing; snapshots go to ``out``. Iterate for (steps
+    done, seconds stepping); ``snapshot(prefix)`` writes the pictures and gives each
+    fluid's concentration (or share of the particles) per cell and the solid mask."""
 
     def __init__(self, scene, args, resolution, settings):
         self.scene, self.method = scene, args.method
-        n = args.resolution or resolution[args.method, args.dim]
         duration = settings["duration"]
         options = {k: v for k, v in settings.get(self.method, {}).items()
                    if k not in ("resolution", "spacing")}
-        if self.method == "lbm":
-            self.sim = tf.simulate(scene, resolution=n, **options)
-            total = args.steps if args.steps is not None else self.sim.units.steps(duration)
-            print(f"{total} steps of {self.sim.units.dt:.3g} s")
-            self._chunks = self.sim.chunks(total, args.snapshots)
-        else:
-            self.sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / n, **options)
-            print(f"{duration:g} s in adaptive steps"
-                  + (f" (at most {args.steps})" if args.steps is not None else ""))
-            self._chunks = self.sim.chunks(duration, args.snapshots, max_steps=args.steps)
+        self.sim = tf.simulate(scene, method=self.method,
+                               resolution=args.resolution or resolution[args.method, args.dim], **options)
+        fixed = self.sim.steps_in(duration)
+        steps = fixed if args.steps is None else args.steps if fixed is None else min(fixed, args.steps)
+        print(f"{duration:g} s in " + (f"{steps} steps of {self.sim.dt:.3g} s" if fixed is not None else
+                                       "adaptive steps" + (f" (at most {steps})" if steps else "")))
+        self._chunks = self.sim.chunks(duration, args.snapshots, max_steps=args.steps)
         self.out = Path(args.out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.start, self.wall = self.sim.amounts(), time.perf_counter()
@@ -99,27 +92,23 @@ class Run:
         return c, solid
 
     def progress(self):
-        """The time-step part of a chunk's line (SPH: the step and its active limit)."""
-        return f"  dt {self.sim.dt:.2e} s ({self.sim.limit} limit)" if self.method == "sph" else ""
+        """The time-step part of a chunk's line: an adaptive step and its active limit."""
+        return f"  dt {self.sim.dt:.2e} s ({self.sim.limit} limit)" if self.sim.limit else ""
 
     def report(self, arch, *lines):
-        """Print the summary: the demo's own ``lines``, each fluid's amount drift and
-        whether it is exact, the throughput, where the snapshots are; returns the drifts."""
+        """Print the summary: the demo's own ``lines``, each fluid's mass drift and
+        whether its exact total held, the throughput, where the snapshots are; returns
+        the drifts."""
         end = self.sim.amounts()
-        names = [f.name for f in self.scene.fluids]
-        if self.method == "lbm":
-            drift = {k: abs(end[k] / self.start[k] - 1) for k in names}
-            exact = f"integer totals {'equal' if end['integer_totals'] == self.start['integer_totals'] else 'differ'}"
-        else:
-            drift = {k: abs(end[k]["mass"] / self.start[k]["mass"] - 1) for k in names}
-            exact = f"particle counts {'equal' if end == self.start else 'differ'}"
-        unit = "cells" if self.method == "lbm" else "fluid particles"
+        drift = {k: abs(end[k].mass / a.mass - 1) for k, a in self.start.items()}
+        held = all(end[k].exact == a.exact for k, a in self.start.items())
         print("\nsummary")
         for line in lines:
             print(f"  {line}")
-        print("  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items()) + f" ({exact})")
-        print(f"  {self.scene.dim}D {self.method}, {self.sim.points} {unit}, {self.steps} steps on {arch}: "
-              f"{self.sim.points * self.steps / self.seconds / 1e6:.1f} {self.sim.RATE_UNIT}, "
+        print("  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items())
+              + f" (exact totals {'equal' if held else 'differ'})")
+        print(f"  {self.scene.dim}D {self.method}, {self.sim.points} {self.sim.POINTS}, {self.steps} steps "
+              f"on {arch}: {self.sim.points * self.steps / self.seconds / 1e6:.1f} {self.sim.RATE_UNIT}, "
               f"wall time {time.perf_counter() - self.wall:.1f} s")
         print(f"  snapshots in {self.out}/")
         return drift

@@ -8,13 +8,14 @@ over time (connected regions where the drop's concentration, or its share of
 the particles, exceeds ½), each fluid's amount drift, throughput and wall time;
 writes PNG snapshots.
 
-    python demos/drop_split.py                   # 2D, CPU, under two minutes
+    python demos/drop_split.py                   # 2D, CPU, about 15 s on two cores
     python demos/drop_split.py --dim 3 --arch gpu
     python demos/drop_split.py --method sph      # particles, 2D, CPU, about 4 minutes
 """
 import dataclasses
 
 import common
+
 import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops
 

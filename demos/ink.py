@@ -11,9 +11,9 @@ mixing model yet: the solver says so, and the ink keeps its particles.
     python demos/ink.py                          # 2D lattice, CPU
     python demos/ink.py --dim 3 --arch gpu
 """
+import common
 import numpy as np
 
-import common
 import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops
 

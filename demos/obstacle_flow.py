@@ -10,14 +10,14 @@ to --out and prints throughput.
 """
 import argparse
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
 
 import taichi_fluids as tf
 
-SCENE = Path(__file__).resolve().parents[1] / "scenes" / "obstacle_flow.toml"
-BASE, RUN = tf.scenefile.load(SCENE)
+BASE, RUN = tf.scenefile.load("obstacle_flow")
 U0 = float(BASE.velocity.velocity[0])        # m/s
 D = 2 * BASE.obstacles[0].radius              # m
 
@@ -57,7 +57,7 @@ def main(argv=None):
 
     cells = sim.points
     kernel_time = 0.0
-    for done, kernel_time in sim.chunks(steps, args.snapshots):
+    for done, kernel_time in sim.chunks(math.inf, args.snapshots, max_steps=steps):
         f = sim.fields()
         for q, cmap in (("speed", "viridis"), ("vorticity", "coolwarm")):
             w = tf.render.quantity(f, q)
@@ -65,7 +65,7 @@ def main(argv=None):
             tf.render.snapshot(w, out / f"{q}_{done:06d}.png", cmap=cmap, mask=f["solid"],
                                vmin=-lim if lim else None, vmax=lim, scale=2)
         d = sim.diagnostics()
-        print(f"step {done:6d}  t = {sim.time:7.3f} s  max speed {d['max_speed_lattice'] * sim.units.dx / sim.units.dt * 100:.2f} cm/s"
+        print(f"step {done:6d}  t = {sim.time:7.3f} s  max speed {d['max_speed'] * 100:.2f} cm/s"
               f"  Ma {d['max_mach']:.3f}")
     mlups = cells * steps / kernel_time / 1e6 if kernel_time else 0.0
     print(f"{args.dim}D {sim.lattice.name} {args.collision.upper()} on {arch}: {steps} steps of "

@@ -11,6 +11,7 @@ yet: the solver says so, and the drop keeps the angle its own tension gives.
     python demos/puddle.py --dim 3 --arch gpu
 """
 import common
+
 import taichi_fluids as tf
 from taichi_fluids.analysis import cap_contact_angle
 from taichi_fluids.render import mid_slice

@@ -11,9 +11,9 @@ writes PNG snapshots.
     python demos/separation.py --method sph      # particles
     python demos/separation.py --dim 3 --arch gpu
 """
+import common
 import numpy as np
 
-import common
 import taichi_fluids as tf
 
 BASE, RUN, RESOLUTION = common.scene_file("separation", lbm_3d=48, sph_3d=24)

@@ -8,14 +8,10 @@ import sys
 import time
 from pathlib import Path
 
+from . import scenefile
+
 PROBE = ("import taichi_fluids as tf, sys; a = tf.init(sys.argv[1], sys.argv[2]); "
          "print('RESULT', a)")
-
-
-def taichi_version():
-    import taichi as ti
-    v = ti.__version__
-    return ".".join(map(str, v)) if isinstance(v, tuple) else str(v)
 
 
 def probe(arch, precision="f32"):
@@ -27,8 +23,8 @@ def probe(arch, precision="f32"):
 
 
 def info():
-    from . import __version__
-    print(f"taichi_fluids {__version__} (Taichi {taichi_version()}, Python {sys.version.split()[0]})")
+    from .runtime import VERSION, taichi_version
+    print(f"taichi_fluids {VERSION} (Taichi {taichi_version()}, Python {sys.version.split()[0]})")
     for arch in ("cpu", "cuda", "vulkan", "metal"):
         used = probe(arch)
         if used != arch:
@@ -48,8 +44,8 @@ def run(args):
     from tqdm import tqdm
 
     import taichi_fluids as tf
+
     from . import checkpoint
-    from .analysis import fluid_fractions
 
     try:
         scene, settings = tf.scenefile.load(args.scene)
@@ -61,10 +57,9 @@ def run(args):
         options["resolution"] = args.resolution
     if args.spacing is not None:
         options["spacing"] = args.spacing
-    needed = "resolution" if method == "lbm" else "spacing"
-    if needed not in options:
-        sys.exit(f"taichi-fluids run: {args.scene}: run.{method}: no {needed}; add "
-                 f"{method} = {{ {needed} = ... }} to [run] or pass --{needed}")
+    if "resolution" not in options and "spacing" not in options:
+        sys.exit(f"taichi-fluids run: {args.scene}: run.{method}: no resolution; add "
+                 f"{method} = {{ resolution = ... }} to [run] or pass --resolution")
     duration = args.duration if args.duration is not None else settings.get("duration")
     if duration is None:
         sys.exit(f"taichi-fluids run: {args.scene}: run.duration: missing; add duration = ... (s) "
@@ -88,7 +83,7 @@ def run(args):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "checkpoint.npz"
-    meta = {"scene": Path(args.scene).read_text(), "method": method, "options": options}
+    meta = {"scene": tf.scenefile.text(args.scene), "method": method, "options": options}
     if args.resume:
         if not saved.exists():
             sys.exit(f"taichi-fluids run: --resume: no checkpoint in {out}/; run without --resume first")
@@ -104,38 +99,20 @@ def run(args):
 
     def save():
         tag, f = f"{sim.steps_done:07d}", sim.fields()
-        if method == "lbm" and len(scene.fluids) == 1:
-            tf.render.snapshot(tf.render.quantity(f, "speed"), out / f"speed_{tag}.png", mask=f["solid"])
-        else:
-            c, solid = fluid_fractions(sim, f)
-            tf.render.fluids_snapshot(c, out / f"fluids_{tag}.png", mask=solid,
-                                      colors=tf.render.fluid_colors(scene))
-            if scene.dim == 3:
-                tf.render3d.view(sim, out / f"view_{tag}.png", f, camera)
-        if method == "sph":
-            tf.export.write(out / f"particles_{tag}.vtu", tf.export.particle_mesh(sim, f))
-        else:
-            tf.export.write(out / f"lattice_{tag}.vtu", tf.export.lattice_mesh(sim, f))
+        tf.render.overview(sim, out, tag, f)
+        if scene.dim == 3 and len(scene.fluids) > 1:
+            tf.render3d.view(sim, out / f"view_{tag}.png", f, camera)
+        tf.export.write(out / f"fields_{tag}.vtu", tf.export.mesh(sim, f))
 
-    def amounts():           # each fluid's amount, or the single fluid's mass
-        return sim.amounts() if hasattr(sim, "amounts") else sim.mass()
-
-    start = amounts()
+    start = sim.amounts()
     wall, stepping, first = time.perf_counter(), 0.0, sim.steps_done
     last = first
     bar = tqdm(total=duration, unit="s", unit_scale=False, dynamic_ncols=True,
                bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}{postfix}]")
-    total = sim.units.steps(duration) if method == "lbm" else None
     try:
-        while (sim.steps_done < total) if total is not None else (sim.time < duration):
+        while not sim.reached(duration):
             t0 = time.perf_counter()
-            if total is not None:
-                sim.step(min(args.every, total - sim.steps_done))
-            else:
-                for _ in range(args.every):
-                    if sim.time >= duration:
-                        break
-                    sim.step()
+            sim.advance_to(duration, max_steps=args.every)
             ti.sync()
             stepping += time.perf_counter() - t0
             bar.update(min(sim.time, duration) - bar.n)
@@ -159,8 +136,7 @@ def run(args):
         frames = next(f for f in frames + [[]] if f)
         if tf.render.animate(frames, out / "animation.gif"):
             print(f"animation of {len(frames)} frames: {out / 'animation.gif'}")
-    end = amounts()
-    kept = "amounts unchanged" if end == start else f"amounts {start} -> {end}"
+    kept = "amounts unchanged" if sim.amounts() == start else f"amounts {start} -> {sim.amounts()}"
     print(f"{method} on {arch}: {sim.steps_done} steps to t = {sim.time:.4g} s, "
           f"{sim.points * (sim.steps_done - first) / max(stepping, 1e-12) / 1e6:.2f} {sim.RATE_UNIT}, wall time "
           f"{time.perf_counter() - wall:.1f} s; {kept}; files in {out}/")
@@ -184,8 +160,9 @@ def main(argv=None):
     sub.add_parser("info", help="version and the backends this machine runs (CUDA, Vulkan, f64)")
     sub.add_parser("bench", add_help=False,
                    help="speed against error of every validation case (benchmarks/speed_vs_error.py)")
-    r = sub.add_parser("run", help="simulate a scene file (TOML, see scenes/)")
-    r.add_argument("scene", help="the scene file")
+    r = sub.add_parser("run", help="simulate a scene file (TOML), or a package scene by name "
+                       f"({', '.join(scenefile.BUILTIN)})")
+    r.add_argument("scene", help="the scene file, or a package scene's name")
     r.add_argument("--method", choices=("lbm", "sph"), default=None,
                    help="default: the first the file's [run] table configures")
     r.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal")
@@ -204,7 +181,7 @@ def main(argv=None):
                    help="3D views: the point looked at in m (default: the domain's centre)")
     args, rest = ap.parse_known_args(argv)
     if args.command == "bench":
-        from .benchmark import main as bench
+        from .studies.speed_vs_error import main as bench
         return bench(rest)
     if rest:
         ap.error(f"unrecognized arguments: {' '.join(rest)}")

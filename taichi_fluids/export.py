@@ -14,9 +14,12 @@
 """
 import os
 from pathlib import Path
+from typing import Optional, Union
 
 import meshio
 import numpy as np
+
+from .simulation import Simulation
 
 
 def _grid(shape, spacing):
@@ -42,7 +45,7 @@ def _in_3d(x):
     return np.hstack([x, np.zeros((len(x), 1))]) if x.shape[1] == 2 else x
 
 
-def lattice_mesh(sim, fields=None):
+def lattice_mesh(sim: Simulation, fields: Optional[dict] = None) -> meshio.Mesh:
     """A lattice solver's fields (``fields``, if already read) as a meshio mesh of its
     cells (see the module)."""
     f = sim.fields() if fields is None else fields
@@ -57,7 +60,7 @@ def lattice_mesh(sim, fields=None):
     return meshio.Mesh(points, cells, cell_data={k: [v] for k, v in data.items()})
 
 
-def particle_mesh(sim, fields=None):
+def particle_mesh(sim: Simulation, fields: Optional[dict] = None) -> meshio.Mesh:
     """An SPH solver's fluid particles (``fields``, if already read) as a meshio point
     cloud (see the module)."""
     f = sim.fields() if fields is None else fields
@@ -67,7 +70,14 @@ def particle_mesh(sim, fields=None):
                                    "pressure": f["pressure"], "velocity": f["velocity"]})
 
 
-def interface_mesh(c, spacing, level=0.5):
+def mesh(sim: Simulation, fields: Optional[dict] = None) -> meshio.Mesh:
+    """A solver's fields as a mesh: its particles (``particle_mesh``) or its cells
+    (``lattice_mesh``)."""
+    f = sim.fields() if fields is None else fields
+    return particle_mesh(sim, f) if "position" in f else lattice_mesh(sim, f)
+
+
+def interface_mesh(c: np.ndarray, spacing: float, level: float = 0.5) -> meshio.Mesh:
     """The surface (3D) or curve (2D) where the cell-centred field ``c`` equals
     ``level``, in metres (cell k's centre at (k + ½)·spacing)."""
     from skimage import measure
@@ -85,7 +95,7 @@ def interface_mesh(c, spacing, level=0.5):
     return meshio.Mesh(_in_3d(xy), [("line", segments)])
 
 
-def write(path, mesh):
+def write(path: Union[str, Path], mesh: meshio.Mesh) -> Path:
     """Write ``mesh`` to ``path`` (format from the suffix); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

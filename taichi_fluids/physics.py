@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scene import Immiscible
+from .scene import Immiscible, Miscible
 
 
 class UnstableParameters(ValueError):
@@ -27,6 +27,10 @@ class SimulationDiverged(RuntimeError):
 
 @dataclass(frozen=True)
 class Plan:
+    """What a scene needs, as data: the fluids (names in scene order, the fill's index,
+    densities, kinematic viscosities, contact angles), the pair matrices (σ of each
+    immiscible pair, D of each miscible one, which pairs mix; 0 or False on the
+    diagonal), the sides, and which terms are modelled (the booleans)."""
     dim: int
     n_fluids: int
     gravity: bool
@@ -38,14 +42,33 @@ class Plan:
     density_contrast: bool = False
     viscosity_contrast: bool = False
     wetting: bool = False             # a contact angle other than 90 degrees
+    names: tuple = ()                 # the fluids, in the scene's order
+    fill: int = 0                     # index of the fluid that fills the domain
+    density: tuple = ()               # kg/m³ per fluid
+    viscosity: tuple = ()             # m²/s per fluid (kinematic)
+    contact_angle: tuple = ()         # degrees per fluid on the solids (Scene.contact_angle)
+    sigma: tuple = ()                 # N/m, σ[i][j] of each immiscible pair
+    diffusivity: tuple = ()           # m²/s, D[i][j] of each miscible pair
+    miscible: tuple = ()              # miscible[i][j]: the pair mixes
 
     @property
     def walls(self):
         return any(k != "periodic" for side in self.sides for k in side)
 
-    def describe(self, method="", unsupported=()):
-        """'modelling: ...; skipped: ...', and the terms of ``unsupported`` that the
-        scene asks for but ``method`` has no model of: 'not in <method>: ...'."""
+    @property
+    def density_ratio(self):
+        """The densest fluid's density over the lightest's."""
+        return max(self.density) / min(self.density)
+
+    def index(self, name):
+        return self.names.index(name)
+
+    def pairs(self):
+        """(i, j) of every pair of fluids, i < j."""
+        return [(i, j) for i in range(self.n_fluids) for j in range(i + 1, self.n_fluids)]
+
+    def terms(self):
+        """Each term this kind of scene can have, and whether this scene needs it."""
         terms = {
             "single-phase flow" if self.n_fluids == 1 else f"{self.n_fluids} fluids": True,
             "gravity": self.gravity,
@@ -61,19 +84,40 @@ class Plan:
                           "density contrast": self.density_contrast,
                           "viscosity contrast": self.viscosity_contrast,
                           "wetting": self.wetting})
-        used = [k for k, v in terms.items() if v and k not in unsupported]
-        skipped = [k for k, v in terms.items() if not v]
-        missing = [k for k, v in terms.items() if v and k in unsupported]
+        return terms
+
+    def modelled(self, unsupported=()):
+        """The terms the scene needs that a method with no model of ``unsupported`` models."""
+        return tuple(k for k, v in self.terms().items() if v and k not in unsupported)
+
+    def skipped(self):
+        """The terms the scene does not need (their code is not compiled)."""
+        return tuple(k for k, v in self.terms().items() if not v)
+
+    def __str__(self):
+        return self.describe()
+
+    def describe(self, method="", unsupported=()):
+        """'modelling: ...; skipped: ...', and the terms of ``unsupported`` that the
+        scene asks for but ``method`` has no model of: 'not in <method>: ...'."""
+        missing = [k for k, v in self.terms().items() if v and k in unsupported]
         head = f"{method} " if method else ""
-        return (f"{head}modelling: {', '.join(used)}; skipped: {', '.join(skipped) or 'nothing'}"
+        return (f"{head}modelling: {', '.join(self.modelled(unsupported))}; "
+                f"skipped: {', '.join(self.skipped()) or 'nothing'}"
                 + (f"; not in {method}: {', '.join(missing)}" if missing else ""))
 
 
 def plan(scene):
     sides = tuple((scene.boundary[a + "-"], scene.boundary[a + "+"]) for a in "xyz"[:scene.dim])
     kinds = scene.pairs.values()
+    names = tuple(f.name for f in scene.fluids)
     dynamic = {f.density * f.viscosity for f in scene.fluids}
-    return Plan(dim=scene.dim, n_fluids=len(scene.fluids),
+    n = len(names)
+
+    def matrix(value, diagonal=0.0):
+        return tuple(tuple(diagonal if i == j else value(scene.pair(names[i], names[j])) for j in range(n))
+                     for i in range(n))
+    return Plan(dim=scene.dim, n_fluids=n,
                 gravity=any(g != 0 for g in scene.gravity),
                 obstacles=bool(scene.obstacles),
                 initial_velocity=scene.velocity is not None,
@@ -82,7 +126,14 @@ def plan(scene):
                 fickian=any(getattr(k, "diffusivity", 0) > 0 for k in kinds),
                 density_contrast=len({f.density for f in scene.fluids}) > 1,
                 viscosity_contrast=len(dynamic) > 1 or len({f.viscosity for f in scene.fluids}) > 1,
-                wetting=any(t != 90.0 for t in scene.contact_angles.values()))
+                wetting=any(t != 90.0 for t in scene.contact_angles.values()),
+                names=names, fill=names.index(scene.fill),
+                density=tuple(float(f.density) for f in scene.fluids),
+                viscosity=tuple(float(f.viscosity) for f in scene.fluids),
+                contact_angle=tuple(float(scene.contact_angle(k)) for k in names),
+                sigma=matrix(lambda k: float(getattr(k, "surface_tension", 0.0))),
+                diffusivity=matrix(lambda k: float(getattr(k, "diffusivity", 0.0))),
+                miscible=matrix(lambda k: isinstance(k, Miscible), False))
 
 
 def spreading_coefficients(sigma, allow_zero=False):

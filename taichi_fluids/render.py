@@ -6,10 +6,21 @@ GGUI (Taichi's Vulkan renderer, offscreen) writes the image when a Vulkan
 device exists; otherwise Taichi's own image writer does, and one line says why
 GGUI was not used. Images use x to the right and y up.
 """
+import atexit
+import os
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Optional, Sequence, Union
+
 import numpy as np
 import taichi as ti
 
 from . import runtime
+
+if TYPE_CHECKING:
+    from .simulation import Simulation
+
+PathLike = Union[str, Path]
 
 # Colour maps as control points (value in [0, 1] -> RGB), interpolated linearly.
 COLORMAPS = {
@@ -67,7 +78,8 @@ def mix(concentrations, colors=None, mask=None):
     return rgb.astype(np.float32)
 
 
-def fluids_snapshot(concentrations, path, mask=None, scale=None, colors=None, backend="auto"):
+def fluids_snapshot(concentrations: Sequence[np.ndarray], path: PathLike, mask: Optional[np.ndarray] = None,
+                    scale: Optional[int] = None, colors: Optional[Sequence] = None, backend: str = "auto") -> str:
     """PNG of the fluids in distinct colours (mid-plane z slice in 3D); returns the writer."""
     layers = [mid_slice(c) for c in concentrations]
     m = None if mask is None else mid_slice(mask).astype(bool)
@@ -90,7 +102,7 @@ def mid_slice(values, axis=2):
     return np.take(values, values.shape[axis] // 2, axis=axis)
 
 
-def write_png(rgb, path, backend="auto"):
+def write_png(rgb: np.ndarray, path: PathLike, backend: str = "auto") -> str:
     """Write an RGB float image indexed [x, y]; return the writer used ('ggui' or
     'builtin'). ``backend='ggui'`` insists on GGUI and raises where it is missing."""
     if backend not in ("auto", "ggui", "builtin"):
@@ -133,16 +145,30 @@ def ggui_window(size):
     the size changes (GGUI crashes at exit with two windows alive)."""
     size = tuple(int(s) for s in size)
     if _ggui["size"] != size:
-        if _ggui["window"] is not None:
-            _ggui["window"].destroy()
-            _ggui["window"] = None
+        _close_window()
         _ggui["window"] = ti.ui.Window("taichi_fluids", size, show_window=False)
         _ggui["size"] = size
+        atexit.register(_close_window)
     return _ggui["window"]
 
 
-def snapshot(values, path, cmap="viridis", vmin=None, vmax=None, mask=None, scale=None,
-             backend="auto"):
+def _close_window():
+    """Destroy the GGUI window from a folder of our own: ImGui writes its imgui.ini
+    into the working directory when a window goes, and the user's is not ours to fill."""
+    if _ggui["window"] is None:
+        return
+    here = os.getcwd()
+    os.chdir(_ggui.setdefault("folder", tempfile.mkdtemp(prefix="taichi_fluids_ggui_")))
+    try:
+        _ggui["window"].destroy()
+    finally:
+        os.chdir(here)
+    _ggui["window"], _ggui["size"] = None, None
+
+
+def snapshot(values: np.ndarray, path: PathLike, cmap: str = "viridis", vmin: Optional[float] = None,
+             vmax: Optional[float] = None, mask: Optional[np.ndarray] = None, scale: Optional[int] = None,
+             backend: str = "auto") -> str:
     """Colour-map a 2D field (or the mid-plane z slice of a 3D one) into a PNG.
 
     ``scale`` repeats cells into pixels (default: at least MIN_PIXELS along the
@@ -156,7 +182,25 @@ def snapshot(values, path, cmap="viridis", vmin=None, vmax=None, mask=None, scal
 QUANTITIES = ("speed", "vorticity", "density", "pressure", "ux", "uy", "uz")
 
 
-def quantity(fields, name):
+def overview(sim: "Simulation", folder: PathLike, tag: str, fields: Optional[dict] = None, **options) -> Path:
+    """The picture of a run's state in ``folder``: ``speed_<tag>.png`` for one fluid on
+    the lattice, else ``fluids_<tag>.png``, each fluid in its colour (its concentration,
+    or its share of the particles: ``analysis.fluid_fractions``); the z mid-plane in 3D.
+    ``options`` (``scale``, ``backend``) go to the writer; returns the path."""
+    from .analysis import fluid_fractions
+    f = sim.fields() if fields is None else fields
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    if len(sim.scene.fluids) == 1 and "position" not in f:
+        path = Path(folder) / f"speed_{tag}.png"
+        snapshot(quantity(f, "speed"), path, mask=f["solid"], **options)
+        return path
+    c, solid = fluid_fractions(sim, f)
+    path = Path(folder) / f"fluids_{tag}.png"
+    fluids_snapshot(c, path, mask=solid, colors=fluid_colors(sim.scene), **options)
+    return path
+
+
+def quantity(fields: dict, name: str) -> np.ndarray:
     """A scalar picture of a solver's fields, one of QUANTITIES; 'vorticity' is
     ∂u_y/∂x - ∂u_x/∂y per cell (the z component in 3D)."""
     u = fields["velocity"]
@@ -171,7 +215,7 @@ def quantity(fields, name):
     raise ValueError(f"quantity {name!r} is unknown; choose one of {QUANTITIES}")
 
 
-def animate(frames, path, fps=10):
+def animate(frames: Sequence[PathLike], path: PathLike, fps: int = 10) -> Optional[Path]:
     """Join PNG ``frames`` (in order) into an animation at ``path``: GIF, or MP4 with
     imageio's ffmpeg plugin. Needs imageio (``pip install -e ".[export]"``); without
     it, says so and returns None, the frames staying as they are. Returns the path."""

@@ -14,6 +14,7 @@ framed on the scene's bounds from above and in front of the side facing +z.
 """
 import importlib.util
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Optional, Sequence
 
 import numpy as np
 import taichi as ti
@@ -21,6 +22,9 @@ from scipy import ndimage
 
 from . import render, runtime
 from .analysis import fluid_fractions
+
+if TYPE_CHECKING:
+    from .simulation import Simulation
 
 BACKGROUND = (1.0, 1.0, 1.0)
 BOX_TINT = (0.93, 0.93, 0.93)          # rays through the domain that meet no surface
@@ -87,7 +91,8 @@ class Camera:
         return np.asarray(self.position) + 0.4 * reach * (up + 0.5 * right)
 
 
-def view(sim, path, fields=None, camera=None, fluids=None, size=SIZE, backend="auto"):
+def view(sim: "Simulation", path, fields: Optional[dict] = None, camera: Optional["Camera"] = None,
+         fluids: Optional[Sequence[str]] = None, size=SIZE, backend: str = "auto") -> str:
     """A PNG of a 3D solver's state seen through ``camera`` (default
     ``Camera.framing(scene)``): the ``fluids`` named (default every fluid but the
     fill), the obstacles and the domain's edges. ``fields``: the solver's

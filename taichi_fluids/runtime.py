@@ -9,6 +9,8 @@ import os
 
 import taichi as ti
 
+VERSION = "0.2.0"             # the package's version (pyproject.toml reads it here)
+
 ARCHES = {"cpu": ti.cpu, "gpu": ti.gpu, "cuda": ti.cuda, "vulkan": ti.vulkan, "metal": ti.metal}
 PRECISIONS = {"f32": ti.f32, "f64": ti.f64}
 
@@ -48,6 +50,12 @@ def init(arch=None, precision="f32", quiet=True, **taichi_options):
                          "use precision='f32', or arch='cpu'/'cuda'")
     _state.update(request=request, arch=used, precision=precision)
     return used
+
+
+def taichi_version():
+    """Taichi's version as a string."""
+    v = ti.__version__
+    return ".".join(map(str, v)) if isinstance(v, tuple) else str(v)
 
 
 def _arch_name(arch):

@@ -3,7 +3,7 @@ boundaries and gravity. Pure Python, validated on construction, shared by
 every method; nothing here touches Taichi.
 """
 from dataclasses import dataclass, field
-from typing import Callable, Optional
+from typing import Callable, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -78,16 +78,16 @@ class Scene:
     (no-slip) or 'free_slip'; unnamed sides are walls. ``velocity`` optionally
     gives the initial velocity, ``velocity(points) -> (..., dim)`` in m/s.
     """
-    size: tuple
-    fluids: tuple
-    pairs: dict = field(default_factory=dict)
+    size: Sequence[float]
+    fluids: Sequence[Fluid]
+    pairs: Dict[Tuple[str, str], Union[Immiscible, Miscible]] = field(default_factory=dict)
     fill: Optional[str] = None
-    regions: tuple = ()
-    obstacles: tuple = ()
-    boundary: dict = field(default_factory=dict)
-    gravity: tuple = None
-    velocity: Optional[Callable] = None
-    contact_angles: dict = field(default_factory=dict)
+    regions: Sequence[Region] = ()
+    obstacles: Sequence[Shape] = ()
+    boundary: Dict[str, str] = field(default_factory=dict)
+    gravity: Optional[Sequence[float]] = None
+    velocity: Optional[Callable[[np.ndarray], np.ndarray]] = None
+    contact_angles: Dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
         size = tuple(float(s) for s in self.size)
@@ -212,6 +212,16 @@ class Scene:
         n = np.broadcast_to(n or (160 if self.dim == 2 else 48), (self.dim,))
         axes = [lo[d] + (np.arange(n[d]) + 0.5) * (hi[d] - lo[d]) / n[d] for d in range(self.dim)]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+
+    def initial_speed(self):
+        """Largest initial speed in m/s (0 without an initial velocity)."""
+        if self.velocity is None:
+            return 0.0
+        u = np.asarray(self.velocity(self.sample_points()), dtype=float)
+        if u.shape[-1] != self.dim:
+            raise ValueError(f"Scene.velocity returned {u.shape[-1]} components per point; "
+                             f"the scene is {self.dim}D")
+        return float(np.sqrt((u ** 2).sum(-1)).max())
 
     def in_obstacle(self, points):
         """Which of ``points`` (shape (..., dim), metres) lie inside an obstacle."""

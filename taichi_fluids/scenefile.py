@@ -29,9 +29,11 @@ the pair kinds and the shapes), read with Python's tomllib:
     lbm = { resolution = 128 }            # keyword arguments of simulate(method=...)
     sph = { spacing = 3.3e-4 }
 
-Every error names the file, the key and the fix.
+Every error names the file, the key and the fix. The demos' scenes ship with the
+package (``builtin``, ``BUILTIN``): ``load("drop_split")`` reads one by name.
 """
 import sys
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +51,7 @@ KINDS = {"immiscible": Immiscible, "miscible": Miscible}
 TOP = ("size", "fluids", "pairs", "fill", "regions", "obstacles", "boundary", "gravity",
        "velocity", "contact_angles", "run")
 RUN = ("duration", "lbm", "sph")
+BUILTIN = ("drop_split", "ink", "obstacle_flow", "puddle", "separation")
 
 
 class Uniform:
@@ -65,13 +68,38 @@ class SceneFileError(ValueError):
     """A scene file that cannot be read: the message names the file, key and fix."""
 
 
-def load(path):
-    """The Scene of a TOML file and its ``[run]`` table (a dict, empty when absent)."""
+def builtin(name):
+    """The path of the scene file ``name`` (without .toml) shipped in the package."""
+    path = resources.files(__package__) / "scenes" / f"{name}.toml"
+    if not path.is_file():
+        raise SceneFileError(f"{name}: no such scene file, nor a scene of the package "
+                             f"({', '.join(BUILTIN)})")
+    return Path(str(path))
+
+
+def _resolve(path):
+    """A scene file's path: ``path`` itself, or the package scene of that bare name."""
     path = Path(path)
+    if not path.exists() and path.suffix == "" and path.parent == Path("."):
+        return builtin(path.name)
+    return path
+
+
+def text(path):
+    """The text of a scene file (or of a package scene named without .toml)."""
+    path = _resolve(path)
     try:
-        data = tomllib.loads(path.read_text())
+        return path.read_text()
     except FileNotFoundError:
         raise SceneFileError(f"{path}: no such scene file") from None
+
+
+def load(path):
+    """The Scene of a TOML file (or of a package scene named without .toml: ``builtin``)
+    and its ``[run]`` table (a dict, empty when absent)."""
+    path = _resolve(path)
+    try:
+        data = tomllib.loads(text(path))
     except tomllib.TOMLDecodeError as e:
         raise SceneFileError(f"{path}: not valid TOML ({e})") from None
     return parse(data, str(path))

@@ -29,8 +29,8 @@ def rel_l2(a, b):
 def demo_module(name):
     """The module of ``demos/<name>.py``, for tests that run a demo's scene."""
     import importlib.util
-    from pathlib import Path
     import sys
+    from pathlib import Path
     path = Path(__file__).resolve().parents[1] / "demos" / f"{name}.py"
     if str(path.parent) not in sys.path:
         sys.path.insert(0, str(path.parent))     # the demos' shared module, as when run
@@ -40,14 +40,15 @@ def demo_module(name):
     return module
 
 
-def run_python(code, env=None, timeout=600):
-    """Run ``code`` in a fresh interpreter (its own Taichi backend); return the result."""
+def run_python(code, env=None, timeout=600, cwd=None):
+    """Run ``code`` in a fresh interpreter (its own Taichi backend), in ``cwd``; return
+    the result."""
     import os
     import subprocess
     import sys
     full_env = dict(os.environ, **(env or {}))
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          env=full_env, timeout=timeout)
+                          env=full_env, timeout=timeout, cwd=cwd)
 
 
 _vulkan = {}
@@ -59,3 +60,8 @@ def vulkan_available():
         r = run_python("import taichi_fluids as tf; print(tf.init('vulkan'))")
         _vulkan["ok"] = r.returncode == 0 and r.stdout.strip().endswith("vulkan")
     return _vulkan["ok"]
+
+
+def exact(amounts):
+    """Each fluid's exactly conserved integer of ``sim.amounts()``."""
+    return {k: a.exact for k, a in amounts.items()}

@@ -11,9 +11,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
-
 import portability_case
+import pytest
 from helpers import vulkan_available
 
 

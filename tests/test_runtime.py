@@ -1,9 +1,9 @@
 """runtime.init: the one ti.init, the arch really used, refusals."""
 import pytest
+from helpers import run_python, vulkan_available
 
 import taichi_fluids as tf
 from taichi_fluids import runtime
-from helpers import run_python, vulkan_available
 
 
 def test_reports_the_arch_in_use(arch):

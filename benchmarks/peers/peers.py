@@ -29,7 +29,7 @@ sys.path.insert(0, str(HERE.parent))
 import throughput  # noqa: E402  (benchmarks/throughput.py: our side)
 
 import taichi_fluids as tf  # noqa: E402
-from taichi_fluids import validation  # noqa: E402
+from taichi_fluids.studies import validation  # noqa: E402
 
 
 def lbmpy_mlups(dim, n, steps, reps):

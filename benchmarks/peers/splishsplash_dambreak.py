@@ -5,6 +5,7 @@ system libGLX (mesa, for Vulkan) its bundled libGLdispatch crashes on import.
 
     python benchmarks/peers/splishsplash_dambreak.py [simulated seconds]
 """
+import importlib.metadata
 import json
 import os
 import sys
@@ -16,9 +17,19 @@ import numpy  # noqa: F401  (loaded before pysplishsplash, which crashes without
 import pysplishsplash as sph
 
 
+def shipped_scene(name):
+    """A scene file of the pysplishsplash wheel, found through the files its
+    distribution installed (under the environment's bin/data, wherever that is)."""
+    dist = importlib.metadata.distribution("pysplishsplash")
+    for f in dist.files or ():
+        if f.name == name and "Scenes" in f.parts:
+            return Path(dist.locate_file(f)).resolve()
+    raise FileNotFoundError(f"pysplishsplash installed no scene {name}; reinstall it (pip install pysplishsplash)")
+
+
 def main():
     simulated = float(sys.argv[1]) if len(sys.argv) > 1 else 0.2
-    original = Path(sys.executable).resolve().parent / sph.Extras.Scenes.DamBreakModel  # beside python
+    original = shipped_scene(Path(sph.Extras.Scenes.DamBreakModel).name)
     scene = json.loads(original.read_text())
     scene["Configuration"]["simulationMethod"] = 0            # WCSPH
     for body in scene.get("RigidBodies", []):

@@ -1,7 +1,7 @@
 """Equilibrium and collision operators on shifted populations h_i = f_i - w_i.
 
 Storing the deviation from the rest weights keeps f32 round-off at the level of
-the flow rather than of the weights (FluidX3D's DDF shifting; REFERENCES §1).
+the flow rather than of the weights (FluidX3D's DDF shifting; docs/references.md §1).
 
 - ``equilibrium``: f_i^eq = w_i ρ [1 + e·u/c_s² + (e·u)²/(2c_s⁴) - u²/(2c_s²)],
   returned as the even (symmetric) and odd parts of f^eq - w.

@@ -6,13 +6,13 @@ expected speed within the capillary limit, never a step that puts τ below the
 collision's safe bound or the Mach number above 0.1. Requests that cannot meet both are refused with the
 numbers and what to change, before any field is allocated.
 
-Lattice relations (REFERENCES §1): ν_lu = ν Δt/Δx², τ = ν_lu/c_s² + ½,
+Lattice relations (docs/references.md §1): ν_lu = ν Δt/Δx², τ = ν_lu/c_s² + ½,
 u_lu = u Δt/Δx, Ma = u_lu/c_s, g_lu = g Δt²/Δx.
 """
 import math
 from dataclasses import dataclass
 
-from ..physics import UnstableParameters
+from ..physics import UnstableParameters, plan
 from .lattice import CS2
 
 MACH_MAX = 0.1
@@ -70,8 +70,7 @@ def expected_speed(scene):
     channel), viscous channel flow between the walls, |g| H²/(8ν), which is
     unbounded without walls.
     """
-    from ..analysis import initial_speed
-    speed = initial_speed(scene)
+    speed = scene.initial_speed()
     periodic = [scene.periodic(a) for a in range(scene.dim)]
     g_walled = math.sqrt(sum(g * g for g, p in zip(scene.gravity, periodic) if not p))
     g_periodic = math.sqrt(sum(g * g for g, p in zip(scene.gravity, periodic) if p))
@@ -84,13 +83,12 @@ def expected_speed(scene):
     return speed
 
 
-def capillary_step(scene, dx):
+def capillary_step(p, dx):
     """Brackbill's capillary time-step limit √(ρ̄ Δx³ / (2π σ)) over the immiscible
-    pairs (ρ̄ the pair's mean density), s; infinite without surface tension."""
-    from ..scene import Immiscible
-    limits = [math.sqrt((scene.fluid(a).density + scene.fluid(b).density) / 2 * dx ** 3
-                        / (2 * math.pi * kind.surface_tension))
-              for (a, b), kind in scene.pairs.items() if isinstance(kind, Immiscible)]
+    pairs of the plan ``p`` (ρ̄ the pair's mean density), s; infinite without surface
+    tension."""
+    limits = [math.sqrt((p.density[i] + p.density[j]) / 2 * dx ** 3 / (2 * math.pi * p.sigma[i][j]))
+              for i, j in p.pairs() if p.sigma[i][j] > 0]
     return min(limits, default=math.inf)
 
 
@@ -111,9 +109,9 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
     if not (isinstance(resolution, int) and resolution >= 2):
         raise ValueError(f"resolution={resolution!r} must be an integer number of cells along x (≥ 2)")
     dx = scene.size[0] / resolution
-    nu_lo = min(f.viscosity for f in scene.fluids)
-    nu_hi = max(f.viscosity for f in scene.fluids)
-    rho0 = scene.fluid(scene.fill).density
+    p = plan(scene)
+    nu_lo, nu_hi = min(p.viscosity), max(p.viscosity)
+    rho0 = p.density[p.fill]
     u = expected_speed(scene) if velocity is None else float(velocity)
     if not math.isfinite(u):
         raise UnstableParameters(
@@ -128,7 +126,7 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
         return u * step / dx / math.sqrt(CS2)
 
     dt_tau_min = (tau_min - 0.5) * CS2 * dx ** 2 / nu_lo
-    dt_cap = capillary_step(scene, dx)
+    dt_cap = capillary_step(p, dx)
     if dt is None:
         dt = min((1.0 - 0.5) * CS2 * dx ** 2 / nu_hi, dt_cap)
         if u > 0:
@@ -136,14 +134,14 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
         dt = max(dt, dt_tau_min)
     tau, mach = tau_of(dt, nu_lo), mach_of(dt)
     problems = []
-    floor = tau_min if len(scene.fluids) == 1 else 0.5 + TAU_MAPPED
+    floor = tau_min if p.n_fluids == 1 else 0.5 + TAU_MAPPED
     if tau < floor * (1 - 1e-12):
         problems.append(
             f"relaxation time τ = {tau:.4f} is below the safe bound {floor:.4g} for {collision.upper()} "
-            + ("" if len(scene.fluids) == 1 else "(the lowest the stability map covers) ")
+            + ("" if p.n_fluids == 1 else "(the lowest the stability map covers) ")
             + f"(ν = {nu_lo:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
             f"{(floor - 0.5) * CS2 * dx ** 2 / nu_lo:.3g} s (or leave dt unset), a finer resolution"
-            + (", or collision='trt'" if len(scene.fluids) == 1 and collision == "bgk" else "")
+            + (", or collision='trt'" if p.n_fluids == 1 and collision == "bgk" else "")
             + " (τ - ½ = ν Δt / (c_s² Δx²))")
     if mach > MACH_MAX:
         problems.append(
@@ -158,8 +156,8 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
             f"(Δx = {dx:.3g} m): "
             + ("use a smaller time step" if dt > dt_tau_min * 1.000001 else
                "raise the resolution, use collision='trt', or lower the surface tension"))
-    if len(scene.fluids) > 1:
-        problems += _mapped_limits(scene, collision, formulation, tau, dt, dx)
+    if p.n_fluids > 1:
+        problems += _mapped_limits(p, collision, formulation, tau, dt, dx)
     walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim))
               if not scene.periodic(a)]
     hydro = sum(abs(g) * s for g, s in walled) * dt ** 2 / dx ** 2 / CS2
@@ -173,7 +171,7 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
     return LatticeUnits(dx=dx, dt=dt, rho0=rho0, tau=tau, velocity=u, mach=mach, overridden=tuple(problems))
 
 
-def _mapped_limits(scene, collision, formulation, tau, dt, dx):
+def _mapped_limits(p, collision, formulation, tau, dt, dx):
     """Refusals of two or more fluids from the stability map (``stability``: a drop
     in a sheared periodic box, τ - ½ from 10⁻³ to 0.3, density ratio 1 to 1000, σ
     from 10⁻³ to 0.1 in lattice units), each threshold between a run that blew up
@@ -186,10 +184,8 @@ def _mapped_limits(scene, collision, formulation, tau, dt, dx):
     past it TRT ran at 1.0 and at 2.87 (the ink demo's oil drop at 64 cells) and
     blew up at 3.0 and 3.3 (the ink demo at 48 cells), BGK ran at 3 and blew up
     at 10."""
-    from ..scene import Immiscible
     problems = []
-    rho = [f.density for f in scene.fluids]
-    ratio = max(rho) / min(rho)
+    ratio = p.density_ratio
     fixes = {"bgk": ("BGK", "use collision='trt', or raise the viscosity"),
              "density": ("the density formulation (Σf = ρ)", "use formulation='pressure' (the default)")}
     for key in (collision, formulation):
@@ -202,13 +198,14 @@ def _mapped_limits(scene, collision, formulation, tau, dt, dx):
         elif tau - 0.5 < need * (1 - 1e-9):
             problems.append(f"{what} at density ratio {ratio:.3g} blows up below τ = {0.5 + need:g} "
                             f"(here τ = {tau:.4f}): {fix}" + ("" if key == "bgk" else ", or raise the viscosity"))
-    rho0 = scene.fluid(scene.fill).density
-    for (a, b), kind in scene.pairs.items():
-        if not isinstance(kind, Immiscible):
+    rho0 = p.density[p.fill]
+    for i, j in p.pairs():
+        if not p.sigma[i][j] > 0:
             continue
-        sigma = kind.surface_tension * dt ** 2 / (rho0 * dx ** 3)
-        mean = (scene.fluid(a).density + scene.fluid(b).density) / 2 / rho0
-        nu = min(scene.fluid(a).viscosity, scene.fluid(b).viscosity) * dt / dx ** 2
+        a, b = p.names[i], p.names[j]
+        sigma = p.sigma[i][j] * dt ** 2 / (rho0 * dx ** 3)
+        mean = (p.density[i] + p.density[j]) / 2 / rho0
+        nu = min(p.viscosity[i], p.viscosity[j]) * dt / dx ** 2
         limit = CAPILLARY_SPEED[collision][sigma > SIGMA_STRONG * mean]
         if sigma / (mean * nu) > limit:
             problems.append(

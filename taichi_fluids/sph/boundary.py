@@ -10,11 +10,17 @@ a fluid particle: Akinci's V_b = 1/Σ_b' W_bb' is for a single sampled layer.
 import numpy as np
 
 
-def lattice(scene, spacing, layers):
-    """Positions and the per-axis spacing: fluid points (inside the domain, outside
-    obstacles) with the index of their fluid, and boundary points."""
+def spacings(scene, spacing):
+    """The lattice spacing per axis: ``spacing`` adjusted to whole particles along each side."""
     n = [max(1, round(s / spacing)) for s in scene.size]
-    dx = np.array([s / k for s, k in zip(scene.size, n)])
+    return np.array([s / k for s, k in zip(scene.size, n)])
+
+
+def lattice(scene, dx, layers):
+    """Fluid points (inside the domain, outside obstacles) with the index of their
+    fluid, and boundary points, on the lattice of spacings ``dx`` (``spacings``)."""
+    dx = np.asarray(dx)
+    n = [round(s / d) for s, d in zip(scene.size, dx)]
     axes = []
     for d in range(scene.dim):
         pad = 0 if scene.periodic(d) else layers
@@ -30,7 +36,7 @@ def lattice(scene, spacing, layers):
     depth = layers * dx.max()
     fluid = ~outside & (solid >= 0)
     boundary = outside | ((solid < 0) & (solid >= -depth))
-    return p[fluid], fluid_index(scene, p[fluid]), p[boundary], dx
+    return p[fluid], fluid_index(scene, p[fluid]), p[boundary]
 
 
 def fluid_index(scene, points):

@@ -1,4 +1,4 @@
-"""The three SPH formulations, compared on the same scenes (REFERENCES §2).
+"""The three SPH formulations, compared on the same scenes (docs/references.md §2).
 
 Particle i has mass m_i, rest density ρ0_i and Tait coefficient B_i; j runs over
 fluid neighbours, b over boundary particles (Akinci et al. 2012) of the rest
@@ -69,6 +69,10 @@ class SP08:
     def density(self, m_i, d):
         return m_i * d
 
+    def densities(self, m, d):
+        """``density`` of numpy arrays (read-outs)."""
+        return m * d
+
     @ti.func
     def volume(self, m_i, d):
         return 1 / d
@@ -108,6 +112,9 @@ class StandardSummation:
 
     @ti.func
     def density(self, m_i, d):
+        return d
+
+    def densities(self, m, d):
         return d
 
     @ti.func

@@ -6,7 +6,7 @@
 - ``WendlandC2`` (Wendland 1995; Dehnen & Aly 2012): W = σ (1 - q)⁴ (1 + 4q),
   σ = 7/(πh²) in 2D and 21/(2πh³) in 3D; its Fourier transform is positive, so
   particles do not pair up however many neighbours the support holds.
-- [MCG03] (Müller, Charypar, Gross 2003; REFERENCES §2): ``Poly6`` for density,
+- [MCG03] (Müller, Charypar, Gross 2003; docs/references.md §2): ``Poly6`` for density,
   the ``Spiky`` gradient for pressure, the ``Viscosity`` kernel's Laplacian.
 
 Each kernel has ``w(r)`` and ``grad(x, r)`` (x the vector from the neighbour to the

@@ -1,14 +1,146 @@
 """Interface tension from smoothed colour fields (Solenthaler & Pajarola 2008;
-REFERENCES §2), one colour per fluid.
+docs/references.md §2), one colour per fluid: ``InterfaceTension`` owns its fields,
+its three neighbour passes and the force.
 
 For fluid k, c^k_j = 1 on its particles and 0 elsewhere, V_j the particle volume
 (1/δ_j, or m_j/ρ_j for the standard formulations):
   ⟨c^k⟩_i = Σ_j V_j c^k_j W_ij / Σ_j V_j W_ij,
   n^k_i = Σ_j V_j (⟨c^k⟩_j - ⟨c^k⟩_i) ∇W_ij,
-  κ^k_i = -Σ_j V_j (n̂^k_j - n̂^k_i)·∇W_ij / Σ_j V_j W_ij,
+  κ^k_i = -Σ_j V_j (n̂^k_j - n̂^k_i)·∇W_ij / Σ_j V_j W_ij (Morris 2000: over the j
+  whose n^k passes the threshold),
 and the force on i is V_i Σ_k (Σ_k/2) κ^k n^k where |n^k| exceeds THRESHOLD/h.
 The unnormalised n^k is the surface delta, so σ comes out in physical units;
 with spreading coefficients Σ_k (σ_ij = (Σ_i + Σ_j)/2, ``physics``) two fluids
 give σκn and three give each pair its own tension.
 """
+import taichi as ti
+
 THRESHOLD = 0.01
+
+
+@ti.data_oriented
+class InterfaceTension:
+    """The colour-field tension of ``particles`` (``Particles``) with the spreading
+    coefficients, support and smoothing kernel of ``params``, over ``grid``."""
+
+    def __init__(self, particles, params, grid, n_fluids, real):
+        self.ps, self.grid, self.nf = particles, grid, n_fluids
+        self.spread, self.h = params.spread, params.h
+        self.kernel = params.smoothing(particles.dim, params.h)
+        dim, n = particles.dim, particles.n_fluid
+        self.colour = ti.Vector.field(n_fluids, real, n)
+        self.shepard = ti.field(real, n)
+        self.normal = ti.Matrix.field(n_fluids, dim, real, n)
+        self.unit_normal = ti.Matrix.field(n_fluids, dim, real, n)
+        self.curvature = ti.Vector.field(n_fluids, real, n)
+        self.colour_sum, self.normal_sum, self.curvature_sum = Colour(self), Normal(self), Curvature(self)
+
+    @ti.func
+    def update(self):
+        """The three passes, in order: colours, normals, curvatures."""
+        self._colours()
+        self._normals()
+        self._curvatures()
+
+    @ti.func
+    def _colours(self):
+        """⟨c^k⟩ of every fluid k at each fluid particle, and Σ_j V_j W_ij."""
+        for i in range(self.ps.n_fluid):
+            sums = ti.Vector([0.0] * (self.nf + 1))
+            self.grid.gather(self.ps.x, i, self.colour_sum, sums)
+            self.colour[i] = ti.Vector([sums[k] for k in ti.static(range(self.nf))]) / sums[self.nf]
+            self.shepard[i] = sums[self.nf]
+
+    @ti.func
+    def _normals(self):
+        """n^k_i, and n̂^k_i where |n^k_i| passes THRESHOLD/h (zero rows elsewhere)."""
+        for i in range(self.ps.n_fluid):
+            normal = self.normal[i] * 0
+            self.grid.gather(self.ps.x, i, self.normal_sum, normal)
+            self.normal[i] = normal
+            unit = normal * 0
+            for k in ti.static(range(self.nf)):
+                row = ti.Vector([normal[k, d] for d in ti.static(range(self.ps.dim))])
+                norm = row.norm()
+                if norm > THRESHOLD / self.h:
+                    for d in ti.static(range(self.ps.dim)):
+                        unit[k, d] = row[d] / norm
+            self.unit_normal[i] = unit
+
+    @ti.func
+    def _curvatures(self):
+        """κ^k_i = -Σ_j V_j (n̂^k_j - n̂^k_i)·∇W_ij / Σ_j V_j W_ij."""
+        for i in range(self.ps.n_fluid):
+            sums = ti.Matrix([[0.0] * self.nf, [0.0] * self.nf])
+            self.grid.gather(self.ps.x, i, self.curvature_sum, sums)
+            kappa = self.curvature[i] * 0
+            for k in ti.static(range(self.nf)):
+                if sums[1, k] > 0:
+                    kappa[k] = sums[0, k] / sums[1, k]
+            self.curvature[i] = kappa
+
+    @ti.func
+    def force(self, i, m_i, d_i):
+        """V_i/m_i Σ_k (Σ_k/2) κ^k n^k over the fluids whose |n^k| passes THRESHOLD/h."""
+        acc = ti.Vector([0.0] * self.ps.dim)
+        for k in ti.static(range(self.nf)):
+            if ti.static(self.spread[k] > 0):
+                row = ti.Vector([self.normal[i][k, d] for d in ti.static(range(self.ps.dim))])
+                if row.norm() > THRESHOLD / self.h:
+                    acc += (self.spread[k] / 2 * self.curvature[i][k]) * row
+        return self.ps.formulation.volume(m_i, d_i) / m_i * acc
+
+
+@ti.data_oriented
+class Colour:
+    """Σ_j V_j c^k_j W_ij per fluid k and Σ_j V_j W_ij."""
+
+    def __init__(self, tension):
+        self.t = tension
+
+    @ti.func
+    def pair(self, i, j, x, r, acc: ti.template()):
+        t = self.t
+        if j < t.ps.n_fluid:
+            vw = t.ps.volume(j) * t.kernel.w(r)
+            for k in ti.static(range(t.nf)):
+                if t.ps.kind[j] == k:
+                    acc[k] += vw
+            acc[t.nf] += vw
+
+
+@ti.data_oriented
+class Normal:
+    """n^k_i = Σ_j V_j (⟨c^k⟩_j - ⟨c^k⟩_i) ∇W_ij."""
+
+    def __init__(self, tension):
+        self.t = tension
+
+    @ti.func
+    def pair(self, i, j, x, r, acc: ti.template()):
+        t = self.t
+        if j < t.ps.n_fluid and j != i:
+            grad = t.kernel.grad(x, r)
+            acc += t.ps.volume(j) * (t.colour[j] - t.colour[i]).outer_product(grad)
+
+
+@ti.data_oriented
+class Curvature:
+    """acc rows: the curvature sum and the volume sum, per fluid."""
+
+    def __init__(self, tension):
+        self.t = tension
+
+    @ti.func
+    def pair(self, i, j, x, r, acc: ti.template()):
+        t = self.t
+        if j < t.ps.n_fluid:
+            vj = t.ps.volume(j)
+            unit_i, unit_j = t.unit_normal[i], t.unit_normal[j]
+            grad = t.kernel.grad(x, r)
+            for k in ti.static(range(t.nf)):
+                row_j = ti.Vector([unit_j[k, d] for d in ti.static(range(t.ps.dim))])
+                row_i = ti.Vector([unit_i[k, d] for d in ti.static(range(t.ps.dim))])
+                if row_j.norm_sqr() > 0:
+                    acc[0, k] -= vj * (row_j - row_i).dot(grad)
+                    acc[1, k] += vj * t.kernel.w(r)

@@ -2,7 +2,8 @@
 resolutions and with each relevant option, its wall time, throughput and error
 against the analytic or published value, in one run.
 
-Writes under ``--out`` (default ``benchmarks/results``): a JSON file per run
+Writes under ``--out`` (default ``out/bench`` in the working directory; ``--quick``:
+``out/bench-quick``; ``benchmarks/speed_vs_error.py`` passes ``benchmarks/results``): a JSON file per run
 (machine, backend, versions, date and every run's numbers), ``speed_vs_error.md``
 (a table per case) and, with matplotlib, ``speed_vs_error_<case>.png`` (error
 against wall time, log-log, one line per option). ``--quick`` runs every option
@@ -28,7 +29,7 @@ import numpy as np
 
 from . import validation
 
-RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+RESULTS = Path("out/bench")            # in the working directory, unless --out
 
 
 @dataclass(frozen=True)
@@ -48,10 +49,6 @@ class Case:
     sizes: object
     quick: int
     shorter: dict = field(default_factory=dict)
-
-    def unit(self, option):
-        method = self.options[option].get("method", "sph" if "particles" in self.title else "lbm")
-        return "MLUPS" if method == "lbm" else "M particle-steps/s"
 
 
 def _laplace(radius, steps=None, **option):
@@ -119,7 +116,7 @@ def run_case(case, size, option, quick=False):
     error = None if r.error is None or not math.isfinite(r.error) else float(r.error)
     details = {k: _number(v) for k, v in r.details.items()}
     record.update(status="ok" if error is not None else details.get("failure", "no result"),
-                  error=error, seconds=r.seconds, work=int(r.work),
+                  error=error, seconds=r.seconds, work=int(r.work), unit=r.sim.RATE_UNIT,
                   throughput=r.work / r.seconds if r.seconds > 0 else None,
                   wall=time.perf_counter() - t0, details=details)
     return record
@@ -139,12 +136,11 @@ def sizes(case, option, quick=False):
 
 
 def _machine(arch):
-    import taichi_fluids as tf
-    from .cli import taichi_version
+    from ..runtime import VERSION, taichi_version
     return {"node": platform.node(), "processor": platform.processor() or platform.machine(),
             "cores": os.cpu_count(), "backend": arch, "python": platform.python_version(),
             "taichi": taichi_version(), "numpy": np.__version__,
-            "taichi_fluids": tf.__version__,
+            "taichi_fluids": VERSION,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
 
 
@@ -165,10 +161,9 @@ def markdown(report):
             if r["status"] != "ok":
                 lines.append(f"| {r['option']} | {r['size']} | — | — | — | {r['status'][:90]} |")
                 continue
-            unit = case.unit(r["option"])
             notes = ", ".join(f"{k} {_short(v)}" for k, v in r["details"].items())
             lines.append(f"| {r['option']} | {r['size']} | {r['error']:.3g} | {r['seconds']:.3g} | "
-                         f"{r['throughput'] / 1e6:.3g} {unit} | {notes} |")
+                         f"{r['throughput'] / 1e6:.3g} {r['unit']} | {notes} |")
         lines.append("")
     return "\n".join(lines)
 

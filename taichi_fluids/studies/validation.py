@@ -1,5 +1,5 @@
-"""Validation cases, each against an analytic or published value (REFERENCES'
-validation cases), shared by the tests (which assert a tolerance) and the
+"""Validation cases, each against an analytic or published value (the validation
+cases of docs/references.md §1 and §2), shared by the tests (which assert a tolerance) and the
 speed-against-error report (which runs them at several resolutions and options).
 
 Every case returns a ``Result``: ``error`` (relative to the expected value unless
@@ -14,17 +14,16 @@ Lattice scenes are in SI units chosen so that lattice values are round:
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import taichi as ti
 
 import taichi_fluids as tf
-from .analysis import cap_contact_angle, count_drops, fluid_fractions
+
+from ..analysis import cap_contact_angle, count_drops, fluid_fractions
 
 DX, NU, RHO = 1e-4, 1e-6, 1000.0
 DT = DX * DX / (6 * NU)
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
 
 @dataclass
@@ -262,6 +261,22 @@ def oscillating_drop(across=40, formulation="sp08", periods=2.0, **options):
                   {"period": measured, "expected": period, "crossings": len(crossings)})
 
 
+TANK_HEIGHT = 0.1           # m
+
+
+def tank_scene(ratio, dim=2, width=1.0):
+    """The two-layer tank of ``tank``: ρ_bottom = 1000, ρ_top = 1000/ratio, ν = 10⁻³ m²/s,
+    in a box TANK_HEIGHT high and ``width`` times as wide, periodic across."""
+    size = TANK_HEIGHT
+    top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
+    across = (size * width,) * (dim - 1)
+    return tf.Scene(size=across[:1] + (size,) + across[1:], fluids=[top, bottom], fill="top",
+                    pairs={("top", "bottom"): tf.Miscible(0.0)},
+                    regions=[tf.Region("bottom", tf.Box((-1,) * dim, (1, size / 2) + (1,) * (dim - 2)))],
+                    boundary={"x": "periodic", "z": "periodic"} if dim == 3 else {"x": "periodic"},
+                    gravity=(0, -9.81) + (0,) * (dim - 2))
+
+
 def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **options):
     """Two layers in a 0.1 m box (walls below and above, periodic across, ``width``
     times as wide as high), without interface tension or diffusion:
@@ -277,14 +292,8 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **opti
     particle stayed ``inside`` the box; after a blow-up (``SimulationDiverged``: a
     particle through a wall, or faster than the signal speed) the error and those
     are None and ``inside`` False. ``options`` go to the solver."""
-    size, g = 0.1, 9.81
-    top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
-    across = (size * width,) * (dim - 1)
-    scene = tf.Scene(size=across[:1] + (size,) + across[1:], fluids=[top, bottom], fill="top",
-                     pairs={("top", "bottom"): tf.Miscible(0.0)},
-                     regions=[tf.Region("bottom", tf.Box((-1,) * dim, (1, size / 2) + (1,) * (dim - 2)))],
-                     boundary={"x": "periodic", "z": "periodic"} if dim == 3 else {"x": "periodic"},
-                     gravity=(0, -g) + (0,) * (dim - 2))
+    size, g = TANK_HEIGHT, 9.81
+    scene = tank_scene(ratio, dim, width)
     sim = tf.simulate(scene, method="sph", spacing=size / n, formulation=formulation,
                       damping=20.0, verbose=False, **options)
     fastest, pressures, clock = 0.0, [], Stopwatch()
@@ -324,32 +333,21 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **opti
 def drop_split(method="lbm", resolution=128, duration=None, **options):
     """The demo's scene (``scenes/drop_split.toml``: a drop a hundred times denser
     than the fill falls onto a wedge, σ = 0.072 N/m) on the lattice (``resolution``
-    cells across) or with particles (as many across), ``options`` to the solver,
-    for its 90 ms. ``error``: the drop count's distance from two; details: the drop
-    count, each fluid's amount drift (largest, relative) and the time of the split."""
-    scene, run = tf.scenefile.load(SCENES / "drop_split.toml")
-    duration = duration or run["duration"]
-    if method == "lbm":
-        sim = tf.simulate(scene, resolution=resolution, verbose=False, **options)
-        amounts = lambda: sim.amounts()                              # noqa: E731
-    else:
-        sim = tf.simulate(scene, method="sph", spacing=scene.size[0] / resolution, verbose=False,
-                          **{**{k: v for k, v in run["sph"].items() if k != "spacing"}, **options})
-        amounts = lambda: {k: v["mass"] for k, v in sim.amounts().items()}   # noqa: E731
-    start = amounts()
-    split, drops, chunks = None, 1, 18
-    total = sim.units.steps(duration) if method == "lbm" else None
-    clock = Stopwatch()
-    for k in range(1, chunks + 1):
-        if method == "lbm":
-            sim.step(round(k * total / chunks) - sim.steps_done)
-        elif sim.time < k * duration / chunks:
-            sim.advance(k * duration / chunks - sim.time)
+    cells across) or with particles (as many across), with the scene file's solver
+    options and ``options``, for its 90 ms. ``error``: the drop count's distance from
+    two; details: the drop count, each fluid's mass drift (largest, relative) and the
+    time of the split."""
+    scene, run = tf.scenefile.load("drop_split")
+    settings = {k: v for k, v in run.get(method, {}).items() if k not in ("resolution", "spacing")}
+    sim = tf.simulate(scene, method=method, resolution=resolution, verbose=False, **{**settings, **options})
+    start = sim.amounts()
+    split, drops, clock = None, 1, Stopwatch()
+    for _ in sim.chunks(duration or run["duration"], 18):
         drops = count_drops(fluid_fractions(sim, sim.fields())[0][0])     # the drop is fluid 0
         if drops >= 2 and split is None:
             split = sim.time
         clock.lap(sim)
     seconds, work = clock.result(sim)
-    end = amounts()
-    drift = max(abs(end[f.name] / start[f.name] - 1) for f in scene.fluids)
+    end = sim.amounts()
+    drift = max(abs(end[k].mass / a.mass - 1) for k, a in start.items())
     return Result(abs(drops - 2), seconds, work, sim, {"drops": drops, "drift": drift, "split": split})

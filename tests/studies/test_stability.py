@@ -1,4 +1,4 @@
-"""The stability maps (``taichi_fluids.stability``, ``benchmarks/stability.py``)
+"""The stability maps (``taichi_fluids.studies.stability``, ``benchmarks/stability.py``)
 and the up-front refusals: an input is refused exactly where its run blows up.
 The committed maps are checked whole; a sample of inputs on both sides of each
 boundary is run again here."""
@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from taichi_fluids import stability
+from taichi_fluids.studies import stability
 
-MAPS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "stability.json"
+MAPS = Path(__file__).resolve().parents[2] / "benchmarks" / "results" / "stability.json"
 # particle inputs that blow up although nothing in them predicts it: Mon92 at ratio
 # 10 (runs at 20 and 30 across, blows up at the map's 10) and MCG03 at ratio 1 (its
 # tank leaks through the floor 0.4-0.75 s in; its square drop runs)
@@ -23,22 +23,38 @@ UNPREDICTED_FALLS = {(100.0, 32), (1000.0, 32), (1000.0, 48), (1000.0, 64), (100
 
 
 def test_committed_maps_refuse_exactly_what_blows_up():
+    """Each point of the committed maps put to the current code's refusals (no run:
+    the up-front checks alone): every refused input blew up when run anyway, and every
+    accepted one ran, but for the named holes. Loosening or tightening a refusal past
+    a mapped point fails here."""
     maps = json.loads(MAPS.read_text())
     assert len(maps["lbm"]) == len(stability.TAU_EXCESS) * len(stability.RATIOS) * len(
         stability.SIGMAS) * len(stability.COLLISIONS) * len(stability.LATTICE_FORMULATIONS)
     assert len(maps["fall"]) == len(stability.FALL_RATIOS) * len(stability.FALL_RESOLUTIONS)
     assert len(maps["sph"]) == len(stability.RATIOS) * len(stability.DT_FACTORS) * len(stability.FORMULATIONS)
+    refused = {}
     for name, points in maps.items():
-        refused_stable = [p["inputs"] for p in points if p["refused"] and p["stable"]]
+        refused[name] = [stability.refusal(name, p["inputs"]) is not None for p in points]
+        refused_stable = [p["inputs"] for p, r in zip(points, refused[name]) if r and p["stable"]]
         assert not refused_stable, (name, refused_stable)
         key = {"lbm": "formulation", "fall": "resolution", "sph": "formulation"}[name]
         holes = {(p["inputs"]["ratio"], p["inputs"][key]) if name == "fall" else
-                 (p["inputs"][key], p["inputs"]["ratio"]) for p in points
-                 if not p["refused"] and not p["stable"]}
+                 (p["inputs"][key], p["inputs"]["ratio"]) for p, r in zip(points, refused[name])
+                 if not r and not p["stable"]}
         assert holes <= {"lbm": set(), "fall": UNPREDICTED_FALLS, "sph": UNPREDICTED}[name], (name, holes)
-    assert sum(p["refused"] is not None for p in maps["lbm"]) >= 40   # the map reaches past the bounds
+    assert sum(refused["lbm"]) >= 40   # the map reaches past the bounds
+    assert sum(refused["sph"]) >= 20
     assert {(p["inputs"]["ratio"], p["inputs"]["resolution"]) for p in maps["fall"] if p["stable"]} >= {
         (10.0, 32), (100.0, 48), (100.0, 128)}
+
+
+def test_the_recomputed_refusals_are_the_recorded_ones():
+    """The refusals recorded when the maps ran are the current code's: a changed
+    refusal means the maps are run again (benchmarks/stability.py)."""
+    maps = json.loads(MAPS.read_text())
+    changed = [(name, p["inputs"]) for name, points in maps.items() for p in points
+               if (stability.refusal(name, p["inputs"]) is not None) != (p["refused"] is not None)]
+    assert not changed, changed
 
 
 @pytest.mark.parametrize("tau_excess, ratio, sigma, collision, formulation, refused", [

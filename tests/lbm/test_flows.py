@@ -1,10 +1,10 @@
 """Analytic flows: Poiseuille (2D, 3D), Taylor-Green decay, conservation of mass
-with walls and obstacles, free-slip walls (REFERENCES §1, LBM validation cases)."""
+with walls and obstacles, free-slip walls (docs/references.md §1, LBM validation cases)."""
 import numpy as np
 import pytest
+from helpers import WATER, channel, poiseuille, rel_l2, run_python
 
 import taichi_fluids as tf
-from helpers import WATER, channel, poiseuille, rel_l2, run_python
 
 H, G, NU = 1e-3, 1e-2, WATER.viscosity
 

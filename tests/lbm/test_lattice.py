@@ -1,4 +1,4 @@
-"""Lattice identities (REFERENCES §1) and the equilibrium's moments on the device."""
+"""Lattice identities (docs/references.md §1) and the equilibrium's moments on the device."""
 import numpy as np
 import pytest
 import taichi as ti

@@ -1,18 +1,19 @@
 """SPH: kernels, the neighbour grid, and the two-layer tank across density ratios
-(REFERENCES §2), for the density-contrast formulation and the standard baselines."""
+(docs/references.md §2), for the density-contrast formulation and the standard baselines."""
 import itertools
 import re
 
 import numpy as np
 import pytest
 import taichi as ti
+from helpers import demo_module
 
 import taichi_fluids as tf
-from helpers import demo_module
 from taichi_fluids.analysis import count_drops, particle_fractions
+from taichi_fluids.simulation import Amount
 from taichi_fluids.sph.grid import NeighbourGrid
 from taichi_fluids.sph.kernels import CubicSpline, Poly6, Spiky, WendlandC2
-from taichi_fluids.validation import oscillating_drop, square_drop, tank
+from taichi_fluids.studies.validation import oscillating_drop, square_drop, tank
 
 
 @ti.kernel
@@ -118,8 +119,7 @@ def test_two_layer_tank_is_hydrostatic():
     t = tank(10.0, "sp08")
     assert t.inside and t.error < 0.03 and t.scatter < 0.05, (t.error, t.scatter)
     sim = t.sim
-    assert sim.amounts() == {"top": {"particles": 200, "mass": 200 * sim.mass[0]},
-                             "bottom": {"particles": 200, "mass": 200 * sim.mass[1]}}
+    assert sim.amounts() == {"top": Amount(200 * sim.mass[0], 200), "bottom": Amount(200 * sim.mass[1], 200)}
     assert sim.limit == "acoustic"
 
 
@@ -169,7 +169,7 @@ def test_three_dimensional_tank(formulation):
     assert t.inside
     if formulation == "sp08":
         assert t.error < 0.05 and abs(t.gap - 1) < 0.15 and t.fastest < 0.05, (t.error, t.gap, t.fastest)
-        assert t.sim.amounts()["bottom"]["particles"] == 500
+        assert t.sim.amounts()["bottom"].exact == 500
     else:
         assert t.gap > 1.15, t.gap
 

@@ -1,15 +1,28 @@
 """Two fluids on the lattice: the Cahn-Hilliard phase field against analytic
-results (REFERENCES §1, LBM validation cases)."""
+results (docs/references.md §1, LBM validation cases)."""
 import math
 
 import numpy as np
 import pytest
+from helpers import exact
 
 import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops
-from taichi_fluids.validation import (DT, DX, NU, RHO, contact_angle, diffused_layer, drop, fickian_layer,
-                                     laplace_lattice, layered_poiseuille, max_speed, pressure_jump,
-                                     sigma_si)
+from taichi_fluids.studies.validation import (
+    DT,
+    DX,
+    NU,
+    RHO,
+    contact_angle,
+    diffused_layer,
+    drop,
+    fickian_layer,
+    laplace_lattice,
+    layered_poiseuille,
+    max_speed,
+    pressure_jump,
+    sigma_si,
+)
 
 
 @pytest.mark.portable
@@ -47,7 +60,7 @@ def test_static_drop_at_density_ratio(ratio):
     """Heavy drop in a light host: finite, quiet and at the Laplace pressure."""
     sim = tf.simulate(drop(64, 16, ratio=ratio), resolution=64, velocity=0.0, verbose=False)
     sim.step(10_000)
-    assert "density ratio 1000" in sim.describe() or ratio != 1000
+    assert f"density ratio {ratio:g}" in sim.describe()
     assert max_speed(sim) < 1e-4
     assert abs(pressure_jump(sim) / (sim.energy.surface_tension() / 16) - 1) < 0.05
 
@@ -88,7 +101,7 @@ def test_amount_of_each_fluid_is_exact_with_walls_and_obstacles():
     before = sim.amounts()
     sim.step(20_000)
     after = sim.amounts()
-    assert after["integer_totals"] == before["integer_totals"]
+    assert exact(after) == exact(before)
     assert abs(after["oil"] / before["oil"] - 1) < 1e-8
     assert max_speed(sim) > 1e-4                     # the oil really moved
 
@@ -171,14 +184,14 @@ def test_ink_follows_erf_in_water_under_oil():
                           diffusivity, boundary={"x": "periodic"})
     sim = tf.simulate(scene, resolution=n, interface_width=width, velocity=0.0, verbose=False)
     assert "phases [oil | ink + water]" in sim.describe()
-    totals = sim.amounts()["integer_totals"]
+    totals = exact(sim.amounts())
     sim.step(4000)
     x = (np.arange(n) + 0.5) * DX
     expected = diffused_layer(x, a_, b_, diffusivity, sim.time, n * DX, width * DX)
     c = sim.lattice_fields()["concentration"]
     assert np.abs(c["ink"][:, 12] - expected).max() < 0.02
     assert np.abs(c["ink"][c["oil"] > 0.99]).max() < 0.01
-    assert sim.amounts()["integer_totals"] == totals
+    assert exact(sim.amounts()) == totals
 
 
 def test_oil_drop_in_inky_water_keeps_laplace_and_composition():
@@ -193,7 +206,7 @@ def test_oil_drop_in_inky_water_keeps_laplace_and_composition():
     sim = tf.simulate(scene, resolution=n, velocity=0.0, verbose=False)
     oil = sim.lattice_fields()["concentration"]["oil"]
     sim.set_concentration(np.stack([0.5 * (1 - oil), oil], -1))
-    totals = sim.amounts()["integer_totals"]
+    totals = exact(sim.amounts())
     sim.step(6000)
     f = sim.lattice_fields()
     c = f["concentration"]
@@ -203,7 +216,7 @@ def test_oil_drop_in_inky_water_keeps_laplace_and_composition():
     share = c["ink"][water] / (c["ink"][water] + c["water"][water])
     assert np.abs(share - 0.5).max() < 1e-3
     assert np.abs(c["ink"][c["oil"] > 0.99]).max() < 0.01
-    assert sim.amounts()["integer_totals"] == totals
+    assert exact(sim.amounts()) == totals
 
 
 def test_three_miscible_fluids_mix_by_fick():
@@ -220,7 +233,7 @@ def test_three_miscible_fluids_mix_by_fick():
                      boundary={"x": "periodic", "y": "periodic"})
     sim = tf.simulate(scene, resolution=n, interface_width=4.0, velocity=0.0, verbose=False)
     assert "surface tension" in sim.plan.describe().split("skipped: ")[1]
-    totals = sim.amounts()["integer_totals"]
+    totals = exact(sim.amounts())
     sim.step(2000)
     x = (np.arange(n) + 0.5) * DX
     expected = {name: diffused_layer(x, a, b, diffusivity, sim.time, n * DX, 4 * DX)
@@ -228,7 +241,7 @@ def test_three_miscible_fluids_mix_by_fick():
     c = sim.lattice_fields()["concentration"]
     for name, profile in expected.items():
         assert np.abs(c[name][:, 0] - profile).max() < 0.02, name
-    assert sim.amounts()["integer_totals"] == totals
+    assert exact(sim.amounts()) == totals
 
 
 def test_two_layer_poiseuille_viscosity_ratio_10():
@@ -279,7 +292,7 @@ def test_drop_at_ratio_1000_falls_to_the_floor_whole():
     correction grows a pressure dipole with the fall speed: 7 times that head after
     2000 steps)."""
     sim, centre = falling_drop(1000.0, 15 * NU)
-    totals = sim.amounts()["integer_totals"]
+    totals = exact(sim.amounts())
     head = sim.rho_k[0] * abs(sim.gravity[1]) * 20
     for steps in (2000, 6000, 10000):
         sim.step(steps - sim.steps_done)
@@ -291,7 +304,7 @@ def test_drop_at_ratio_1000_falls_to_the_floor_whole():
     assert np.isfinite(f["p"]).all() and max_speed(sim) < 0.01
     assert count_drops(c) == 1
     assert np.argwhere(c > 0.5)[:, 1].min() <= 1           # resting on the floor
-    assert sim.amounts()["integer_totals"] == totals
+    assert exact(sim.amounts()) == totals
 
 
 @pytest.mark.parametrize("theta, floor", [(60.0, "wall"), (90.0, "wall"), (120.0, "wall"),
@@ -320,13 +333,13 @@ def test_contact_angles_with_three_fluids(ink):
                      boundary={"x": "periodic"},
                      contact_angles={"a": 60.0} if ink else {"a": 60.0, "b": 120.0})
     sim = tf.simulate(scene, resolution=w, velocity=0.0, verbose=False)
-    totals = sim.amounts()["integer_totals"]
+    totals = exact(sim.amounts())
     sim.step(20_000)
     c = sim.lattice_fields()["concentration"]
     assert abs(cap_contact_angle(c["a"])[0] - 60) < 5
     if not ink:
         assert abs(cap_contact_angle(c["b"])[0] - 120) < 5
-    assert sim.amounts()["integer_totals"] == totals
+    assert exact(sim.amounts()) == totals
 
 
 def _lens_scene(sigma_lens, width=128, height=64, radius=16, lens=True):
@@ -359,7 +372,7 @@ def test_three_fluid_lens_reaches_the_neumann_angles(sigma_lens):
     lens_angle = math.degrees(math.acos((1 - 2 * s * s) / (2 * s * s)))
     side = (360 - lens_angle) / 2
     assert np.allclose(measured, (lens_angle, side, side), atol=5), measured
-    assert sim.amounts()["integer_totals"] == start["integer_totals"]
+    assert exact(sim.amounts()) == exact(start)
 
 
 def test_absent_third_fluid_stays_absent():
@@ -392,7 +405,7 @@ def test_four_fluids_conserve_each_amount():
     start = sim.amounts()
     sim.step(3000)
     end = sim.amounts()
-    assert end["integer_totals"] == start["integer_totals"]
+    assert exact(end) == exact(start)
     assert abs(end["gas"] / start["gas"] - 1) < 1e-6
     c = sim.lattice_fields()["concentration"]
     assert all(np.isfinite(v).all() and v.min() > -0.1 and v.max() < 1.1 for v in c.values())

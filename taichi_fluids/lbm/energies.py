@@ -1,16 +1,13 @@
-"""Cahn-Hilliard phase field for N fluids (Park et al. 2008; REFERENCES §1).
+"""Free energies of the Cahn-Hilliard phase field for N fluids (Park et al. 2008;
+docs/references.md §1), each behind one interface (``Energy``).
 
-Two fluids (``FreeEnergy``):
-
-Free energy F = ∫ β c²(1-c)² + (κ/2)|∇c|² dx for an immiscible pair, with
-interface width W = √(8κ/β) and surface tension σ = √(2κβ)/6, so β = 12σ/W and
-κ = 3σW/2 (c ∈ [0, 1], profile ½[1 + tanh(2x/W)]). A miscible pair has β = 0;
-its Fickian diffusivity D enters as B_mix = -(D/2M) c(1-c), whose potential
--(D/2M)(1 - 2c) gives M∇²μ_mix = D∇²c. That term acts in the concentration
-equation only, never in the capillary force μ∇c.
-
-Chemical potential μ = 2βc(1-c)(1-2c) - κ∇²c with the isotropic stencils
-∇φ ≈ (1/c_s²) Σ w_i e_i φ(x+e_i), ∇²φ ≈ (2/c_s²) Σ w_i [φ(x+e_i) - φ(x)].
+Two fluids (``FreeEnergy``): F = ∫ β c²(1-c)² + (κ/2)|∇c|² dx for an immiscible
+pair, with interface width W = √(8κ/β) and surface tension σ = √(2κβ)/6, so
+β = 12σ/W and κ = 3σW/2 (c ∈ [0, 1], profile ½[1 + tanh(2x/W)]). A miscible pair
+has β = 0; its Fickian diffusivity D enters as B_mix = -(D/2M) c(1-c), whose
+potential -(D/2M)(1 - 2c) gives M∇²μ_mix = D∇²c. That term acts in the
+concentration equation only, never in the capillary force μ∇c. Chemical
+potential μ = 2βc(1-c)(1-2c) - κ∇²c (``stencils``).
 
 Three or more immiscible fluids (``ConsistentEnergy``, Boyer & Lapuerta, M2AN
 40, 2006): F = (12/W) Σ_i (Σ_i/2) f(c_i) + (3W/8) Σ_i Σ_i |∇c_i|², f = c²(1-c)²,
@@ -22,40 +19,43 @@ the amounts add up, and a fluid absent at the start has no flux: the model
 reduces to the two-fluid one wherever a fluid is missing. Each fluid pair then
 has exactly the two-fluid σ_ij, W and the effective mobility M_0/(2σ_ij).
 
-Concentration lattice Boltzmann (D2Q5/D3Q7, τ_g = 1):
-g_0^eq = c - (1 - w_0) Γμ, g_i^eq = w_i Γμ + w_i c (e_i·u)/c_s² (i ≠ 0),
-so that ∂_t c + ∇·(cu) = M∇²μ with M = Γ c_s² (τ_g - ½). Populations are stored
-as fixed-point integers (FIXED_POINT units per unit concentration) and the
-rest population takes the remainder of each cell's integer total, so every
-fluid's amount is an exact integer invariant of collision and streaming.
+Three or more fluids of which some mix: ``GroupedEnergy``.
 """
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import taichi as ti
 
 from ..physics import spreading_coefficients
-from ..scene import Immiscible, Miscible
-
-FIXED_POINT = 2 ** 28          # i32 populations: |g| < 8, resolution 3.7e-9
-TAU_G = 1.0
-
+from .stencils import laplacian_eigenvalues
 
 DEFAULT_GROWTH = 0.5            # default M: half the explicit step's stability limit
 MISCIBLE_MOBILITY = 0.05        # default M without gradient energy
 
 
-def checkerboard(lat, scale=1.0):
-    """-scale Σ_i w_i [φ(x+e_i) - φ(x)] for φ = (-1)^(x+y+z): the largest eigenvalue of
-    that Laplacian stencil."""
-    return -sum(w * ((-1) ** sum(abs(v) for v in c) - 1) for w, c in zip(lat.w, lat.c)) * scale
+class Energy(Protocol):
+    """What ``phase_solver.PhaseFieldSolver`` asks of a free energy. The evolved
+    variables v (one fixed-point lattice each) are the first N-1 fluids'
+    concentrations, or (``GroupedEnergy``) phase fractions and members."""
 
+    n_potentials: int       # chemical potentials μ per cell
+    transform: tuple        # (T, t): the first N-1 fluids' c = T v + t
+    mobilities: tuple       # M of each evolved variable's lattice (lattice units)
+    fickian: tuple          # per variable: mixes by explicit Fickian face fluxes
+    drifts: tuple           # per variable: moves with its phase's Cahn-Hilliard velocity
+    phase_groups: tuple     # the fluids of each immiscible phase
 
-def laplacian_eigenvalues(flow_lattice, scalar_lattice):
-    """λ_g of the concentration lattice's diffusion (Γ = M/(c_s²(τ_g - ½))) and λ_μ of
-    the chemical potential's isotropic Laplacian, at the checkerboard mode."""
-    return (checkerboard(scalar_lattice, 1 / (scalar_lattice.cs2 * (TAU_G - 0.5))),
-            checkerboard(flow_lattice, 2 / flow_lattice.cs2))
+    def to_variables(self, c): """Evolved variables from the first N-1 fluids' c (numpy)."""
+    def fluids(self, v): """ti.func: the first N-1 fluids' c from the variables."""
+    def phases_of(self, v): """ti.func: every phase's fraction."""
+    def chemical(self, v, lap): """ti.func: μ from the variables and their Laplacians."""
+    def capillary(self, mu, grad): """ti.func: the capillary force Σ μ_i ∇c_i."""
+    def potential(self, v, mu): """ti.func: per variable, the potential its lattice diffuses down."""
+    def drift(self, v, grad_mu, j): """ti.func: variable j's drift velocity (where ``drifts``)."""
+    def composition(self, v): """ti.func: per variable, y and its phase's share (where ``fickian``)."""
+    def face_flux(self, y, share, y_near, share_near, j): """ti.func: variable j's Fickian face flux."""
+    def describe(self, names): """One line of the lattice-unit coefficients."""
 
 
 class FluidVariables:
@@ -99,20 +99,20 @@ class FreeEnergy(FluidVariables):
     mobility: float
 
     @classmethod
-    def for_pair(cls, kind, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
-        """From the scene's pair relation: ``width`` W in cells; ``mobility`` M and
+    def for_pair(cls, plan, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
+        """From the relation of the plan's two fluids: ``width`` W in cells; ``mobility`` M and
         ``kappa`` (miscible pairs only; default 0) in lattice units. The explicit
         step damps the checkerboard mode only while M λ_g (2β + κ λ_μ) < 2, with
         λ_g, λ_μ the largest eigenvalues of the concentration lattice's and the
         chemical potential's Laplacians; an M past 1 (half the limit) is refused.
         The default M puts it at DEFAULT_GROWTH, M ∝ 1/β, so the interface keeps
         its profile against advection whatever σ is in lattice units."""
-        if isinstance(kind, Immiscible):
-            sigma = units.surface_tension(kind.surface_tension)
+        if not plan.miscible[0][1]:
+            sigma = units.surface_tension(plan.sigma[0][1])
             beta, kappa, diffusivity = 12 * sigma / width, 1.5 * sigma * width, 0.0
         else:
             beta, kappa = 0.0, kappa or 0.0
-            diffusivity = kind.diffusivity * units.dt / units.dx ** 2
+            diffusivity = plan.diffusivity[0][1] * units.dt / units.dx ** 2
         lam_g, lam_mu = laplacian_eigenvalues(flow_lattice, scalar_lattice)
         stiffness = lam_g * (2 * beta + kappa * lam_mu)
         if mobility is None:
@@ -228,130 +228,34 @@ class ConsistentEnergy(FluidVariables):
         return mu
 
 
-@ti.func
-def gradient(lat: ti.template(), field: ti.template(), x):
-    """(1/c_s²) Σ w_i e_i φ(x + e_i) for a vector φ (``field.near(x, i)`` gives
-    φ(x + e_i)): the matrix whose row k is ∇φ_k."""
-    v0 = field.near(x, 0)
-    cols = [v0 * 0 for _ in ti.static(range(lat.dim))]
-    for i in ti.static(range(1, lat.q)):
-        v = field.near(x, i)
-        for d in ti.static(range(lat.dim)):
-            if ti.static(lat.c[i][d] != 0):
-                cols[d] += lat.w[i] * lat.c[i][d] * v
-    return ti.Matrix.cols(cols) / lat.cs2
-
-
-@ti.func
-def laplacian(lat: ti.template(), field: ti.template(), x, centre):
-    """(2/c_s²) Σ w_i [φ(x + e_i) - φ(x)]."""
-    s = centre * 0
-    for i in ti.static(range(1, lat.q)):
-        s += lat.w[i] * (field.near(x, i) - centre)
-    return 2 * s / lat.cs2
-
-
-def wall_cosines(scene, groups):
-    """cos θ_AB of every pair of phases on the solids (θ_AB measured in A against B).
-
-    Two fluids: θ of the first fluid (``Scene.contact_angle``). Three or more: the
-    angles are measured against the fill, so each phase A has the wall energy
-    γ_A = -σ_(A,fill) cos θ_A (γ_fill = 0) and Young's law gives every other pair,
-    cos θ_AB = (γ_B - γ_A)/σ_AB; refused where that has no angle (|cos| > 1).
-    """
-    names = [f.name for f in scene.fluids]
-    if len(names) == 2:
-        c = np.cos(np.radians(scene.contact_angle(names[0])))
-        return ((0.0, c), (-c, 0.0))
-    fill = next(a for a, g in enumerate(groups) if names.index(scene.fill) in g)
-    gamma = []
-    for a, g in enumerate(groups):
-        angles = {scene.contact_angles.get(names[k], 90.0) for k in g}
-        if len(angles) > 1:
-            raise ValueError(f"the mixing fluids {[names[k] for k in g]} have different contact "
-                             "angles; give them one angle")
-        theta = angles.pop()
-        if a == fill:
-            if theta != 90.0:
-                raise ValueError(f"with three or more fluids the contact angles are measured "
-                                 f"against the fill {scene.fill!r}; leave out "
-                                 f"{[names[k] for k in g]}")
-            gamma.append(0.0)
-        else:
-            sigma = scene.pair(names[g[0]], scene.fill).surface_tension
-            gamma.append(-sigma * np.cos(np.radians(theta)))
-    out = [[0.0] * len(groups) for _ in groups]
-    for a, ga in enumerate(groups):
-        for b, gb in enumerate(groups):
-            if a != b:
-                cos = (gamma[b] - gamma[a]) / scene.pair(names[ga[0]], names[gb[0]]).surface_tension
-                if abs(cos) > 1:
-                    raise ValueError(
-                        f"the contact angles give {names[ga[0]]!r} against {names[gb[0]]!r} "
-                        f"cos θ = {cos:.3g} by Young's law: no equilibrium angle (one would "
-                        "spread over the wall); bring the angles closer to 90 degrees")
-                out[a][b] = float(cos)
-    return tuple(tuple(row) for row in out)
-
-
-@ti.func
-def wetting_ghosts(v, phases, n: ti.template(), e_dot_n, cosines: ti.template(), width):
-    """The first ``n`` variables (the evolved phases, of fractions ``phases``) beyond a
-    wall from n·∇c_A = -(4/W) Σ_B cos θ_AB c_A c_B (n into the fluid), which is the
-    two-fluid -(4/W) cos θ c(1-c) at each pair's interface: c_A(x + e) ≈ c_A + (e·n)(n·∇c_A)."""
-    out = v
-    for a in ti.static(range(n)):
-        s = v[a] * 0
-        for b in ti.static(range(len(cosines))):
-            if ti.static(cosines[a][b] != 0):
-                s += cosines[a][b] * phases[b]
-        out[a] = v[a] - e_dot_n * (4 / width) * v[a] * s
-    return out
-
-
-@ti.func
-def ch_equilibrium(lat: ti.template(), c, gamma_mu, u):
-    """g^eq for concentration c, Γμ and velocity u."""
-    g = ti.Vector([c * 0] * lat.q)
-    for i in ti.static(range(1, lat.q)):
-        eu = u[0] * 0
-        for d in ti.static(range(lat.dim)):
-            if ti.static(lat.c[i][d] != 0):
-                eu += lat.c[i][d] * u[d]
-        g[i] = lat.w[i] * (gamma_mu + c * eu / lat.cs2)
-    g[0] = c - (1 - lat.w[0]) * gamma_mu
-    return g
-
-
-def miscible_groups(scene):
+def miscible_groups(plan):
     """The fluids joined by miscible pairs, as tuples of fluid indices in scene order,
     the last fluid's group last. Refuses a group whose members are not all miscible
     with each other, members that meet an outside fluid with different tensions,
     and different diffusivities inside a group."""
-    names = [f.name for f in scene.fluids]
-    n = len(names)
+    names, n = plan.names, plan.n_fluids
     group = list(range(n))
-    for (a, b), kind in scene.pairs.items():
-        if isinstance(kind, Miscible):
-            old, new = group[names.index(b)], group[names.index(a)]
+    for a, b in plan.pairs():
+        if plan.miscible[a][b]:
+            old, new = group[b], group[a]
             group = [new if g == old else g for g in group]
     order = sorted(set(group), key=lambda g: (group[n - 1] == g, group.index(g)))
     groups = [tuple(i for i in range(n) if group[i] == g) for g in order]
     for members in groups:
-        inside = [scene.pair(names[i], names[j]) for i in members for j in members if i < j]
+        inside = [plan.diffusivity[i][j] for i in members for j in members if i < j]
         for i in members:
             for j in members:
-                if i < j and isinstance(scene.pair(names[i], names[j]), Immiscible):
+                if i < j and not plan.miscible[i][j]:
                     raise ValueError(
                         f"{names[i]!r} and {names[j]!r} are immiscible but both mix with "
                         f"{[names[k] for k in members if k not in (i, j)]}: fluids that mix "
                         "with a common fluid must mix with each other; make the pair Miscible")
-        if len({k.diffusivity for k in inside}) > 1:
+        if len(set(inside)) > 1:
             raise ValueError(f"the miscible fluids {[names[i] for i in members]} have different "
                              "diffusivities; one D per group of mixing fluids is modelled")
     for a, ga in enumerate(groups):
         for gb in groups[a + 1:]:
-            tensions = {scene.pair(names[i], names[j]).surface_tension for i in ga for j in gb}
+            tensions = {plan.sigma[i][j] for i in ga for j in gb}
             if max(tensions) > min(tensions) * (1 + 1e-9):
                 mixing, other = (ga, gb) if len(ga) > 1 else (gb, ga)
                 raise ValueError(
@@ -389,25 +293,23 @@ class GroupedEnergy:
     DRIFT_FLOOR = 0.05     # φ below which v_A is taken over DRIFT_FLOOR
 
     @classmethod
-    def for_scene(cls, scene, units, width, flow_lattice, scalar_lattice, mobility=None):
+    def for_plan(cls, plan, units, width, flow_lattice, scalar_lattice, mobility=None):
         """Refuses a D past half the explicit face-flux step's limit 1/(2·dim)."""
-        groups = miscible_groups(scene)
-        names = [f.name for f in scene.fluids]
+        groups = miscible_groups(plan)
+        names = plan.names
         phases, mobilities = None, (0.0,)
         if len(groups) > 1:
-            sigma = [[0.0 if a == b else units.surface_tension(
-                scene.pair(names[ga[0]], names[gb[0]]).surface_tension)
+            sigma = [[0.0 if a == b else units.surface_tension(plan.sigma[ga[0]][gb[0]])
                 for b, gb in enumerate(groups)] for a, ga in enumerate(groups)]
             phases = ConsistentEnergy.for_tensions(sigma, width, flow_lattice, scalar_lattice,
                                                    mobility)
             mobilities = tuple(phases.m0 / s for s in phases.spread)
-        limit = 1 / (4 * scene.dim)
+        limit = 1 / (4 * plan.dim)
         diffusivity = []
         for members in groups:
             d = 0.0
             if len(members) > 1:
-                d = scene.pair(names[members[0]], names[members[1]]).diffusivity
-                d *= units.dt / units.dx ** 2
+                d = plan.diffusivity[members[0]][members[1]] * units.dt / units.dx ** 2
             if d > limit:
                 raise ValueError(f"the diffusivity of {[names[i] for i in members]} is "
                                  f"{d:.3g} Δx²/Δt, beyond {limit:.3g} (half the explicit "
@@ -575,17 +477,12 @@ class GroupedEnergy:
         return self.diffusivity[a] * ti.min(share[j], share_near[j]) * (y_near[j] - y[j])
 
 
-def energy_for(scene, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
-    """The free energy a scene needs: ``FreeEnergy`` for two fluids, ``ConsistentEnergy``
+def energy_for(plan, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
+    """The free energy the plan's fluids need: ``FreeEnergy`` for two, ``ConsistentEnergy``
     for three or more immiscible ones, ``GroupedEnergy`` when some of three or more mix."""
-    names = [f.name for f in scene.fluids]
-    if len(names) == 2:
-        return FreeEnergy.for_pair(scene.pair(*names), units, width, flow_lattice,
-                                   scalar_lattice, mobility, kappa)
-    if any(isinstance(k, Miscible) for k in scene.pairs.values()):
-        return GroupedEnergy.for_scene(scene, units, width, flow_lattice, scalar_lattice, mobility)
-    sigma = [[0.0] * len(names) for _ in names]
-    for (a, b), kind in scene.pairs.items():
-        i, j = names.index(a), names.index(b)
-        sigma[i][j] = sigma[j][i] = units.surface_tension(kind.surface_tension)
+    if plan.n_fluids == 2:
+        return FreeEnergy.for_pair(plan, units, width, flow_lattice, scalar_lattice, mobility, kappa)
+    if any(plan.miscible[i][j] for i, j in plan.pairs()):
+        return GroupedEnergy.for_plan(plan, units, width, flow_lattice, scalar_lattice, mobility)
+    sigma = [[units.surface_tension(s) for s in row] for row in plan.sigma]
     return ConsistentEnergy.for_tensions(sigma, width, flow_lattice, scalar_lattice, mobility)

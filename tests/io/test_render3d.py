@@ -4,12 +4,12 @@ the fill left out, particles coloured by fluid; without Vulkan one line says
 which renderer was used."""
 import numpy as np
 import pytest
+from helpers import run_python
 from scipy.spatial import ConvexHull
 
 import taichi_fluids as tf
 from taichi_fluids import render, render3d
 from taichi_fluids.render3d import Camera
-from helpers import run_python
 
 MM = 1e-3
 CENTRE, RADIUS = np.array([1.5, 2.5, 2.0]) * MM, 0.8 * MM
@@ -152,9 +152,10 @@ def test_without_vulkan_one_line_says_what_is_used(tmp_path):
         f"print(tf.render.snapshot(np.random.rand(30, 20), r'{tmp_path}/b.png'))\n"
         f"print(tf.render3d.view(sim, r'{tmp_path}/c.png'))\n")
     import os
-    tests = os.path.dirname(__file__)
+    here = os.path.dirname(__file__)          # this module, and the tests' helpers one folder up
+    path = os.pathsep.join([here, os.path.dirname(here), os.environ.get("PYTHONPATH", "")])
     r = run_python(code, env={"VK_ICD_FILENAMES": "/nonexistent.json", "VK_DRIVER_FILES": "/nonexistent.json",
-                              "PYTHONPATH": tests + os.pathsep + os.environ.get("PYTHONPATH", "")})
+                              "PYTHONPATH": path})
     assert r.returncode == 0, r.stderr
     lines = r.stdout.strip().splitlines()
     assert lines[-3:] == ["builtin"] * 3

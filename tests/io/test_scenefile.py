@@ -7,7 +7,7 @@ import pytest
 import taichi_fluids as tf
 from taichi_fluids.scenefile import SceneFileError, load
 
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
+SCENES = Path(tf.__file__).parent / "scenes"
 
 LAYERS = """
 size = [0.1, 0.2]

@@ -5,7 +5,7 @@ import pytest
 
 import taichi_fluids as tf
 from taichi_fluids import export
-from taichi_fluids.validation import DX, drop
+from taichi_fluids.studies.validation import DX, drop
 
 
 def _lattice(dim):
@@ -54,7 +54,7 @@ def test_particles_round_trip(tmp_path):
     assert np.array_equal(mesh.point_data["fluid"], f["fluid"])
     for key in ("density", "pressure", "velocity"):
         assert np.array_equal(mesh.point_data[key], f[key]), key
-    assert (mesh.point_data["fluid"] == 0).sum() == sim.amounts()["drop"]["particles"]
+    assert (mesh.point_data["fluid"] == 0).sum() == sim.amounts()["drop"].exact
 
 
 def test_xdmf_series_round_trip(tmp_path):

@@ -8,7 +8,7 @@ import taichi as ti
 
 import taichi_fluids as tf
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def run(*args, timeout=300):
@@ -33,7 +33,8 @@ def test_obstacle_flow_demo_2d_and_3d(tmp_path, arch):
 def test_info_lists_backends():
     r = run("-m", "taichi_fluids.cli", "info")
     assert r.returncode == 0, r.stderr
-    assert "cpu     available, f32, f64" in r.stdout
+    cpu = next(line.split() for line in r.stdout.splitlines() if line.split()[:1] == ["cpu"])
+    assert cpu[1:] == ["available,", "f32,", "f64"], cpu
     assert "cuda" in r.stdout and "vulkan" in r.stdout
 
 
@@ -44,7 +45,7 @@ def test_drop_split_smoke_2d_and_3d(tmp_path, arch):
                 "--snapshots", "2", "--arch", arch, "--out", str(out))
         assert r.returncode == 0, r.stderr[-3000:]
         assert "density ratio 10" in r.stdout and "MLUPS" in r.stdout
-        assert "integer totals equal" in r.stdout
+        assert "exact totals equal" in r.stdout
         assert len(list(out.glob("drop_*.png"))) == 2
         assert len(list(out.glob("view_*.png"))) == (2 if dim == 3 else 0)
 
@@ -56,7 +57,7 @@ def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
                 "--steps", "20", "--snapshots", "2", "--arch", arch, "--out", str(out))
         assert r.returncode == 0, r.stderr[-3000:]
         assert "SP08 density contrast" in r.stdout and "M particle-steps/s" in r.stdout
-        assert "drops 1" in r.stdout and "particle counts equal" in r.stdout
+        assert "drops 1" in r.stdout and "exact totals equal" in r.stdout
         assert "(acoustic limit)" in r.stdout
         pngs = sorted(out.glob("drop_*.png"))
         assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
@@ -72,7 +73,7 @@ def mixing_demo_runs(demo, tmp_path, arch, resolutions):
         r = run(f"demos/{demo}.py", "--method", method, "--dim", str(dim), "--resolution", str(res),
                 "--steps", "10", "--snapshots", "2", "--arch", arch, "--out", str(out))
         assert r.returncode == 0, r.stderr[-3000:]
-        assert ("integer totals equal" if method == "lbm" else "particle counts equal") in r.stdout
+        assert "exact totals equal" in r.stdout
         pngs = sorted(out.glob(f"{demo}_*.png"))
         assert len(pngs) == 2
         assert len(list(out.glob("view_*.png"))) == (2 if dim == 3 else 0)
@@ -148,34 +149,34 @@ def test_throughput_benchmark_harness(tmp_path):
 
 
 def test_run_a_scene_file_on_the_lattice_and_with_particles(tmp_path, arch):
-    """``taichi-fluids run scenes/drop_split.toml``: each method runs to the duration
+    """``taichi-fluids run drop_split`` (the package scene): each method runs to the duration
     asked for, writes a snapshot and an export every ``--every`` steps (the export read
     back: the lattice's cells, or every particle), and reports the amounts unchanged."""
     import meshio
-    lbm = run("-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", "--resolution", "32",
+    lbm = run("-m", "taichi_fluids.cli", "run", "drop_split", "--resolution", "32",
               "--duration", "0.002", "--every", "40", "--animate", "--arch", arch,
               "--out", str(tmp_path / "lbm"))
     assert lbm.returncode == 0, lbm.stderr[-3000:]
     assert "lbm on " in lbm.stdout and "amounts unchanged" in lbm.stdout
     steps = int(lbm.stdout.split(" steps to t = ")[0].split()[-1])
-    vtus = sorted((tmp_path / "lbm").glob("lattice_*.vtu"))
+    vtus = sorted((tmp_path / "lbm").glob("fields_*.vtu"))
     assert len(vtus) == -(-steps // 40) == len(list((tmp_path / "lbm").glob("fluids_*.png")))
     assert f"animation of {len(vtus)} frames: {tmp_path / 'lbm' / 'animation.gif'}" in lbm.stdout
     cells = meshio.read(vtus[-1]).cell_data
     assert len(cells["c_drop"][0]) == 32 * 48 and 0 < cells["c_drop"][0].sum() < 32 * 48
-    sph = run("-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", "--method", "sph",
+    sph = run("-m", "taichi_fluids.cli", "run", "drop_split", "--method", "sph",
               "--spacing", "0.001", "--duration", "0.001", "--every", "200", "--arch", arch,
               "--out", str(tmp_path / "sph"))
     assert sph.returncode == 0, sph.stderr[-3000:]
     assert "sph on " in sph.stdout and "amounts unchanged" in sph.stdout
-    points = meshio.read(sorted((tmp_path / "sph").glob("particles_*.vtu"))[-1]).point_data
+    points = meshio.read(sorted((tmp_path / "sph").glob("fields_*.vtu"))[-1]).point_data
     assert len(points["fluid"]) > 300 and set(points["fluid"]) == {0, 1}
 
 
 def test_run_names_what_a_scene_file_lacks(tmp_path):
-    missing = run("-m", "taichi_fluids.cli", "run", "scenes/obstacle_flow.toml", "--method", "sph")
+    missing = run("-m", "taichi_fluids.cli", "run", "obstacle_flow", "--method", "sph")
     assert missing.returncode == 1
-    assert "run.sph: no spacing; add sph = { spacing = ... } to [run] or pass --spacing" in missing.stderr
+    assert "run.sph: no resolution; add sph = { resolution = ... } to [run] or pass --resolution" in missing.stderr
     bad = tmp_path / "bad.toml"
     bad.write_text('size = [1.0, 1.0]\n[[fluids]]\nname = "water"\nviscosity = -1.0\n')
     r = run("-m", "taichi_fluids.cli", "run", str(bad))
@@ -192,7 +193,7 @@ def test_run_a_3d_scene_file_draws_views_from_the_camera_asked_for(tmp_path, arc
     """A 3D scene file: a 3D view beside each mid-plane snapshot, joined into the
     animation; --camera moves the view; bad or 2D-only camera options are refused."""
     scene = tmp_path / "drop3d.toml"
-    scene.write_text((ROOT / "scenes/drop_split.toml").read_text()
+    scene.write_text(tf.scenefile.text("drop_split")
                      .replace("size = [0.016, 0.024]", "size = [0.016, 0.024, 0.008]")
                      .replace("gravity = [0.0, -9.81]", "gravity = [0.0, -9.81, 0.0]")
                      .replace("center = [0.008, 0.02]", "center = [0.008, 0.02, 0.004]"))
@@ -209,12 +210,12 @@ def test_run_a_3d_scene_file_draws_views_from_the_camera_asked_for(tmp_path, arc
     assert np.abs(views["framed"] - views["above"]).mean() > 5
     bad = run("-m", "taichi_fluids.cli", "run", str(scene), "--camera", "1,2")
     assert bad.returncode == 2 and "give three numbers in metres" in bad.stderr
-    flat = run("-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", "--lookat", "0,0,0")
+    flat = run("-m", "taichi_fluids.cli", "run", "drop_split", "--lookat", "0,0,0")
     assert flat.returncode == 1 and "is a 2D scene" in flat.stderr
 
 
 def _cli_run(*args):
-    return ["-m", "taichi_fluids.cli", "run", "scenes/drop_split.toml", *args]
+    return ["-m", "taichi_fluids.cli", "run", "drop_split", *args]
 
 
 def test_resumed_run_is_bit_identical(tmp_path, arch):
@@ -250,7 +251,7 @@ def test_stopped_run_checkpoints_and_resumes(tmp_path, arch):
     stdout, _ = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signal.SIGTERM and "continue with --resume" in stdout, stdout
     stopped = _final_state(out)["steps_done"]
-    scene, _ = tf.scenefile.load(ROOT / "scenes" / "drop_split.toml")
+    scene, _ = tf.scenefile.load("drop_split")
     end = str((stopped + 40) * tf.simulate(scene, resolution=32, verbose=False).units.dt)
     rest = run(*_cli_run(*common, "--duration", end, "--resume", "--out", str(out)))
     assert rest.returncode == 0, rest.stderr[-3000:]
@@ -258,7 +259,7 @@ def test_stopped_run_checkpoints_and_resumes(tmp_path, arch):
     assert whole.returncode == 0, whole.stderr[-3000:]
     a, b = _final_state(tmp_path / "whole"), _final_state(out)
     assert a["steps_done"] == b["steps_done"] == stopped + 40
-    fields = [k for k in a if k.startswith("field")]
-    assert len(fields) == 2 and all(np.array_equal(a[k], b[k]) for k in fields)
+    fields = [k for k in a if isinstance(a[k], np.ndarray) and a[k].ndim > 0]
+    assert fields == ["f", "g0"] and all(np.array_equal(a[k], b[k]) for k in fields)
     other = run(*_cli_run("--resolution", "40", "--duration", end, "--resume", "--out", str(out)))
     assert other.returncode == 1 and "was written for another scene file, method or options" in other.stderr

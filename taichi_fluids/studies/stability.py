@@ -29,8 +29,12 @@ from dataclasses import dataclass
 import numpy as np
 
 import taichi_fluids as tf
+
+from .. import physics
+from ..lbm import units
+from ..physics import UnstableParameters
+from ..sph import parameters
 from . import validation
-from .physics import UnstableParameters
 
 TAU_EXCESS = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3)
 RATIOS = (1.0, 10.0, 100.0, 1000.0)
@@ -42,7 +46,8 @@ FALL_RESOLUTIONS = (32, 48, 64, 128)
 DT_FACTORS = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 FORMULATIONS = ("sp08", "mon92", "mcg03")
 ADVECTION = 0.02                        # lattice units
-TANK_SPEED_BOUND = math.sqrt(2 * 9.81 * 0.1)
+TANK_SPEED_BOUND = math.sqrt(2 * 9.81 * validation.TANK_HEIGHT)
+TANK_ACROSS = 10                        # particles across the particle map's tank
 
 
 @dataclass
@@ -103,21 +108,28 @@ def lattice_point(tau_excess, ratio, sigma_lu, collision, formulation="pressure"
     return point
 
 
+def falling_scene(ratio):
+    """The demo's scene with the light fluid ``ratio`` times lighter than the drop, and
+    its duration."""
+    scene, run = tf.scenefile.load("drop_split")
+    drop, light = scene.fluids
+    light = dataclasses.replace(light, density=drop.density / ratio)
+    return dataclasses.replace(scene, fluids=[drop, light]), run["duration"]
+
+
 def falling_point(ratio, resolution):
     """The demo's drop (``scenes/drop_split.toml``) at density ``ratio`` to the fill
     falling onto the wedge for its 90 ms at ``resolution`` cells across, with the
     time step the solver picks (τ at its floor 0.505 and Ma = 0.099 at 32 cells,
     Ma falling as 1/N to 0.05 at 64, τ - ½ = 0.01 at 128 where Ma sets the step); stable when every |u| stays below twice the
     free-fall speed √(2gH) the step was chosen for."""
-    scene, run = tf.scenefile.load(validation.SCENES / "drop_split.toml")
-    drop, light = scene.fluids
-    scene = dataclasses.replace(scene, fluids=[drop, dataclasses.replace(light, density=drop.density / ratio)])
+    scene, duration = falling_scene(ratio)
     point = Point({"ratio": ratio, "resolution": resolution})
     sim = _simulate(point, scene, resolution=resolution)
     point.inputs.update(mach=sim.units.mach, tau_excess=sim.units.tau - 0.5,
                         sigma=sim.units.surface_tension(scene.pairs[("drop", "light")].surface_tension))
     try:
-        sim.advance(run["duration"])
+        sim.advance(duration)
     except tf.SimulationDiverged as e:
         point.reason = str(e).split(";")[0]
         return point
@@ -128,7 +140,7 @@ def falling_point(ratio, resolution):
     return point
 
 
-def particle_point(ratio, dt_factor, formulation, n=10):
+def particle_point(ratio, dt_factor, formulation, n=TANK_ACROSS):
     point = Point({"ratio": ratio, "dt_factor": dt_factor, "formulation": formulation})
     try:
         t = validation.tank(ratio, formulation, n=n, dt_factor=dt_factor)
@@ -154,3 +166,25 @@ def falling_map():
 
 def particle_map(**kw):
     return [particle_point(r, f, m, **kw) for m in FORMULATIONS for r in RATIOS for f in DT_FACTORS]
+
+
+def refusal(name, inputs):
+    """The refusal the current code gives the point of ``inputs`` of the map ``name``
+    ('lbm', 'fall' or 'sph'), as its message, or None: the solvers' own up-front checks
+    (``lbm.units.choose``, ``sph.parameters.choose``), without a field or a step."""
+    try:
+        if name == "lbm":
+            scene, options, _ = sheared_drop(inputs["tau_excess"], inputs["ratio"], inputs["sigma"],
+                                             inputs["collision"], formulation=inputs["formulation"])
+            units.choose(scene, options["resolution"], options["collision"], dt=options["dt"],
+                         formulation=options["formulation"])
+        elif name == "fall":
+            units.choose(falling_scene(inputs["ratio"])[0], inputs["resolution"], "trt",
+                         formulation="pressure")
+        else:
+            scene = validation.tank_scene(inputs["ratio"])
+            parameters.choose(scene, physics.plan(scene), spacing=validation.TANK_HEIGHT / TANK_ACROSS,
+                              formulation=inputs["formulation"], dt_factor=inputs["dt_factor"])
+    except UnstableParameters as e:
+        return str(e)
+    return None

@@ -2,10 +2,10 @@
 import math
 
 import pytest
+from helpers import WATER, channel
 
 import taichi_fluids as tf
 from taichi_fluids.lbm import units
-from helpers import WATER, channel
 
 
 def jet(speed=1.0, size=1e-2):

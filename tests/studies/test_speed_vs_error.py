@@ -6,9 +6,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from taichi_fluids.benchmark import CASES
+from taichi_fluids.studies.speed_vs_error import CASES
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_quick_report_runs_every_case_and_option(tmp_path):

@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 import taichi as ti
+from helpers import WATER, run_python
 
 import taichi_fluids as tf
 from taichi_fluids import render
-from helpers import WATER, run_python
 
 
 def read(path):
@@ -45,6 +45,22 @@ def test_ggui_writer(tmp_path):
     check_image(tmp_path / "b.png", (360, 120))
 
 
+def test_ggui_leaves_no_imgui_ini_behind(tmp_path):
+    """GGUI windows of two sizes (one remade, one alive at exit) write their PNGs into
+    the working directory and nothing else: ImGui's imgui.ini goes elsewhere."""
+    if render.ggui_unavailable():
+        pytest.skip(f"GGUI needs a Vulkan device (install mesa-vulkan-drivers): {render.ggui_unavailable()}")
+    code = ("import numpy as np, taichi_fluids as tf\n"
+            "from taichi_fluids import render\n"
+            "tf.init('cpu')\n"
+            "print(render.write_png(np.random.rand(30, 20, 3), 'a.png'))\n"
+            "print(render.write_png(np.random.rand(40, 20, 3), 'b.png'))\n")
+    r = run_python(code, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert r.stdout.split()[-2:] == ["ggui", "ggui"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png", "b.png"]
+
+
 def test_without_vulkan_falls_back_and_says_why_once(tmp_path):
     code = (
         "import numpy as np, taichi_fluids as tf\n"
@@ -68,8 +84,9 @@ def test_solver_snapshot_3d_mid_plane(tmp_path):
                      velocity=lambda p: 0 * p + [1e-3, 0, 0])
     sim = tf.simulate(scene, resolution=24, verbose=False)
     sim.step(5)
-    sim.snapshot(tmp_path / "e.png", "speed", scale=4, backend="builtin")
-    img = read(tmp_path / "e.png")
+    path = render.overview(sim, tmp_path, "e", scale=4, backend="builtin")
+    assert path == tmp_path / "speed_e.png"
+    img = read(path)
     assert img.shape[:2] == (96, 48)
     assert np.allclose(img[48, 24], np.array(render.SOLID_COLOR) * 255, atol=2)   # the sphere's slice
 

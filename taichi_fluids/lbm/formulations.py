@@ -1,0 +1,105 @@
+"""How the flow lattice of N fluids carries unequal densities: what its populations
+sum to, the density its momentum uses, the pressure, and the terms each adds to
+the force, the source and the equilibrium (docs/references.md §1).
+
+``PressureFormulation`` (the default) holds density ratios to 1000: the
+populations sum to p/c_s² (stored as h = f - w, Σh = p/c_s² - 1), and the density
+of the mixture, ρ(c), enters only the momentum part of the equilibrium,
+f_i^eq = w_i [p/c_s² + ρ(c)(e·u/c_s² + (e·u)²/(2c_s⁴) - u²/(2c_s²))], and
+u = (Σ f e + F/2)/ρ(c) with Guo forcing. Where ρ(c) varies, the moments of f^eq
+carry u·∇ρ terms the flow must not see: ∂_t(p/c_s²) gets -u·∇ρ from ∇·(ρu), and
+the viscous stress ν[∇(ρu) + ∇(ρu)ᵀ] gets ν(u∇ρ + ∇ρu + u·∇ρ I). The even source
+S_i = w_i (e_i·∇ρ)(e_i·u)/c_s² (``forcing.contrast_source``; the leading part of
+Lee & Lin's (2005) (e_i - u)·∇ρ (Γ_i - w_i)) has exactly those moments, u·∇ρ and
+c_s²(u∇ρ + ∇ρu + u·∇ρ I), and removes both; half of its zeroth moment enters the
+equilibrium's p, as Guo's half force enters u. Without it a falling drop at
+ratio 1000 builds a pressure dipole that grows with its speed (±0.1 lattice after
+2000 steps; ±10⁻³ with it).
+
+``DensityFormulation`` is the simple one, kept as a measured baseline: the
+populations carry the mixture's mass, Σf = ρ, with the textbook equilibrium and
+u = (Σ f e + F/2)/ρ; the force c_s²∇ρ(c) takes the jump c_s²Δρ out of the lattice
+pressure, p = c_s²(ρ - ρ(c)). ρ follows the flow and ρ(c) the concentration, and
+what parts them (the Cahn-Hilliard flux moves c, not mass) is pressure: it needs
+τ - ½ ≥ 0.1 with any contrast and blows up above ratio 100 (``units.RATIO_TAU``).
+
+Each method takes δ = Σh (the arriving populations' sum), ρ(c), ∇ρ(c) (zero
+without density contrast) and u, and is fused into the phase-field step.
+"""
+from dataclasses import dataclass
+
+import taichi as ti
+
+from .forcing import contrast_source
+from .lattice import CS2
+
+
+@ti.data_oriented
+@dataclass(frozen=True)
+class PressureFormulation:
+    """Σf = p/c_s²; ``contrast``: the fluids' densities differ (the u·∇ρ source)."""
+    contrast: bool
+    key = "pressure"
+    rest_density_in_populations = False     # the populations start at p = 0
+
+    @ti.func
+    def density(self, delta, rho_c):
+        """The density the momentum uses: ρ(c)."""
+        return rho_c
+
+    @ti.func
+    def force(self, force, grad_rho):
+        return force
+
+    @ti.func
+    def pressure(self, delta, rho, rho_c, u, grad_rho):
+        """c_s² δ, with half the source's zeroth moment c_s² u·∇ρ/2 where ρ(c) varies."""
+        p = CS2 * delta
+        if ti.static(self.contrast):
+            p += CS2 * u.dot(grad_rho) / 2
+        return p
+
+    @ti.func
+    def zeroth(self, delta, p):
+        """Σf^eq - 1 of the equilibrium: p/c_s²."""
+        return p / CS2
+
+    @ti.func
+    def source(self, lat: ti.template(), s_even, u, grad_rho):
+        out = s_even
+        if ti.static(self.contrast):
+            out += contrast_source(lat, u, grad_rho)
+        return out
+
+
+@ti.data_oriented
+@dataclass(frozen=True)
+class DensityFormulation:
+    """Σf = ρ with the force c_s²∇ρ(c) (the simple baseline)."""
+    contrast: bool
+    key = "density"
+    rest_density_in_populations = True      # the populations start at rest at ρ(c)
+
+    @ti.func
+    def density(self, delta, rho_c):
+        """The density the momentum uses: the populations' own 1 + δ."""
+        return 1 + delta
+
+    @ti.func
+    def force(self, force, grad_rho):
+        return force + CS2 * grad_rho
+
+    @ti.func
+    def pressure(self, delta, rho, rho_c, u, grad_rho):
+        return CS2 * (rho - rho_c)
+
+    @ti.func
+    def zeroth(self, delta, p):
+        return delta
+
+    @ti.func
+    def source(self, lat: ti.template(), s_even, u, grad_rho):
+        return s_even
+
+
+FORMULATIONS = {f.key: f for f in (PressureFormulation, DensityFormulation)}

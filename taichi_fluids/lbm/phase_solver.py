@@ -1,0 +1,348 @@
+"""The phase-field solver for N ≥ 2 fluids: per step, the concentrations from their
+integer lattices, the chemical potentials, then one fused kernel for the flow
+lattice (``formulations``) and every concentration lattice (``concentration``).
+"""
+import numpy as np
+import taichi as ti
+
+from .. import runtime
+from ..simulation import Amount
+from .boundary import Boundaries, Neighbours
+from .collision import equilibrium
+from .concentration import FIXED_POINT, TAU_G, ch_equilibrium
+from .energies import energy_for
+from .forcing import guo_source
+from .formulations import FORMULATIONS
+from .lattice import CS2, scalar_for_dim
+from .solver import LatticeSolver, populations_field
+from .stencils import gradient, laplacian
+from .wetting import wall_cosines, wetting_ghosts
+
+
+@ti.data_oriented
+class PhaseFieldSolver(LatticeSolver):
+    """N ≥ 2 fluids: the Cahn-Hilliard phase field (``energies``, ``concentration``)
+    coupled to a flow lattice that holds density ratios to 1000 (``formulations``).
+
+    Density is linear in the concentrations and the kinematic viscosity their
+    harmonic mean, τ = ν(c)/c_s² + ½ per cell: exact stress continuity in layered
+    shear of equal densities, and never below the least viscous fluid's τ. (A
+    harmonic dynamic viscosity over the linear ρ drives ν(c) on the light side of
+    a water-air interface to a fraction of either fluid's: τ → ½ there.)
+
+    The first N-1 fluids' concentrations are evolved (one fixed-point D2Q5/D3Q7
+    lattice each), the last is 1 - Σc. Two fluids use ``FreeEnergy`` (immiscible
+    or miscible, wetting), three or more ``ConsistentEnergy`` (immiscible) or, where
+    some of them mix, ``GroupedEnergy`` (phases of mixing fluids).
+    ``formulation`` is 'pressure' (the default) or 'density' (``formulations``).
+    TRT is the default collision here: BGK lets the spurious currents of a static
+    drop at density ratio 1000 grow. ``interface_width`` W is in cells;
+    ``mobility`` (default: half the explicit step's stability limit) and
+    ``kappa`` (the gradient energy of a miscible pair) in lattice units.
+    """
+
+    def __init__(self, scene, resolution, interface_width=4.0, mobility=None, kappa=None,
+                 formulation="pressure", verbose=True, **options):
+        if not interface_width >= 2:
+            raise ValueError(f"interface_width={interface_width} cells is too thin to resolve; "
+                             "use 3 to 5 cells")
+        if formulation not in FORMULATIONS:
+            raise ValueError(f"formulation={formulation!r} is unknown; choose one of {tuple(FORMULATIONS)}")
+        self.interface_width = float(interface_width)
+        options.setdefault("collision", "trt")
+        super().__init__(scene, resolution, formulation=formulation, **options)
+        self.formulation = FORMULATIONS[formulation](contrast=self.plan.density_contrast)
+        scene, un = self.scene, self.units
+        self.n_evolved = k = self.plan.n_fluids - 1
+        self.scalar = scalar_for_dim(scene.dim)
+        self.energy = energy_for(self.plan, un, self.interface_width, self.lattice, self.scalar,
+                                 mobility, kappa)
+        self.gamma = tuple(m / (self.scalar.cs2 * (TAU_G - 0.5)) for m in self.energy.mobilities)
+        self.rho_k = tuple(rho / un.rho0 for rho in self.plan.density)
+        self.nu_k = tuple(un.viscosity(nu) for nu in self.plan.viscosity)
+        self.g = [[populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)]
+                  for _ in range(k)]
+        self.c = ti.Vector.field(k, runtime.real(), shape=self.shape)
+        self.mu = ti.Vector.field(self.energy.n_potentials, runtime.real(), shape=self.shape)
+        self.drifting = any(self.energy.drifts)
+        if self.drifting:
+            self.mu_near = Neighbours(self.mu, self.boundaries)
+        self.face_fluxes = any(self.energy.fickian)
+        if self.face_fluxes:
+            self.y = ti.Vector.field(k, runtime.real(), shape=self.shape)
+            self.share = ti.Vector.field(k, runtime.real(), shape=self.shape)
+        self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid)
+        if self.plan.wetting:
+            self.cosines = wall_cosines(self.plan, self.energy.phase_groups)
+            self.wetted = len(self.energy.phase_groups) - 1     # evolved phase variables
+            self.wall_normal = ti.Vector.field(scene.dim, runtime.real(), shape=self.shape)
+            self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
+        u = self._initial_velocity()
+        self._init_kernel(self.f[self.current], np.zeros(self.shape, self.dtype), u)
+        self._load_concentration(self._initial_concentration(), u)
+        self._ready(verbose)
+
+    def _wall_normals(self):
+        """Unit normals pointing from the nearest solid (obstacle or wall) into the fluid,
+        from the gradient of the distance to it."""
+        p = self.cell_centres()
+        distance = np.full(self.shape, np.inf)
+        for o in self.scene.obstacles:
+            distance = np.minimum(distance, o.sdf(p))
+        for d in range(self.scene.dim):
+            if not self.scene.periodic(d):
+                distance = np.minimum(distance, np.minimum(p[..., d], self.scene.size[d] - p[..., d]))
+        grad = np.stack(np.gradient(distance, self.units.dx), axis=-1)
+        norm = np.linalg.norm(grad, axis=-1, keepdims=True)
+        return np.where(norm > 0, grad / np.maximum(norm, 1e-30), 0.0)
+
+    @ti.func
+    def near(self, x, i: ti.template()):
+        """The evolved c at x + e_i for the stencils: across a solid, the wetting ghost."""
+        v, inside = self.boundaries.neighbour(self.c, x, i)
+        if ti.static(self.plan.wetting):
+            if not inside:
+                e_dot_n = ti.Vector(self.lattice.c[i]).cast(self.c.dtype).dot(self.wall_normal[x])
+                v = wetting_ghosts(self.c[x], self.energy.phases_of(self.c[x]),
+                                   self.wetted, e_dot_n, self.cosines,
+                                   self.interface_width)
+        return v
+
+    def _load_concentration(self, c, u):
+        """The first N-1 fluids' c (cells × N-1; 0 in solids) as the evolved variables,
+        μ, and g at equilibrium; with the density formulation also f, at rest density ρ(c)."""
+        c = self.energy.to_variables(c)
+        c = np.where(self.solid_mask()[..., None], 0, c).astype(self.dtype)
+        self.c.from_numpy(c)
+        if self.formulation.rest_density_in_populations:
+            drho = np.zeros(self.shape, self.dtype)
+            self._rest_density_kernel(drho)
+            self._init_kernel(self.f[self.current], drho, np.asarray(u, self.dtype))
+        self._potential_kernel()
+        for k in range(self.n_evolved):
+            self._ch_init_kernel(self.g[k][self.current], u, k)
+
+    def _initial_concentration(self):
+        """c of the first N-1 fluids from the regions: ½(1 - tanh(2d/W)) of the signed
+        distance d to that fluid's regions; the fill takes the rest."""
+        p = self.cell_centres()
+        width = self.interface_width * self.units.dx
+        names = self.plan.names
+        distance = {}
+        for r in self.scene.regions:
+            distance[r.fluid] = np.minimum(distance.get(r.fluid, np.inf), r.shape.sdf(p))
+        share = np.zeros(self.shape + (len(names),))
+        for name, d in distance.items():
+            share[..., names.index(name)] = 0.5 * (1 - np.tanh(2 * d / width))
+        fill = self.plan.fill
+        others = share.sum(-1) - share[..., fill]
+        share[..., fill] = np.clip(1 - others, 0, None)
+        share /= share.sum(-1, keepdims=True)
+        return share[..., :-1]
+
+    def set_concentration(self, c):
+        """Replace the first N-1 fluids' concentrations (array over the cells, with a last
+        axis of N-1 entries; for two fluids the first fluid's c alone) and put the
+        concentration populations at equilibrium with them and the current flow (with the
+        density formulation, the flow's populations too, at the new ρ(c))."""
+        c = np.asarray(c, dtype=self.dtype)
+        if c.shape == self.shape and self.n_evolved == 1:
+            c = c[..., None]
+        if c.shape != self.shape + (self.n_evolved,):
+            raise ValueError(f"concentration of shape {c.shape} given; expected "
+                             f"{self.shape + (self.n_evolved,)}")
+        self._load_concentration(c, self.lattice_fields()["u"])
+        self._keep_good()
+
+    def describe(self):
+        return (super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
+                f"{self.energy.describe(self.plan.names)} (lattice); "
+                f"density ratio {max(self.rho_k) / min(self.rho_k):.4g}, {self.formulation.key} formulation")
+
+    # ---------------------------------------------------------------- kernels
+    @ti.kernel
+    def _rest_density_kernel(self, drho: ti.types.ndarray()):
+        """ρ(c) - 1 of the loaded concentrations, 0 in solids (the density formulation's
+        flow populations start at rest at it)."""
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                rho, _ = self._mixture(self.energy.fluids(self.c[x]))
+                drho[x] = rho - 1
+
+    @ti.kernel
+    def _ch_init_kernel(self, dst: ti.template(), u: ti.types.ndarray(), k: ti.template()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                v = ti.Vector([u[x, d] for d in ti.static(range(self.lattice.dim))])
+                total = ti.cast(ti.round(self.c[x][k] * FIXED_POINT), ti.i32)
+                self._ch_write(dst, x, total, k, self.c[x], self.mu[x], v)
+
+    @ti.func
+    def _ch_write(self, dst: ti.template(), x, total, k: ti.template(), c, mu, u):
+        """Fixed-point g^eq of fluid k at x; the rest population keeps the integer total."""
+        gm = self.gamma[k] * self.energy.potential(c, mu)[k]
+        geq = ch_equilibrium(self.scalar, total / FIXED_POINT, gm, u)
+        moving = 0
+        for i in ti.static(range(1, self.scalar.q)):
+            gi = ti.cast(ti.round(geq[i] * FIXED_POINT), ti.i32)
+            dst[i, x] = gi
+            moving += gi
+        dst[0, x] = total - moving
+
+    @ti.func
+    def _fick(self, x, k: ti.template()):
+        """Integer amount of fluid k that Fick's law brings into x from its axis
+        neighbours in one step (``GroupedEnergy.face_flux``); each face's flux is the
+        exact negative of its neighbour's, so the amount stays an integer invariant."""
+        inflow = 0
+        for i in ti.static(range(1, self.scalar.q)):
+            y, inside = self.scalar_boundaries.neighbour(self.y, x, i)
+            share, _ = self.scalar_boundaries.neighbour(self.share, x, i)
+            if inside:
+                flux = self.energy.face_flux(self.y[x], self.share[x], y, share, k)
+                inflow += ti.cast(flux * FIXED_POINT, ti.i32)
+        return inflow
+
+    @ti.func
+    def _ch_pull(self, src: ti.template(), x):
+        """The integer populations of a concentration lattice arriving at x."""
+        return ti.Vector([self.scalar_boundaries.pull(src, x, i) for i in ti.static(range(self.scalar.q))])
+
+    @ti.kernel
+    def _concentration_kernel(self, cur: ti.template()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                for k in ti.static(range(self.n_evolved)):
+                    self.c[x][k] = self._ch_pull(self.g[k][cur], x).sum() / FIXED_POINT
+
+    @ti.kernel
+    def _potential_kernel(self):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                self.mu[x] = self.energy.chemical(self.c[x], laplacian(self.lattice, self, x, self.c[x]))
+                if ti.static(self.face_fluxes):
+                    self.y[x], self.share[x] = self.energy.composition(self.c[x])
+
+    @ti.func
+    def _mixture(self, c):
+        """ρ and kinematic viscosity ν of the local mix of the first N-1 fluids' c."""
+        n = ti.static(self.n_evolved)
+        share = ti.min(ti.max(c, 0.0), 1.0)
+        last = ti.max(1 - share.sum(), 0.0)
+        norm = share.sum() + last
+        rho = self.rho_k[n] * last
+        fluidity = last / self.nu_k[n]
+        for k in ti.static(range(n)):
+            rho += self.rho_k[k] * share[k]
+            fluidity += share[k] / self.nu_k[k]
+        return rho / norm, norm / fluidity
+
+    @ti.func
+    def _flow(self, src: ti.template(), x):
+        """Arriving h, their sum δ = Σh, the density ρ the momentum uses (the
+        formulation's), u, force density F, τ, ∇ρ(c) and the lattice pressure p
+        (relative to the rest state) at x."""
+        h, delta, j = self._pull(src, x)
+        rho_c, nu = self._mixture(self.energy.fluids(self.c[x]))
+        rho = self.formulation.density(delta, rho_c)
+        tau = nu / CS2 + 0.5
+        grad_c = gradient(self.lattice, self, x)
+        force = self.energy.capillary(self.mu[x], grad_c)
+        if ti.static(self.plan.gravity):
+            force += rho * ti.Vector(self.gravity)
+        grad_rho = ti.Vector([0.0] * self.lattice.dim)
+        if ti.static(self.plan.density_contrast):
+            for i in ti.static(range(1, self.lattice.q)):
+                rho_i, _ = self._mixture(self.energy.fluids(self.near(x, i)))
+                for d in ti.static(range(self.lattice.dim)):
+                    if ti.static(self.lattice.c[i][d] != 0):
+                        grad_rho[d] += self.lattice.w[i] * self.lattice.c[i][d] * rho_i
+            grad_rho /= CS2
+        force = self.formulation.force(force, grad_rho)
+        u = (j + force / 2) / rho
+        p = self.formulation.pressure(delta, rho, rho_c, u, grad_rho)
+        return h, delta, rho, u, force, tau, grad_rho, p
+
+    @ti.kernel
+    def _phase_step_kernel(self, cur: ti.template()):
+        fsrc, fdst = ti.static(self.f[cur], self.f[1 - cur])
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                h, delta, rho, u, force, tau, grad_rho, p = self._flow(fsrc, x)
+                s_even, s_odd = guo_source(self.lattice, u, force)
+                s_even = self.formulation.source(self.lattice, s_even, u, grad_rho)
+                eq_even, eq_odd = equilibrium(self.lattice, self.formulation.zeroth(delta, p), rho, u)
+                h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
+                for i in ti.static(range(self.lattice.q)):
+                    fdst[i, x] = h[i]
+                grad_mu = ti.Matrix.zero(float, self.energy.n_potentials, self.lattice.dim)
+                if ti.static(self.drifting):
+                    grad_mu = gradient(self.lattice, self.mu_near, x)
+                for k in ti.static(range(self.n_evolved)):
+                    total = self._ch_pull(self.g[k][cur], x).sum()
+                    if ti.static(self.energy.fickian[k]):
+                        total += self._fick(x, k)
+                    uk = u
+                    if ti.static(self.energy.drifts[k]):
+                        uk += self.energy.drift(self.c[x], grad_mu, k)
+                    self._ch_write(self.g[k][1 - cur], x, total, k, self.c[x], self.mu[x], uk)
+
+    @ti.kernel
+    def _phase_moments_kernel(self, src: ti.template(), rho: ti.types.ndarray(),
+                              u: ti.types.ndarray(), p: ti.types.ndarray()):
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            r, v, pr = 1.0, ti.Vector([0.0] * self.lattice.dim), 0.0
+            if self._is_fluid(x):
+                h, delta, r, v, force, tau, grad_rho, pr = self._flow(src, x)
+            rho[x] = r
+            p[x] = pr
+            for d in ti.static(range(self.lattice.dim)):
+                u[x, d] = v[d]
+
+    def _refresh(self):
+        """c and μ of the current state (read by the step and the read-outs)."""
+        self._concentration_kernel(self.current)
+        self._potential_kernel()
+
+    def _step_once(self):
+        self._refresh()
+        self._phase_step_kernel(self.current)
+        self.current = 1 - self.current
+        return self.units.dt
+
+    def _state_fields(self):
+        return {"f": self.f[self.current], **{f"g{k}": g[self.current] for k, g in enumerate(self.g)}}
+
+    # ---------------------------------------------------------------- read-out
+    def lattice_fields(self):
+        self._refresh()
+        rho = np.zeros(self.shape, self.dtype)
+        u = np.zeros(self.shape + (self.lattice.dim,), self.dtype)
+        p = np.zeros(self.shape, self.dtype)
+        self._phase_moments_kernel(self.f[self.current], rho, u, p)
+        rows, shift = self.energy.transform
+        c = self.c.to_numpy() @ np.array(rows, self.dtype).T + np.array(shift, self.dtype)
+        names = self.plan.names
+        concentration = {name: c[..., k] for k, name in enumerate(names[:-1])}
+        concentration[names[-1]] = 1 - c.sum(-1)
+        return {"rho": rho, "u": u, "p": p, "solid": self.solid_mask(),
+                "concentration": concentration, "mu": self.mu.to_numpy()}
+
+    def fields(self):
+        """As ``LatticeSolver.fields``, plus ``concentration``: {fluid name: c} per fluid."""
+        f = self.lattice_fields()
+        return {**self._si(f), "concentration": f["concentration"]}
+
+    def amounts(self):
+        """Each fluid's mass ρ_k Σ c Δx^d over the fluid cells, from the exact integer
+        totals of the evolved variables (the last fluid's from the number of fluid cells
+        less the others'), and that integer total (``exact``, FIXED_POINT per cell)."""
+        fluid = ~self.solid_mask()
+        totals = [int(g[self.current].to_numpy().astype(np.int64)[:, fluid].sum()) for g in self.g]
+        cells = int(fluid.sum()) * FIXED_POINT
+        rows, shift = self.energy.transform
+        exact = [sum(int(r) * t for r, t in zip(row, totals)) + int(t0) * cells
+                 for row, t0 in zip(rows, shift)]
+        exact.append(cells - sum(exact))
+        volume = self.units.dx ** self.scene.dim / FIXED_POINT
+        return {name: Amount(rho * n * volume, n) for name, rho, n in zip(self.plan.names, self.plan.density, exact)}

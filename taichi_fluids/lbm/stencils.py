@@ -1,0 +1,48 @@
+"""Isotropic finite-difference stencils on the flow lattice's neighbourhood
+(docs/references.md §1): ∇φ ≈ (1/c_s²) Σ w_i e_i φ(x+e_i) and
+∇²φ ≈ (2/c_s²) Σ w_i [φ(x+e_i) - φ(x)], and the largest eigenvalues of the
+Laplacians the explicit Cahn-Hilliard step applies (its stability bound).
+
+A stencil reads its neighbours through ``field.near(x, i)``, so the caller
+decides what lies beyond a wall or inside a solid (``boundary.Neighbours``, or
+the wetting ghosts of ``phase_solver``).
+"""
+import taichi as ti
+
+from .concentration import TAU_G
+
+
+def checkerboard(lat, scale=1.0):
+    """-scale Σ_i w_i [φ(x+e_i) - φ(x)] for φ = (-1)^(x+y+z): the largest eigenvalue of
+    that Laplacian stencil."""
+    return -sum(w * ((-1) ** sum(abs(v) for v in c) - 1) for w, c in zip(lat.w, lat.c)) * scale
+
+
+def laplacian_eigenvalues(flow_lattice, scalar_lattice):
+    """λ_g of the concentration lattice's diffusion (Γ = M/(c_s²(τ_g - ½))) and λ_μ of
+    the chemical potential's isotropic Laplacian, at the checkerboard mode."""
+    return (checkerboard(scalar_lattice, 1 / (scalar_lattice.cs2 * (TAU_G - 0.5))),
+            checkerboard(flow_lattice, 2 / flow_lattice.cs2))
+
+
+@ti.func
+def gradient(lat: ti.template(), field: ti.template(), x):
+    """(1/c_s²) Σ w_i e_i φ(x + e_i) for a vector φ (``field.near(x, i)`` gives
+    φ(x + e_i)): the matrix whose row k is ∇φ_k."""
+    v0 = field.near(x, 0)
+    cols = [v0 * 0 for _ in ti.static(range(lat.dim))]
+    for i in ti.static(range(1, lat.q)):
+        v = field.near(x, i)
+        for d in ti.static(range(lat.dim)):
+            if ti.static(lat.c[i][d] != 0):
+                cols[d] += lat.w[i] * lat.c[i][d] * v
+    return ti.Matrix.cols(cols) / lat.cs2
+
+
+@ti.func
+def laplacian(lat: ti.template(), field: ti.template(), x, centre):
+    """(2/c_s²) Σ w_i [φ(x + e_i) - φ(x)]."""
+    s = centre * 0
+    for i in ti.static(range(1, lat.q)):
+        s += lat.w[i] * (field.near(x, i) - centre)
+    return 2 * s / lat.cs2

@@ -1,0 +1,190 @@
+"""The contract both solvers keep: stepping in chunks, the blow-up guard, the state,
+each fluid's amount and the diagnostics, so that demos, the command line and the
+studies call the lattice and the particles alike.
+
+A solver provides ``_step_once()`` (one step; returns its time step in seconds),
+``_state_fields()`` (the Taichi fields that carry the state from step to step),
+``_blowup()`` (what went wrong, or None), ``steps_in(duration)`` (the steps a
+fixed time step takes for ``duration``, None for an adaptive one), ``amounts()``,
+``fields()`` and ``describe()``; everything else lives here.
+"""
+import math
+import time
+from dataclasses import dataclass
+from typing import Dict, Iterator, Optional, Tuple
+
+import numpy as np
+import taichi as ti
+
+from .physics import SimulationDiverged
+
+
+@dataclass(frozen=True)
+class Amount:
+    """One fluid's amount: its ``mass`` (kg; per metre of depth in 2D) and ``exact``,
+    the integer the method conserves exactly for it (particles, or the fluid's total
+    concentration in fixed-point units on the lattice), or None where the amount is
+    conserved to round-off only (a single fluid on the lattice)."""
+    mass: float
+    exact: Optional[int] = None
+
+
+def _array_shape(field):
+    """The shape of ``field.to_numpy()``: the field's, then a vector's or matrix's entries."""
+    entries = {1: (getattr(field, "n", 0),), 2: (getattr(field, "n", 0), getattr(field, "m", 0))}
+    return tuple(field.shape) + entries.get(getattr(field, "ndim", 0), ())
+
+
+class Simulation:
+    """What every solver answers. ``RATE_UNIT`` names the throughput of ``points``
+    (cells or fluid particles) advanced per step; every ``check_every`` steps the
+    state is checked for blow-up and kept as the last good state."""
+
+    RATE_UNIT = ""
+    POINTS = ""             # what ``points`` counts
+    limit = None            # the time-step limit active in the last step, where adaptive
+    scene = None
+    plan = None
+    points = 0
+    check_every = 0
+    steps_done = 0
+    _time = 0.0
+
+    # ------------------------------------------------------- what solvers provide
+    def _step_once(self) -> float:
+        raise NotImplementedError
+
+    def _state_fields(self) -> Dict[str, object]:
+        raise NotImplementedError
+
+    def _blowup(self) -> Optional[Tuple[str, str]]:
+        """(what went wrong and where, what to change), or None for a healthy state."""
+        raise NotImplementedError
+
+    def steps_in(self, duration: float) -> Optional[int]:
+        """Steps covering ``duration`` seconds with a fixed time step; None when adaptive."""
+        return None
+
+    def amounts(self) -> Dict[str, Amount]:
+        raise NotImplementedError
+
+    def fields(self) -> dict:
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        raise NotImplementedError
+
+    def _diagnostics(self) -> dict:
+        """The solver's own entries of ``diagnostics()``."""
+        return {}
+
+    # ------------------------------------------------------------------ stepping
+    @property
+    def time(self) -> float:
+        """Simulated seconds."""
+        return self._time
+
+    def step(self, n: int = 1) -> "Simulation":
+        """Advance ``n`` time steps, checking for blow-up every ``check_every`` steps."""
+        for _ in range(int(n)):
+            self._time += self._step_once()
+            self.steps_done += 1
+            if self.check_every and self.steps_done % self.check_every == 0:
+                self._check()
+        return self
+
+    def advance(self, t: float, max_steps: Optional[int] = None) -> "Simulation":
+        """Advance ``t`` simulated seconds (a fixed step: rounded to whole steps; an
+        adaptive one: the last step ends at or past it), at most ``max_steps`` steps."""
+        self._run(self._targets(t, 1, max_steps)[0])
+        return self
+
+    def advance_to(self, end: float, max_steps: Optional[int] = None) -> "Simulation":
+        """Advance to simulated time ``end`` (a fixed step: to the nearest step; an
+        adaptive one: the last step ends at or past it), at most ``max_steps`` steps."""
+        fixed = self.steps_in(end - self.time)
+        if fixed is not None:
+            self.step(fixed if max_steps is None else min(fixed, max_steps))
+        else:
+            self._run((end, None if max_steps is None else self.steps_done + max_steps))
+        return self
+
+    def reached(self, end: float) -> bool:
+        """Whether the run has reached simulated time ``end`` (a fixed step: to the
+        nearest step)."""
+        fixed = self.steps_in(end - self.time)
+        return self.time >= end if fixed is None else fixed == 0
+
+    def chunks(self, duration: float, count: int,
+               max_steps: Optional[int] = None) -> Iterator[Tuple[int, float]]:
+        """Advance ``duration`` simulated seconds (at most ``max_steps`` steps) in
+        ``count`` near-equal chunks, yielding after each the steps done so far and the
+        seconds spent stepping (device synchronised); ``duration`` may be ``math.inf``
+        with ``max_steps`` set."""
+        first, seconds = self.steps_done, 0.0
+        for target in self._targets(duration, count, max_steps):
+            ti.sync()
+            t0 = time.perf_counter()
+            self._run(target)
+            ti.sync()
+            seconds += time.perf_counter() - t0
+            yield self.steps_done - first, seconds
+
+    def _targets(self, duration, count, max_steps):
+        """Per chunk, the (end time, last step) to step to: a fixed step splits its
+        steps evenly (to the nearest step), an adaptive one the time."""
+        count = max(1, int(count))
+        first, start = self.steps_done, self.time
+        if not math.isfinite(duration) and max_steps is None:
+            raise ValueError("an unbounded duration needs max_steps")
+        fixed = self.steps_in(duration) if math.isfinite(duration) else None
+        total = fixed if max_steps is None else max_steps if fixed is None else min(fixed, max_steps)
+        return [(math.inf if fixed is not None else start + duration * k / count,
+                 None if total is None else first + round(total * k / count)) for k in range(1, count + 1)]
+
+    def _run(self, target):
+        end, last = target
+        if end == math.inf:
+            self.step(last - self.steps_done)
+            return
+        while self.time < end and (last is None or self.steps_done < last):
+            self.step()
+
+    # ------------------------------------------------------- state and blow-ups
+    def state(self) -> dict:
+        """What later steps read from earlier ones, as numpy arrays and numbers:
+        ``restore`` sets it back (a checkpoint is this state, saved)."""
+        return {"steps_done": self.steps_done, "time": self.time,
+                **{k: f.to_numpy() for k, f in self._state_fields().items()}}
+
+    def restore(self, state: dict) -> None:
+        """Set the solver to a ``state()`` taken from a solver of the same scene and options."""
+        fields = self._state_fields()
+        if set(state) - {"steps_done", "time"} != set(fields) or any(
+                np.shape(state[k]) != _array_shape(f) for k, f in fields.items()):
+            raise ValueError("this state is of another scene, method or size: restore it into a "
+                             "solver built with the same scene file and options")
+        for k, f in fields.items():
+            f.from_numpy(state[k])
+        self.steps_done, self._time = int(state["steps_done"]), float(state["time"])
+
+    def _keep_good(self):
+        self._good = self.state()
+
+    def _check(self):
+        problem = self._blowup()
+        if problem is None:
+            self._keep_good()
+            return
+        what, fix = problem
+        step, t = self._good["steps_done"], self._good["time"]
+        self.restore(self._good)
+        raise SimulationDiverged(
+            f"the run diverged by step {step + self.check_every} (t > {t:.4g} s): {what}; "
+            f"state of step {step} restored. {fix}")
+
+    # ---------------------------------------------------------------- read-outs
+    def diagnostics(self) -> dict:
+        """Step, time, each fluid's amount, and the solver's own figures."""
+        return {"step": self.steps_done, "time": self.time, "amounts": self.amounts(),
+                **self._diagnostics()}

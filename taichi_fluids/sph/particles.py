@@ -1,0 +1,44 @@
+"""The particles of an SPH run: positions, velocities, accelerations, the density
+variable, pressures and fluid indices, fluid particles first (``n_fluid``) and
+boundary particles after them (fluid index -1), with the per-fluid constants of
+the run's ``parameters`` (mass, rest density, Tait coefficient, viscosity) and the
+read-outs the pair terms share (a particle's mass, volume and density)."""
+import taichi as ti
+
+
+@ti.func
+def per_fluid(values: ti.template(), k):
+    """values[k] for a fluid index k known only at run time."""
+    out = values[0]
+    for n in ti.static(range(1, len(values))):
+        if k == n:
+            out = values[n]
+    return out
+
+
+@ti.data_oriented
+class Particles:
+    def __init__(self, dim, n_fluid, n_boundary, params, real):
+        self.dim, self.n_fluid, self.n = dim, n_fluid, n_fluid + n_boundary
+        self.formulation = params.formulation
+        self.mass, self.rho0, self.tait_b, self.mu = params.mass, params.rho0, params.tait_b, params.mu
+        self.x = ti.Vector.field(dim, real, self.n)
+        self.v = ti.Vector.field(dim, real, self.n)
+        self.a = ti.Vector.field(dim, real, self.n)
+        self.d = ti.field(real, self.n)          # density variable: δ (SP08) or ρ
+        self.p = ti.field(real, self.n)
+        self.kind = ti.field(ti.i32, self.n)     # fluid index, -1 for boundary
+        self.p_wall = ti.field(real, max(1, n_boundary))   # boundary particles' pressure
+
+    @ti.func
+    def mass_of(self, j):
+        return per_fluid(self.mass, self.kind[j])
+
+    @ti.func
+    def volume(self, j):
+        """V_j of a fluid particle: 1/δ_j, or m_j/ρ_j for the standard formulations."""
+        return self.formulation.volume(self.mass_of(j), self.d[j])
+
+    @ti.func
+    def density(self, j):
+        return self.formulation.density(self.mass_of(j), self.d[j])
