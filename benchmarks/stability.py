@@ -113,8 +113,8 @@ def main(argv=None):
         else:
             continue
         lines += [f"{title}, rows density ratio, columns {label}", ""]
-        lines += table(points, lambda p: p.inputs["ratio"], lambda p: p.inputs[column], panel)
-        plot(points, out / f"stability_{name}.png", lambda p: p.inputs[column],
+        lines += table(points, lambda p: p.inputs["ratio"], lambda p, c=column: p.inputs[c], panel)
+        plot(points, out / f"stability_{name}.png", lambda p, c=column: p.inputs[c],
              lambda p: p.inputs["ratio"], panel, label, "density ratio")
     for name, points in maps.items():
         wrong = [p for p in points if not p.agrees]

@@ -31,8 +31,8 @@ import taichi as ti
 
 import taichi_fluids as tf
 from taichi_fluids import runtime
-from taichi_fluids.runtime import taichi_version
 from taichi_fluids.lbm.lattice import for_dim, scalar_for_dim
+from taichi_fluids.runtime import taichi_version
 
 CASES = [  # (fluids, dimension, cells per side, collision, two of the fluids mix)
     (1, 2, 512, "bgk", False), (1, 2, 1024, "bgk", False), (1, 3, 128, "bgk", False),

@@ -76,8 +76,9 @@ class Run:
         self.steps, self.seconds = 0, 0.0
 
     def __iter__(self):
-        for self.steps, self.seconds in self._chunks:
-            yield self.steps, self.seconds
+        for steps, seconds in self._chunks:
+            self.steps, self.seconds = steps, seconds
+            yield steps, seconds
 
     def snapshot(self, prefix):
         """``OUT/<prefix>_<steps>.png``, the fluids in their colours (in 3D the mid-plane

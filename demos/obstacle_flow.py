@@ -57,7 +57,7 @@ def main(argv=None):
 
     cells = sim.points
     kernel_time = 0.0
-    for done, kernel_time in sim.chunks(math.inf, args.snapshots, max_steps=steps):
+    for done, kernel_time in sim.chunks(math.inf, args.snapshots, max_steps=steps):  # noqa: B007 (read after)
         f = sim.fields()
         for q, cmap in (("speed", "viridis"), ("vorticity", "coolwarm")):
             w = tf.render.quantity(f, q)

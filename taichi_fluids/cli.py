@@ -18,7 +18,7 @@ def probe(arch, precision="f32"):
     """The backend Taichi really starts for ``arch`` (in a fresh process), or None."""
     r = subprocess.run([sys.executable, "-c", PROBE, arch, precision], capture_output=True,
                        text=True, timeout=120)
-    lines = [l for l in r.stdout.splitlines() if l.startswith("RESULT ")]
+    lines = [line for line in r.stdout.splitlines() if line.startswith("RESULT ")]
     return lines[-1].split()[1] if r.returncode == 0 and lines else None
 
 

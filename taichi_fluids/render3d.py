@@ -314,8 +314,8 @@ def _march(occ: ti.types.ndarray(dtype=ti.f32, ndim=4), color: ti.types.ndarray(
                         normal[a] = _sample(occ, hit, p - e, h) - _sample(occ, hit, p + e, h)
                     normal = normal.normalized(1e-12)
                 p = eye + t * d
-                l = (light - p).normalized()
-                diffuse = ti.max(normal.dot(l), 0.0)
-                specular = ti.max(normal.dot((l - d).normalized()), 0.0) ** 32
+                to_light = (light - p).normalized()
+                diffuse = ti.max(normal.dot(to_light), 0.0)
+                specular = ti.max(normal.dot((to_light - d).normalized()), 0.0) ** 32
                 rgb = ti.min(color[hit] * (AMBIENT + DIFFUSE * diffuse) + SPECULAR * specular, 1.0)
         img[i, j] = rgb

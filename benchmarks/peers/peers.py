@@ -105,7 +105,7 @@ def splishsplash_rate(simulated, reps):
     for _ in range(reps):
         r = subprocess.run([sys.executable, str(HERE / "splishsplash_dambreak.py"), str(simulated)],
                            capture_output=True, text=True, env=dict(os.environ, LD_PRELOAD=preload))
-        line = next((l for l in r.stdout.splitlines() if l.startswith("{")), None)
+        line = next((out for out in r.stdout.splitlines() if out.startswith("{")), None)
         if line is None:
             raise RuntimeError(f"SPlisHSPlasH failed (exit {r.returncode}): {r.stderr[-300:]}")
         run = json.loads(line)

@@ -4,6 +4,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import taichi as ti
 
 import taichi_fluids as tf
@@ -84,7 +85,7 @@ def test_separation_smoke_both_methods_2d_and_3d(tmp_path, arch):
     """``demos/separation.py``: a few steps of each method in 2D and 3D print each
     fluid's mean height, the shares in their layers and exact amounts, and write
     the snapshots."""
-    for method, stdout, png in mixing_demo_runs("separation", tmp_path, arch, (
+    for _method, stdout, png in mixing_demo_runs("separation", tmp_path, arch, (
             ("lbm", 2, 32), ("lbm", 3, 24), ("sph", 2, 24), ("sph", 3, 24))):
         assert "mean height oil" in stdout and "in their layers: oil" in stdout, stdout
         assert ti.tools.imread(str(png)).std() > 5
@@ -110,6 +111,7 @@ def test_ink_smoke_both_methods_2d_and_3d(tmp_path, arch):
         assert ("; not in SPH: Fickian mixing" in stdout) == (method == "sph")
 
 
+@pytest.mark.slow
 def test_ink_diffuses_at_the_scene_diffusivity(tmp_path, arch):
     """The ink demo on the lattice at 64 cells across: the diffusivity read from the
     growth of the ink's variance is the scene's 10⁻⁶ m²/s within 10 %, and the oil
@@ -121,6 +123,7 @@ def test_ink_diffuses_at_the_scene_diffusivity(tmp_path, arch):
     assert line.endswith("oil drops at the end 1"), line
 
 
+@pytest.mark.slow
 def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
     """The headline demo as README runs it: one drop, then two, no amount lost."""
     r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path), timeout=900)

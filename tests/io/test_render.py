@@ -73,7 +73,7 @@ def test_without_vulkan_falls_back_and_says_why_once(tmp_path):
     assert r.returncode == 0, r.stderr
     lines = r.stdout.strip().splitlines()
     assert lines[-2:] == ["builtin", "builtin"]
-    notices = [l for l in lines if "GGUI snapshots unavailable" in l]
+    notices = [line for line in lines if "GGUI snapshots unavailable" in line]
     assert len(notices) == 1 and "using the built-in PNG writer" in notices[0]
     assert read(tmp_path / "d.png").shape[:2] == (390, 260)
 

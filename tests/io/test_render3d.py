@@ -159,6 +159,6 @@ def test_without_vulkan_one_line_says_what_is_used(tmp_path):
     assert r.returncode == 0, r.stderr
     lines = r.stdout.strip().splitlines()
     assert lines[-3:] == ["builtin"] * 3
-    notices = [l for l in lines if "GGUI snapshots unavailable" in l]
+    notices = [line for line in lines if "GGUI snapshots unavailable" in line]
     assert len(notices) == 1 and "ray-marched isosurfaces for 3D views" in notices[0]
     assert (tmp_path / "c.png").stat().st_size > 1000

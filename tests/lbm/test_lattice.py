@@ -11,7 +11,7 @@ SCALAR_LATTICES = [D2Q5, D3Q7]
 
 
 @pytest.mark.portable
-@pytest.mark.parametrize("lat", LATTICES, ids=lambda l: l.name)
+@pytest.mark.parametrize("lat", LATTICES, ids=lambda lat: lat.name)
 def test_identities(lat):
     c = np.array(lat.c, float)
     w = np.array(lat.w)
@@ -33,7 +33,7 @@ def test_identities(lat):
 
 
 @pytest.mark.portable
-@pytest.mark.parametrize("lat", SCALAR_LATTICES, ids=lambda l: l.name)
+@pytest.mark.parametrize("lat", SCALAR_LATTICES, ids=lambda lat: lat.name)
 def test_scalar_lattice_identities(lat):
     """The concentration lattices need Σw = 1, Σ w c = 0 and Σ w c c = c_s² I."""
     c = np.array(lat.c, float)
@@ -45,7 +45,7 @@ def test_scalar_lattice_identities(lat):
 
 
 @pytest.mark.portable
-@pytest.mark.parametrize("lat", LATTICES, ids=lambda l: l.name)
+@pytest.mark.parametrize("lat", LATTICES, ids=lambda lat: lat.name)
 def test_equilibrium_moments_on_device(lat):
     """Σ f^eq = ρ, Σ f^eq c = ρu, Σ f^eq cc = ρ(c_s² I + uu), computed by a kernel."""
     rho, u = 1.03, np.array([0.05, -0.03, 0.02][:lat.dim])

@@ -102,7 +102,7 @@ def test_amount_of_each_fluid_is_exact_with_walls_and_obstacles():
     sim.step(20_000)
     after = sim.amounts()
     assert exact(after) == exact(before)
-    assert abs(after["oil"] / before["oil"] - 1) < 1e-8
+    assert abs(after["oil"].mass / before["oil"].mass - 1) < 1e-8
     assert max_speed(sim) > 1e-4                     # the oil really moved
 
 
@@ -406,7 +406,7 @@ def test_four_fluids_conserve_each_amount():
     sim.step(3000)
     end = sim.amounts()
     assert exact(end) == exact(start)
-    assert abs(end["gas"] / start["gas"] - 1) < 1e-6
+    assert abs(end["gas"].mass / start["gas"].mass - 1) < 1e-6
     c = sim.lattice_fields()["concentration"]
     assert all(np.isfinite(v).all() and v.min() > -0.1 and v.max() < 1.1 for v in c.values())
 
@@ -414,13 +414,14 @@ def test_four_fluids_conserve_each_amount():
 def test_only_what_the_scene_needs_is_built():
     """One fluid runs the single-phase solver with no concentration fields; two fluids
     without gravity, walls or wetting skip those terms and say so."""
-    from taichi_fluids.lbm.solver import LBMSolver, PhaseFieldSolver
+    from taichi_fluids.lbm.phase_solver import PhaseFieldSolver
+    from taichi_fluids.lbm.solver import LBMSolver
     one = tf.simulate(tf.Scene(size=(16 * DX, 16 * DX), fluids=[tf.Fluid("water", RHO, NU)],
                                boundary={"x": "periodic", "y": "periodic"}),
                       resolution=16, verbose=False)
     assert type(one) is LBMSolver and not hasattr(one, "g") and not hasattr(one, "c")
     two = tf.simulate(drop(32, 8), resolution=32, velocity=0.0, verbose=False)
-    assert type(two) is PhaseFieldSolver and len(two.g) == 1
+    assert type(two) is PhaseFieldSolver and not isinstance(two, LBMSolver) and len(two.g) == 1
     assert not hasattr(two, "wall_normal") and two.solid is None
     skipped = two.describe().split("skipped: ")[1].splitlines()[0]
     for term in ("gravity", "obstacles", "walls", "Fickian mixing", "density contrast", "wetting"):

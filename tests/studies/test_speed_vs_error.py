@@ -6,11 +6,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from taichi_fluids.studies.speed_vs_error import CASES
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow
 def test_quick_report_runs_every_case_and_option(tmp_path):
     r = subprocess.run([sys.executable, "benchmarks/speed_vs_error.py", "--quick", "--out", str(tmp_path)],
                        capture_output=True, text=True, cwd=ROOT, timeout=900)

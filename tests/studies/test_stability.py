@@ -83,6 +83,7 @@ def test_particle_refusals_match_the_runs(ratio, dt_factor, formulation, refused
     assert p.stable != refused, p.reason
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ratio, resolution", [(10.0, 32), (100.0, 48)])
 def test_the_demo_drop_lands_where_accepted(ratio, resolution):
     p = stability.falling_point(ratio, resolution)
