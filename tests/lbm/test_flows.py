@@ -1,5 +1,7 @@
 """Analytic flows: Poiseuille (2D, 3D), Taylor-Green decay, conservation of mass
 with walls and obstacles, free-slip walls (docs/references.md §1, LBM validation cases)."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 from helpers import WATER, channel, poiseuille, rel_l2, run_python
@@ -123,7 +125,8 @@ def test_obstacle_walls_match_domain_walls():
 
 def test_f64_is_exact_to_round_off():
     """In f64 the TRT channel matches the parabola to 10⁻¹⁰ (f32 gives 10⁻⁶)."""
-    code = ("import sys; sys.path.insert(0, 'tests'); import taichi_fluids as tf\n"
+    here = Path(__file__).resolve().parent            # this module, and the tests' helpers above it
+    code = (f"import sys; sys.path[:0] = [{str(here)!r}, {str(here.parent)!r}]; import taichi_fluids as tf\n"
             "tf.init('cpu', 'f64')\n"
             "import test_flows\n"
             "print('ERR', test_flows.poiseuille_error(2, 16, 'trt', diffusion_times=3.5))\n")
