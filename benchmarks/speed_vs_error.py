@@ -4,6 +4,7 @@ unless ``--out`` says otherwise (``--quick``: out/bench-quick).
 
     python benchmarks/speed_vs_error.py [--quick] [--arch cuda] [--only laplace_lbm,tank_sph]
 """
+
 import sys
 from pathlib import Path
 

@@ -10,6 +10,7 @@ up front or not, stable or not. Writes ``stability.json``, ``stability.md`` and
 
 ``--only`` runs that map again and keeps the others from the latest ``stability.json``.
 """
+
 import argparse
 import dataclasses
 import json
@@ -31,12 +32,27 @@ MARKS = {  # (refused, stable): marker, colour, label
 
 
 MAPS = {  # name: (run, title, column input, its label, panel of a point)
-    "lbm": (stability.lattice_map, "Lattice: a drop in a shear flow", "tau_excess", "τ - ½",
-            lambda p: f"{p.inputs['collision'].upper()}, {p.inputs['formulation']}, σ = {p.inputs['sigma']:g}"),
-    "fall": (stability.falling_map, "Lattice: the demo's drop falling onto its wedge", "resolution",
-             "cells across", lambda p: "TRT, pressure formulation, the solver's time step"),
-    "sph": (stability.particle_map, "Particles: the two-layer tank", "dt_factor", "time-step factor",
-            lambda p: p.inputs["formulation"].upper()),
+    "lbm": (
+        stability.lattice_map,
+        "Lattice: a drop in a shear flow",
+        "tau_excess",
+        "τ - ½",
+        lambda p: f"{p.inputs['collision'].upper()}, {p.inputs['formulation']}, σ = {p.inputs['sigma']:g}",
+    ),
+    "fall": (
+        stability.falling_map,
+        "Lattice: the demo's drop falling onto its wedge",
+        "resolution",
+        "cells across",
+        lambda p: "TRT, pressure formulation, the solver's time step",
+    ),
+    "sph": (
+        stability.particle_map,
+        "Particles: the two-layer tank",
+        "dt_factor",
+        "time-step factor",
+        lambda p: p.inputs["formulation"].upper(),
+    ),
 }
 
 
@@ -47,8 +63,12 @@ def table(points, rows, columns, panel):
     for key in sorted({panel(p) for p in points}, key=str):
         mine = [p for p in points if panel(p) == key]
         cols = sorted({columns(p) for p in mine})
-        lines += [f"**{key}**", "", "| | " + " | ".join(f"{c:g}" for c in cols) + " |",
-                  "|---" * (len(cols) + 1) + "|"]
+        lines += [
+            f"**{key}**",
+            "",
+            "| | " + " | ".join(f"{c:g}" for c in cols) + " |",
+            "|---" * (len(cols) + 1) + "|",
+        ]
         for r in sorted({rows(p) for p in mine}):
             cells = []
             for c in cols:
@@ -62,19 +82,22 @@ def table(points, rows, columns, panel):
 
 def plot(points, path, x, y, panel, xlabel, ylabel):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     keys = sorted({panel(p) for p in points}, key=str)
     cols = min(3, len(keys))
     rows = -(-len(keys) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(max(3.3 * cols, 6.6), 2.8 * rows), dpi=100,
-                             squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(max(3.3 * cols, 6.6), 2.8 * rows), dpi=100, squeeze=False)
     for ax, key in zip(axes.flat, keys):
         for (refused, stable), (marker, color, label) in MARKS.items():
-            mine = [p for p in points if panel(p) == key and (p.refused is not None) == refused
-                    and p.stable == stable]
-            ax.scatter([x(p) for p in mine], [y(p) for p in mine], marker=marker, c=color, s=40,
-                       label=label)
+            mine = [
+                p
+                for p in points
+                if panel(p) == key and (p.refused is not None) == refused and p.stable == stable
+            ]
+            ax.scatter([x(p) for p in mine], [y(p) for p in mine], marker=marker, c=color, s=40, label=label)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ticks = sorted({x(p) for p in points if panel(p) == key})
@@ -83,7 +106,7 @@ def plot(points, path, x, y, panel, xlabel, ylabel):
         ax.set_title(str(key), fontsize=9)
         ax.set_xlabel(xlabel, fontsize=8)
         ax.set_ylabel(ylabel, fontsize=8)
-    for ax in list(axes.flat)[len(keys):]:
+    for ax in list(axes.flat)[len(keys) :]:
         ax.axis("off")
     handles, labels = axes.flat[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
@@ -101,7 +124,11 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     tf.init(args.arch, quiet=True)
-    earlier = json.loads((out / "stability.json").read_text()) if args.only and (out / "stability.json").exists() else {}
+    earlier = (
+        json.loads((out / "stability.json").read_text())
+        if args.only and (out / "stability.json").exists()
+        else {}
+    )
     maps, lines = {}, ["Stability maps: S stable, U unstable, (…) refused up front.", ""]
     for name, (run, title, column, label, panel) in MAPS.items():
         if args.only in (None, name):
@@ -114,17 +141,30 @@ def main(argv=None):
             continue
         lines += [f"{title}, rows density ratio, columns {label}", ""]
         lines += table(points, lambda p: p.inputs["ratio"], lambda p, c=column: p.inputs[c], panel)
-        plot(points, out / f"stability_{name}.png", lambda p, c=column: p.inputs[c],
-             lambda p: p.inputs["ratio"], panel, label, "density ratio")
+        plot(
+            points,
+            out / f"stability_{name}.png",
+            lambda p, c=column: p.inputs[c],
+            lambda p: p.inputs["ratio"],
+            panel,
+            label,
+            "density ratio",
+        )
     for name, points in maps.items():
         wrong = [p for p in points if not p.agrees]
-        lines.append(f"{name}: {len(points)} points, {len(wrong)} where the refusal and the run disagree"
-                     + "".join(f"\n- {p.inputs}: {'refused' if p.refused else 'accepted'}, "
-                               f"{'stable' if p.stable else 'unstable'} ({p.reason})" for p in wrong))
+        lines.append(
+            f"{name}: {len(points)} points, {len(wrong)} where the refusal and the run disagree"
+            + "".join(
+                f"\n- {p.inputs}: {'refused' if p.refused else 'accepted'}, "
+                f"{'stable' if p.stable else 'unstable'} ({p.reason})"
+                for p in wrong
+            )
+        )
     (out / "stability.md").write_text("\n".join(lines) + "\n")
-    (out / "stability.json").write_text(json.dumps(
-        {k: [dataclasses.asdict(p) for p in v] for k, v in maps.items()}, indent=1))
-    print("\n".join(lines[-len(maps):]))
+    (out / "stability.json").write_text(
+        json.dumps({k: [dataclasses.asdict(p) for p in v] for k, v in maps.items()}, indent=1)
+    )
+    print("\n".join(lines[-len(maps) :]))
     return 0
 
 

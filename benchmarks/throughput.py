@@ -19,6 +19,7 @@ force and integration pass. Medians over repeated timings.
 
     python benchmarks/throughput.py [--arch cuda] [--json results.json] [--quick]
 """
+
 import argparse
 import json
 import platform
@@ -35,13 +36,26 @@ from taichi_fluids.lbm.lattice import for_dim, scalar_for_dim
 from taichi_fluids.runtime import taichi_version
 
 CASES = [  # (fluids, dimension, cells per side, collision, two of the fluids mix)
-    (1, 2, 512, "bgk", False), (1, 2, 1024, "bgk", False), (1, 3, 128, "bgk", False),
-    (1, 2, 512, "trt", False), (1, 3, 128, "trt", False), (2, 2, 512, "trt", False),
-    (2, 3, 128, "trt", False), (3, 2, 512, "trt", False), (3, 3, 128, "trt", False),
-    (3, 2, 512, "trt", True), (3, 3, 128, "trt", True)]
-QUICK = [(1, 2, 64, "bgk", False), (1, 3, 16, "bgk", False), (2, 2, 64, "trt", False),
-         (3, 2, 64, "trt", False), (3, 2, 64, "trt", True)]
-SPH_CASES = [(2, 100), (2, 316), (3, 22), (3, 46)]     # (dimension, particles per side)
+    (1, 2, 512, "bgk", False),
+    (1, 2, 1024, "bgk", False),
+    (1, 3, 128, "bgk", False),
+    (1, 2, 512, "trt", False),
+    (1, 3, 128, "trt", False),
+    (2, 2, 512, "trt", False),
+    (2, 3, 128, "trt", False),
+    (3, 2, 512, "trt", False),
+    (3, 3, 128, "trt", False),
+    (3, 2, 512, "trt", True),
+    (3, 3, 128, "trt", True),
+]
+QUICK = [
+    (1, 2, 64, "bgk", False),
+    (1, 3, 16, "bgk", False),
+    (2, 2, 64, "trt", False),
+    (3, 2, 64, "trt", False),
+    (3, 2, 64, "trt", True),
+]
+SPH_CASES = [(2, 100), (2, 316), (3, 22), (3, 46)]  # (dimension, particles per side)
 SPH_QUICK = [(2, 20)]
 
 
@@ -78,7 +92,7 @@ def bytes_per_cell(fluids, dim, mix=False):
     if not mix:
         return lat.bytes_per_cell + evolved * (3 * 4 * scalar.q + 12 + 8)
     phases = fluids - 1
-    return (lat.bytes_per_cell + evolved * (3 * 4 * scalar.q + 12 + 16) + (phases - 1) * (8 + 4))
+    return lat.bytes_per_cell + evolved * (3 * 4 * scalar.q + 12 + 16) + (phases - 1) * (8 + 4)
 
 
 def scene(fluids, dim, mix=False):
@@ -86,32 +100,42 @@ def scene(fluids, dim, mix=False):
     each a sixth of the box's width across; with ``mix`` the heavier liquid
     dissolves in the water (D = 10⁻⁹ m²/s)."""
     periodic = {a: "periodic" for a in "xyz"[:dim]}
-    drops = [tf.Fluid("oil", 800.0), tf.Fluid("heavy", 1200.0)][:fluids - 1]
+    drops = [tf.Fluid("oil", 800.0), tf.Fluid("heavy", 1200.0)][: fluids - 1]
     names = [f.name for f in drops] + ["water"]
     centres = [(0.3,) + (0.5,) * (dim - 1), (0.7,) + (0.5,) * (dim - 1)]
-    pairs = {(a, b): tf.Immiscible(1e-9) for i, a in enumerate(names) for b in names[i + 1:]}
+    pairs = {(a, b): tf.Immiscible(1e-9) for i, a in enumerate(names) for b in names[i + 1 :]}
     if mix:
         pairs[("heavy", "water")] = tf.Miscible(1e-9)
-    return tf.Scene(size=(1.0,) * dim, fluids=drops + [tf.Fluid("water")], fill="water",
-                    pairs=pairs,
-                    regions=[tf.Region(f.name, tf.Sphere(c, 1 / 12)) for f, c in zip(drops, centres)],
-                    boundary=periodic)
+    return tf.Scene(
+        size=(1.0,) * dim,
+        fluids=drops + [tf.Fluid("water")],
+        fill="water",
+        pairs=pairs,
+        regions=[tf.Region(f.name, tf.Sphere(c, 1 / 12)) for f, c in zip(drops, centres)],
+        boundary=periodic,
+    )
 
 
 def lbm_mlups(fluids, dim, n, collision, mix, steps, reps):
-    sim = tf.simulate(scene(fluids, dim, mix), resolution=n, collision=collision, velocity=0.0,
-                      check_every=0, verbose=False)
+    sim = tf.simulate(
+        scene(fluids, dim, mix), resolution=n, collision=collision, velocity=0.0, check_every=0, verbose=False
+    )
     t = timed(lambda: sim.step(steps), reps)
-    return n ** dim * steps / t / 1e6
+    return n**dim * steps / t / 1e6
 
 
 def sph_rate(dim, n, steps, reps):
     """Particle-steps per second of the SP08 step in a two-layer tank, n particles a side."""
     size = (1.0,) * dim
-    scene = tf.Scene(size=size, fluids=[tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)],
-                     fill="top", pairs={("top", "bottom"): tf.Miscible(0.0)},
-                     regions=[tf.Region("bottom", tf.Box((-1.0,) * dim, (2.0,) * (dim - 1) + (0.5,)))],
-                     boundary={"x": "periodic"}, gravity=(0.0,) * (dim - 1) + (-9.81,))
+    scene = tf.Scene(
+        size=size,
+        fluids=[tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)],
+        fill="top",
+        pairs={("top", "bottom"): tf.Miscible(0.0)},
+        regions=[tf.Region("bottom", tf.Box((-1.0,) * dim, (2.0,) * (dim - 1) + (0.5,)))],
+        boundary={"x": "periodic"},
+        gravity=(0.0,) * (dim - 1) + (-9.81,),
+    )
     sim = tf.simulate(scene, method="sph", spacing=1.0 / n, verbose=False)
     return sim.n_fluid, sim.n_fluid * steps / timed(lambda: sim.step(steps), reps)
 
@@ -127,26 +151,42 @@ def main(argv=None):
     if args.arch not in (None, "gpu", arch):
         sys.exit(f"throughput: --arch {args.arch} asked for, but Taichi runs on {arch}")
     cases = QUICK if args.quick else CASES
-    bw = bandwidth(2 ** 20 if args.quick else 2 ** 26, args.reps)
+    bw = bandwidth(2**20 if args.quick else 2**26, args.reps)
     rows = []
-    print(f"taichi_fluids {tf.__version__}, Taichi {taichi_version()}, arch {arch}, "
-          f"{platform.machine()} {platform.processor() or ''}".rstrip())
+    print(
+        f"taichi_fluids {tf.__version__}, Taichi {taichi_version()}, arch {arch}, "
+        f"{platform.machine()} {platform.processor() or ''}".rstrip()
+    )
     print(f"copy bandwidth {bw / 1e9:.1f} GB/s\n")
-    print(f"{'fluids':>6} {'lattice':12} {'cells':>8} {'coll':>4} {'B/cell':>6} {'MLUPS':>8} "
-          f"{'roofline':>9} {'% roof':>7}")
+    print(
+        f"{'fluids':>6} {'lattice':12} {'cells':>8} {'coll':>4} {'B/cell':>6} {'MLUPS':>8} "
+        f"{'roofline':>9} {'% roof':>7}"
+    )
     for fluids, dim, n, collision, mix in cases:
         name = for_dim(dim).name + ("" if fluids == 1 else "+" + scalar_for_dim(dim).name)
-        steps = max(2, int(2e7 // n ** dim)) if not args.quick else 5
+        steps = max(2, int(2e7 // n**dim)) if not args.quick else 5
         mlups = lbm_mlups(fluids, dim, n, collision, mix, steps, args.reps)
         b = bytes_per_cell(fluids, dim, mix)
         roof = bw / b / 1e6
         label = f"{fluids} mix" if mix else str(fluids)
-        rows.append(dict(fluids=fluids, mixing=mix, lattice=name, cells=f"{n}^{dim}",
-                         collision=collision.upper(), precision=runtime.precision(), mlups=mlups,
-                         bytes_per_cell=b, roofline_mlups=roof,
-                         percent_of_roofline=100 * mlups / roof))
-        print(f"{label:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} {mlups:8.1f} "
-              f"{roof:9.1f} {100 * mlups / roof:6.1f}%")
+        rows.append(
+            dict(
+                fluids=fluids,
+                mixing=mix,
+                lattice=name,
+                cells=f"{n}^{dim}",
+                collision=collision.upper(),
+                precision=runtime.precision(),
+                mlups=mlups,
+                bytes_per_cell=b,
+                roofline_mlups=roof,
+                percent_of_roofline=100 * mlups / roof,
+            )
+        )
+        print(
+            f"{label:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} {mlups:8.1f} "
+            f"{roof:9.1f} {100 * mlups / roof:6.1f}%"
+        )
     print(f"\n{'SPH':>6} {'particles':>10} {'M particle-steps/s':>19}")
     sph = []
     for dim, n in SPH_QUICK if args.quick else SPH_CASES:
@@ -155,10 +195,23 @@ def main(argv=None):
         print(f"{f'{dim}D':>6} {particles:>10} {rate / 1e6:19.2f}")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(dict(
-            arch=arch, taichi=taichi_version(), version=tf.__version__, machine=platform.machine(),
-            python=sys.version.split()[0], date=time.strftime("%Y-%m-%d"), reps=args.reps,
-            bandwidth_gb_s=bw / 1e9, rows=rows, sph=sph), indent=2))
+        Path(args.json).write_text(
+            json.dumps(
+                dict(
+                    arch=arch,
+                    taichi=taichi_version(),
+                    version=tf.__version__,
+                    machine=platform.machine(),
+                    python=sys.version.split()[0],
+                    date=time.strftime("%Y-%m-%d"),
+                    reps=args.reps,
+                    bandwidth_gb_s=bw / 1e9,
+                    rows=rows,
+                    sph=sph,
+                ),
+                indent=2,
+            )
+        )
     return rows
 
 

@@ -1,6 +1,7 @@
 """What the mixing demos share: their scene file and default resolutions, the 3D
 version of a 2D scene, the command line, and the run itself (the solver for a
 method, the fluids' fields after each chunk of steps, the summary)."""
+
 import argparse
 import dataclasses
 import time
@@ -14,8 +15,12 @@ def scene_file(name, lbm_3d, sph_3d):
     """The package scene ``name`` (``scenefile.builtin``): its Scene, its [run] table, and the default resolution
     per (method, dim): 2D from the file's [run] table, 3D as given."""
     base, run = tf.scenefile.load(name)
-    resolution = {("lbm", 2): run["lbm"]["resolution"], ("lbm", 3): lbm_3d,
-                  ("sph", 2): round(base.size[0] / run["sph"]["spacing"]), ("sph", 3): sph_3d}
+    resolution = {
+        ("lbm", 2): run["lbm"]["resolution"],
+        ("lbm", 3): lbm_3d,
+        ("sph", 2): round(base.size[0] / run["sph"]["spacing"]),
+        ("sph", 3): sph_3d,
+    }
     return base, run, resolution
 
 
@@ -23,12 +28,20 @@ def extrude(base, depth, periodic=False, **changes):
     """A 2D scene ``depth`` deep along z (periodic there, or walled): its circular
     regions become spheres at mid-depth, gravity gains a zero z component, and
     ``changes`` replace any other field."""
-    regions = [tf.Region(r.fluid, tf.Sphere(r.shape.center + (depth / 2,), r.shape.radius))
-               for r in base.regions]
+    regions = [
+        tf.Region(r.fluid, tf.Sphere(r.shape.center + (depth / 2,), r.shape.radius)) for r in base.regions
+    ]
     boundary = {**base.boundary, "z": "periodic"} if periodic else base.boundary
-    return dataclasses.replace(base, **{"size": base.size + (depth,), "regions": regions,
-                                        "boundary": boundary, "gravity": base.gravity + (0.0,),
-                                        **changes})
+    return dataclasses.replace(
+        base,
+        **{
+            "size": base.size + (depth,),
+            "regions": regions,
+            "boundary": boundary,
+            "gravity": base.gravity + (0.0,),
+            **changes,
+        },
+    )
 
 
 def arguments(doc, resolution, snapshots=8, out="out/demo"):
@@ -36,13 +49,22 @@ def arguments(doc, resolution, snapshots=8, out="out/demo"):
     (method, dim) in ``resolution``), --steps, --snapshots, --out."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--dim", type=int, choices=(2, 3), default=2)
-    ap.add_argument("--method", choices=tf.METHODS, default="lbm",
-                    help="lbm: lattice phase field; sph: density-contrast particles")
-    ap.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal (default: cpu "
-                    "or $TAICHI_FLUIDS_ARCH)")
-    ap.add_argument("--resolution", type=int, default=None,
-                    help="cells (lbm) or particles (sph) along x; default "
-                    + ", ".join(f"{m} {d}D {n}" for (m, d), n in resolution.items()))
+    ap.add_argument(
+        "--method",
+        choices=tf.METHODS,
+        default="lbm",
+        help="lbm: lattice phase field; sph: density-contrast particles",
+    )
+    ap.add_argument(
+        "--arch", default=None, help="cpu, gpu, cuda, vulkan, metal (default: cpu or $TAICHI_FLUIDS_ARCH)"
+    )
+    ap.add_argument(
+        "--resolution",
+        type=int,
+        default=None,
+        help="cells (lbm) or particles (sph) along x; default "
+        + ", ".join(f"{m} {d}D {n}" for (m, d), n in resolution.items()),
+    )
     ap.add_argument("--steps", type=int, default=None, help="time steps (default: the scene's duration)")
     ap.add_argument("--snapshots", type=int, default=snapshots)
     ap.add_argument("--out", default=out)
@@ -61,14 +83,25 @@ class Run:
     def __init__(self, scene, args, resolution, settings):
         self.scene, self.method = scene, args.method
         duration = settings["duration"]
-        options = {k: v for k, v in settings.get(self.method, {}).items()
-                   if k not in ("resolution", "spacing")}
-        self.sim = tf.simulate(scene, method=self.method,
-                               resolution=args.resolution or resolution[args.method, args.dim], **options)
+        options = {
+            k: v for k, v in settings.get(self.method, {}).items() if k not in ("resolution", "spacing")
+        }
+        self.sim = tf.simulate(
+            scene,
+            method=self.method,
+            resolution=args.resolution or resolution[args.method, args.dim],
+            **options,
+        )
         fixed = self.sim.steps_in(duration)
         steps = fixed if args.steps is None else args.steps if fixed is None else min(fixed, args.steps)
-        print(f"{duration:g} s in " + (f"{steps} steps of {self.sim.dt:.3g} s" if fixed is not None else
-                                       "adaptive steps" + (f" (at most {steps})" if steps else "")))
+        print(
+            f"{duration:g} s in "
+            + (
+                f"{steps} steps of {self.sim.dt:.3g} s"
+                if fixed is not None
+                else "adaptive steps" + (f" (at most {steps})" if steps else "")
+            )
+        )
         self._chunks = self.sim.chunks(duration, args.snapshots, max_steps=args.steps)
         self.out = Path(args.out)
         self.out.mkdir(parents=True, exist_ok=True)
@@ -86,8 +119,12 @@ class Run:
         the solid mask."""
         fields = self.sim.fields()
         c, solid = fluid_fractions(self.sim, fields)
-        tf.render.fluids_snapshot(c, self.out / f"{prefix}_{self.steps:06d}.png", mask=solid,
-                                  colors=tf.render.fluid_colors(self.scene))
+        tf.render.fluids_snapshot(
+            c,
+            self.out / f"{prefix}_{self.steps:06d}.png",
+            mask=solid,
+            colors=tf.render.fluid_colors(self.scene),
+        )
         if self.scene.dim == 3:
             tf.render3d.view(self.sim, self.out / f"view_{self.steps:06d}.png", fields)
         return c, solid
@@ -106,10 +143,15 @@ class Run:
         print("\nsummary")
         for line in lines:
             print(f"  {line}")
-        print("  amount drift: " + ", ".join(f"{k} {v:.1e}" for k, v in drift.items())
-              + f" (exact totals {'equal' if held else 'differ'})")
-        print(f"  {self.scene.dim}D {self.method}, {self.sim.points} {self.sim.POINTS}, {self.steps} steps "
-              f"on {arch}: {self.sim.points * self.steps / self.seconds / 1e6:.1f} {self.sim.RATE_UNIT}, "
-              f"wall time {time.perf_counter() - self.wall:.1f} s")
+        print(
+            "  amount drift: "
+            + ", ".join(f"{k} {v:.1e}" for k, v in drift.items())
+            + f" (exact totals {'equal' if held else 'differ'})"
+        )
+        print(
+            f"  {self.scene.dim}D {self.method}, {self.sim.points} {self.sim.POINTS}, {self.steps} steps "
+            f"on {arch}: {self.sim.points * self.steps / self.seconds / 1e6:.1f} {self.sim.RATE_UNIT}, "
+            f"wall time {time.perf_counter() - self.wall:.1f} s"
+        )
         print(f"  snapshots in {self.out}/")
         return drift

@@ -12,6 +12,7 @@ writes PNG snapshots.
     python demos/drop_split.py --dim 3 --arch gpu
     python demos/drop_split.py --method sph      # particles, 2D, CPU, about 4 minutes
 """
+
 import dataclasses
 
 import common
@@ -20,9 +21,9 @@ import taichi_fluids as tf
 from taichi_fluids.analysis import count_drops
 
 BASE, RUN, RESOLUTION = common.scene_file("drop_split", lbm_3d=96, sph_3d=32)
-WIDTH = BASE.size[0]                                          # m
-DURATION = RUN["duration"]                                    # s
-RATIO = BASE.fluids[0].density / BASE.fluids[1].density      # drop / light fluid
+WIDTH = BASE.size[0]  # m
+DURATION = RUN["duration"]  # s
+RATIO = BASE.fluids[0].density / BASE.fluids[1].density  # drop / light fluid
 
 
 def scene(dim, ratio):
@@ -37,8 +38,9 @@ def scene(dim, ratio):
 
 def main(argv=None):
     ap = common.arguments(__doc__, RESOLUTION, out="out/drop_split")
-    ap.add_argument("--ratio", type=float, default=RATIO,
-                    help=f"density ratio drop/light fluid (default {RATIO:g})")
+    ap.add_argument(
+        "--ratio", type=float, default=RATIO, help=f"density ratio drop/light fluid (default {RATIO:g})"
+    )
     args = ap.parse_args(argv)
 
     arch = tf.init(args.arch)

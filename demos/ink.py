@@ -11,6 +11,7 @@ mixing model yet: the solver says so, and the ink keeps its particles.
     python demos/ink.py                          # 2D lattice, CPU
     python demos/ink.py --dim 3 --arch gpu
 """
+
 import common
 import numpy as np
 
@@ -46,12 +47,17 @@ def main(argv=None):
         c, solid = run.snapshot("ink")
         history.append((run.sim.time, spread(c[ink], sc.size)))
         drops = count_drops(c[oil])
-        print(f"step {steps:6d}  t = {run.sim.time:6.3f} s  ink σ_y {np.sqrt(history[-1][1]) * 1e3:5.3f} mm  "
-              f"oil drops {drops}{run.progress()}")
+        print(
+            f"step {steps:6d}  t = {run.sim.time:6.3f} s  ink σ_y {np.sqrt(history[-1][1]) * 1e3:5.3f} mm  "
+            f"oil drops {drops}{run.progress()}"
+        )
     t, var = np.array(history).T
     measured = np.polyfit(t, var, 1)[0] / 2 if len(t) > 1 else float("nan")
-    drift = run.report(arch, f"ink diffusivity from dσ_y²/dt: {measured:.3g} m²/s against the scene's "
-                             f"{DIFFUSIVITY:g} ({measured / DIFFUSIVITY - 1:+.0%}); oil drops at the end {drops}")
+    drift = run.report(
+        arch,
+        f"ink diffusivity from dσ_y²/dt: {measured:.3g} m²/s against the scene's "
+        f"{DIFFUSIVITY:g} ({measured / DIFFUSIVITY - 1:+.0%}); oil drops at the end {drops}",
+    )
     return measured, drops, drift
 
 

@@ -10,6 +10,7 @@ yet: the solver says so, and the drop keeps the angle its own tension gives.
     python demos/puddle.py                       # 2D lattice, CPU
     python demos/puddle.py --dim 3 --arch gpu
 """
+
 import common
 
 import taichi_fluids as tf
@@ -38,10 +39,13 @@ def main(argv=None):
         base = float((water[:, 0] > 0.5).sum() * cell)
         angle = cap_contact_angle(water)[0] if base > 0 else float("nan")
         angles.append(angle)
-        print(f"step {steps:6d}  t = {run.sim.time * 1e3:6.1f} ms  base {base * 1e3:5.2f} mm  "
-              f"contact angle {angle:5.1f}° (scene {target:g}°){run.progress()}")
-    drift = run.report(arch, f"contact angle {angles[-1]:.1f}° against the scene's {target:g}° "
-                             f"({angles[-1] - target:+.1f}°)")
+        print(
+            f"step {steps:6d}  t = {run.sim.time * 1e3:6.1f} ms  base {base * 1e3:5.2f} mm  "
+            f"contact angle {angle:5.1f}° (scene {target:g}°){run.progress()}"
+        )
+    drift = run.report(
+        arch, f"contact angle {angles[-1]:.1f}° against the scene's {target:g}° ({angles[-1] - target:+.1f}°)"
+    )
     return angles, drift
 
 

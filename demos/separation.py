@@ -11,6 +11,7 @@ writes PNG snapshots.
     python demos/separation.py --method sph      # particles
     python demos/separation.py --dim 3 --arch gpu
 """
+
 import common
 import numpy as np
 
@@ -36,7 +37,7 @@ def layered(c, densities):
     """The share of each fluid found in its layer: the fluids stacked by density,
     each in the band its amount fills."""
     amounts = np.array([ci.sum() for ci in c])
-    order = np.argsort(densities)[::-1]                     # densest at the bottom
+    order = np.argsort(densities)[::-1]  # densest at the bottom
     rows = [ci.sum(axis=tuple(d for d in range(ci.ndim) if d != 1)) for ci in c]
     n = len(rows[0])
     edges = np.concatenate([[0.0], np.cumsum(amounts[order]) / amounts.sum()]) * n
@@ -56,8 +57,11 @@ def main(argv=None):
     for steps, _ in run:
         c, solid = run.snapshot("separation")
         h = heights(c, sc.size[1])
-        print(f"step {steps:6d}  t = {run.sim.time:6.3f} s  mean height "
-              + ", ".join(f"{n} {v * 1e3:.1f} mm" for n, v in zip(names, h)) + run.progress())
+        print(
+            f"step {steps:6d}  t = {run.sim.time:6.3f} s  mean height "
+            + ", ".join(f"{n} {v * 1e3:.1f} mm" for n, v in zip(names, h))
+            + run.progress()
+        )
     share = layered(c, [f.density for f in sc.fluids])
     drift = run.report(arch, "in their layers: " + ", ".join(f"{n} {s:.0%}" for n, s in zip(names, share)))
     return share, drift

@@ -2,6 +2,7 @@
 
 No Taichi state is created at import; call ``init`` (or let ``simulate`` do it).
 """
+
 from . import export, render, render3d, scenefile
 from .physics import SimulationDiverged, UnstableParameters
 from .runtime import VERSION as __version__
@@ -21,12 +22,35 @@ def simulate(scene: Scene, method: str = "lbm", **options) -> Simulation:
     if method == "lbm":
         from .lbm.phase_solver import PhaseFieldSolver
         from .lbm.solver import LBMSolver
+
         return (LBMSolver if len(scene.fluids) == 1 else PhaseFieldSolver)(scene, **options)
     if method == "sph":
         from .sph.solver import SPHSolver
+
         return SPHSolver(scene, **options)
     raise ValueError(f"method={method!r} is not available; choose one of {METHODS}")
 
 
-__all__ = ["init", "simulate", "export", "render", "render3d", "scenefile", "Scene", "Fluid", "Immiscible", "Miscible", "Region", "Box", "Sphere", "Circle",
-           "Wedge", "SDF", "UnstableParameters", "SimulationDiverged", "Simulation", "Amount", "__version__"]
+__all__ = [
+    "init",
+    "simulate",
+    "export",
+    "render",
+    "render3d",
+    "scenefile",
+    "Scene",
+    "Fluid",
+    "Immiscible",
+    "Miscible",
+    "Region",
+    "Box",
+    "Sphere",
+    "Circle",
+    "Wedge",
+    "SDF",
+    "UnstableParameters",
+    "SimulationDiverged",
+    "Simulation",
+    "Amount",
+    "__version__",
+]

@@ -1,5 +1,6 @@
 """Diagnostics on numpy arrays: drop count, contact and lens angles,
 particles binned into cells."""
+
 import numpy as np
 from scipy import ndimage
 
@@ -12,10 +13,12 @@ def particle_fractions(scene, position, fluid, spacing):
     shape = [max(1, round(s / spacing)) for s in scene.size]
     counts = []
     for k in range(len(scene.fluids)):
-        c, _ = np.histogramdd(position[fluid == k], bins=shape,
-                              range=[(0, s) for s in scene.size])
-        counts.append(ndimage.uniform_filter(
-            c, size=3, mode=["wrap" if scene.periodic(d) else "constant" for d in range(scene.dim)]))
+        c, _ = np.histogramdd(position[fluid == k], bins=shape, range=[(0, s) for s in scene.size])
+        counts.append(
+            ndimage.uniform_filter(
+                c, size=3, mode=["wrap" if scene.periodic(d) else "constant" for d in range(scene.dim)]
+            )
+        )
     total = np.maximum(sum(counts), 1e-12)
     return [c / total for c in counts], scene.in_obstacle(scene.sample_points(n=shape))
 
@@ -97,6 +100,6 @@ def _circle(points):
         raise ValueError("fewer than three contour points to fit a circle to")
     p = np.array(points, dtype=float)
     design = np.c_[p, np.ones(len(p))]
-    d, e, f = np.linalg.lstsq(design, -(p ** 2).sum(1), rcond=None)[0]
+    d, e, f = np.linalg.lstsq(design, -(p**2).sum(1), rcond=None)[0]
     centre = (-d / 2, -e / 2)
     return centre, float(np.sqrt(centre[0] ** 2 + centre[1] ** 2 - f))

@@ -1,6 +1,7 @@
 """Checkpoints: a solver's ``state()`` and what built it, in one .npz file written
 atomically (a temporary file beside it, flushed, then renamed over it), so that
 an interrupted write never leaves a broken checkpoint behind."""
+
 import json
 import os
 from pathlib import Path

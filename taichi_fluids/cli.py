@@ -1,5 +1,6 @@
 """The ``taichi-fluids`` command: ``run`` simulates a scene file, ``info`` lists
 the backends this machine can run."""
+
 import argparse
 import dataclasses
 import signal
@@ -10,20 +11,21 @@ from pathlib import Path
 
 from . import scenefile
 
-PROBE = ("import taichi_fluids as tf, sys; a = tf.init(sys.argv[1], sys.argv[2]); "
-         "print('RESULT', a)")
+PROBE = "import taichi_fluids as tf, sys; a = tf.init(sys.argv[1], sys.argv[2]); print('RESULT', a)"
 
 
 def probe(arch, precision="f32"):
     """The backend Taichi really starts for ``arch`` (in a fresh process), or None."""
-    r = subprocess.run([sys.executable, "-c", PROBE, arch, precision], capture_output=True,
-                       text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-c", PROBE, arch, precision], capture_output=True, text=True, timeout=120
+    )
     lines = [line for line in r.stdout.splitlines() if line.startswith("RESULT ")]
     return lines[-1].split()[1] if r.returncode == 0 and lines else None
 
 
 def info():
     from .runtime import VERSION, taichi_version
+
     print(f"taichi_fluids {VERSION} (Taichi {taichi_version()}, Python {sys.version.split()[0]})")
     for arch in ("cpu", "cuda", "vulkan", "metal"):
         used = probe(arch)
@@ -58,17 +60,22 @@ def run(args):
     if args.spacing is not None:
         options["spacing"] = args.spacing
     if "resolution" not in options and "spacing" not in options:
-        sys.exit(f"taichi-fluids run: {args.scene}: run.{method}: no resolution; add "
-                 f"{method} = {{ resolution = ... }} to [run] or pass --resolution")
+        sys.exit(
+            f"taichi-fluids run: {args.scene}: run.{method}: no resolution; add "
+            f"{method} = {{ resolution = ... }} to [run] or pass --resolution"
+        )
     duration = args.duration if args.duration is not None else settings.get("duration")
     if duration is None:
-        sys.exit(f"taichi-fluids run: {args.scene}: run.duration: missing; add duration = ... (s) "
-                 "to [run] or pass --duration")
+        sys.exit(
+            f"taichi-fluids run: {args.scene}: run.duration: missing; add duration = ... (s) "
+            "to [run] or pass --duration"
+        )
     camera = None
     if scene.dim == 3:
         framed = tf.render3d.Camera.framing(scene)
-        camera = dataclasses.replace(framed, position=args.camera or framed.position,
-                                     lookat=args.lookat or framed.lookat)
+        camera = dataclasses.replace(
+            framed, position=args.camera or framed.position, lookat=args.lookat or framed.lookat
+        )
         try:
             camera.basis()
         except ValueError as e:
@@ -78,7 +85,7 @@ def run(args):
     arch = tf.init(args.arch)
     try:
         sim = tf.simulate(scene, method=method, **options)
-    except ValueError as e:          # unstable parameters among them
+    except ValueError as e:  # unstable parameters among them
         sys.exit(f"taichi-fluids run: {args.scene}: {e}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -89,8 +96,10 @@ def run(args):
             sys.exit(f"taichi-fluids run: --resume: no checkpoint in {out}/; run without --resume first")
         state, was = checkpoint.load(saved)
         if was != meta:
-            sys.exit(f"taichi-fluids run: --resume: {saved} was written for another scene file, method "
-                     f"or options ({was['method']}, {was['options']}); pass the same ones, or a new --out")
+            sys.exit(
+                f"taichi-fluids run: --resume: {saved} was written for another scene file, method "
+                f"or options ({was['method']}, {was['options']}); pass the same ones, or a new --out"
+            )
         sim.restore(state)
         print(f"resumed from {saved} at step {sim.steps_done}, t = {sim.time:.4g} s")
     stop = []
@@ -107,8 +116,13 @@ def run(args):
     start = sim.amounts()
     wall, stepping, first = time.perf_counter(), 0.0, sim.steps_done
     last = first
-    bar = tqdm(total=duration, unit="s", unit_scale=False, dynamic_ncols=True,
-               bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}{postfix}]")
+    bar = tqdm(
+        total=duration,
+        unit="s",
+        unit_scale=False,
+        dynamic_ncols=True,
+        bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}{postfix}]",
+    )
     try:
         while not sim.reached(duration):
             t0 = time.perf_counter()
@@ -123,8 +137,10 @@ def run(args):
                 last = sim.steps_done
             if stop:
                 bar.close()
-                print(f"stopped by signal {stop[0]} at step {sim.steps_done}, t = {sim.time:.4g} s; "
-                      f"continue with --resume (checkpoint {saved})")
+                print(
+                    f"stopped by signal {stop[0]} at step {sim.steps_done}, t = {sim.time:.4g} s; "
+                    f"continue with --resume (checkpoint {saved})"
+                )
                 return 128 + stop[0]
     except tf.SimulationDiverged as e:
         bar.close()
@@ -137,9 +153,11 @@ def run(args):
         if tf.render.animate(frames, out / "animation.gif"):
             print(f"animation of {len(frames)} frames: {out / 'animation.gif'}")
     kept = "amounts unchanged" if sim.amounts() == start else f"amounts {start} -> {sim.amounts()}"
-    print(f"{method} on {arch}: {sim.steps_done} steps to t = {sim.time:.4g} s, "
-          f"{sim.points * (sim.steps_done - first) / max(stepping, 1e-12) / 1e6:.2f} {sim.RATE_UNIT}, wall time "
-          f"{time.perf_counter() - wall:.1f} s; {kept}; files in {out}/")
+    print(
+        f"{method} on {arch}: {sim.steps_done} steps to t = {sim.time:.4g} s, "
+        f"{sim.points * (sim.steps_done - first) / max(stepping, 1e-12) / 1e6:.2f} {sim.RATE_UNIT}, wall time "
+        f"{time.perf_counter() - wall:.1f} s; {kept}; files in {out}/"
+    )
     return 0
 
 
@@ -158,30 +176,54 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="taichi-fluids", description="Mixing fluids on Taichi.")
     sub = ap.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="version and the backends this machine runs (CUDA, Vulkan, f64)")
-    sub.add_parser("bench", add_help=False,
-                   help="speed against error of every validation case (benchmarks/speed_vs_error.py)")
-    r = sub.add_parser("run", help="simulate a scene file (TOML), or a package scene by name "
-                       f"({', '.join(scenefile.BUILTIN)})")
+    sub.add_parser(
+        "bench",
+        add_help=False,
+        help="speed against error of every validation case (benchmarks/speed_vs_error.py)",
+    )
+    r = sub.add_parser(
+        "run",
+        help=f"simulate a scene file (TOML), or a package scene by name ({', '.join(scenefile.BUILTIN)})",
+    )
     r.add_argument("scene", help="the scene file, or a package scene's name")
-    r.add_argument("--method", choices=("lbm", "sph"), default=None,
-                   help="default: the first the file's [run] table configures")
+    r.add_argument(
+        "--method",
+        choices=("lbm", "sph"),
+        default=None,
+        help="default: the first the file's [run] table configures",
+    )
     r.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal")
     r.add_argument("--out", default="out/run", help="snapshots (PNG) and exports (VTU) go here")
     r.add_argument("--every", type=int, default=1000, help="steps between snapshots and exports")
-    r.add_argument("--checkpoint-every", type=int, default=10000,
-                   help="steps between checkpoints (OUT/checkpoint.npz; also at the end and on Ctrl-C)")
+    r.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=10000,
+        help="steps between checkpoints (OUT/checkpoint.npz; also at the end and on Ctrl-C)",
+    )
     r.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.npz")
     r.add_argument("--animate", action="store_true", help="join the snapshots into OUT/animation.gif")
     r.add_argument("--duration", type=float, default=None, help="simulated seconds (default: run.duration)")
     r.add_argument("--resolution", type=int, default=None, help="lattice cells along x")
     r.add_argument("--spacing", type=float, default=None, help="particle spacing, m")
-    r.add_argument("--camera", type=_point, default=None, metavar="X,Y,Z",
-                   help="3D views: the camera's position in m (default: framed on the domain)")
-    r.add_argument("--lookat", type=_point, default=None, metavar="X,Y,Z",
-                   help="3D views: the point looked at in m (default: the domain's centre)")
+    r.add_argument(
+        "--camera",
+        type=_point,
+        default=None,
+        metavar="X,Y,Z",
+        help="3D views: the camera's position in m (default: framed on the domain)",
+    )
+    r.add_argument(
+        "--lookat",
+        type=_point,
+        default=None,
+        metavar="X,Y,Z",
+        help="3D views: the point looked at in m (default: the domain's centre)",
+    )
     args, rest = ap.parse_known_args(argv)
     if args.command == "bench":
         from .studies.speed_vs_error import main as bench
+
         return bench(rest)
     if rest:
         ap.error(f"unrecognized arguments: {' '.join(rest)}")

@@ -12,6 +12,7 @@
 - ``write(path, mesh)``: one file, its format from the suffix (.vtu, .vtk, .ply,
   .obj, .xdmf, ...); ``Series(path)``: an XDMF time series of one mesh's data.
 """
+
 import os
 from pathlib import Path
 from typing import Optional, Union
@@ -27,16 +28,34 @@ def _grid(shape, spacing):
     in C order of their [x, y(, z)] index, so that ``array.reshape(n_cells, ...)``
     matches them."""
     dim = len(shape)
-    corners = np.stack(np.meshgrid(*[np.arange(n + 1) * spacing for n in shape], indexing="ij"),
-                       -1).reshape(-1, dim)
+    corners = np.stack(np.meshgrid(*[np.arange(n + 1) * spacing for n in shape], indexing="ij"), -1).reshape(
+        -1, dim
+    )
     index = np.arange(len(corners)).reshape([n + 1 for n in shape])
 
     def at(*offset):
         return index[tuple(slice(o, o + n) for o, n in zip(offset, shape))].ravel()
+
     if dim == 2:
         return _in_3d(corners), [("quad", np.stack([at(0, 0), at(1, 0), at(1, 1), at(0, 1)], 1))]
-    return corners, [("hexahedron", np.stack([at(0, 0, 0), at(1, 0, 0), at(1, 1, 0), at(0, 1, 0),
-                                              at(0, 0, 1), at(1, 0, 1), at(1, 1, 1), at(0, 1, 1)], 1))]
+    return corners, [
+        (
+            "hexahedron",
+            np.stack(
+                [
+                    at(0, 0, 0),
+                    at(1, 0, 0),
+                    at(1, 1, 0),
+                    at(0, 1, 0),
+                    at(0, 0, 1),
+                    at(1, 0, 1),
+                    at(1, 1, 1),
+                    at(0, 1, 1),
+                ],
+                1,
+            ),
+        )
+    ]
 
 
 def _in_3d(x):
@@ -52,9 +71,12 @@ def lattice_mesh(sim: Simulation, fields: Optional[dict] = None) -> meshio.Mesh:
     shape = f["density"].shape
     n = int(np.prod(shape))
     points, cells = _grid(shape, sim.units.dx)
-    data = {"density": f["density"].reshape(n), "pressure": f["pressure"].reshape(n),
-            "velocity": f["velocity"].reshape(n, len(shape)),
-            "solid": f["solid"].reshape(n).astype(np.int32)}
+    data = {
+        "density": f["density"].reshape(n),
+        "pressure": f["pressure"].reshape(n),
+        "velocity": f["velocity"].reshape(n, len(shape)),
+        "solid": f["solid"].reshape(n).astype(np.int32),
+    }
     for name, c in f.get("concentration", {}).items():
         data[f"c_{name}"] = c.reshape(n)
     return meshio.Mesh(points, cells, cell_data={k: [v] for k, v in data.items()})
@@ -65,9 +87,16 @@ def particle_mesh(sim: Simulation, fields: Optional[dict] = None) -> meshio.Mesh
     cloud (see the module)."""
     f = sim.fields() if fields is None else fields
     x = _in_3d(f["position"])
-    return meshio.Mesh(x, [("vertex", np.arange(len(x)).reshape(-1, 1))],
-                       point_data={"fluid": f["fluid"].astype(np.int32), "density": f["density"],
-                                   "pressure": f["pressure"], "velocity": f["velocity"]})
+    return meshio.Mesh(
+        x,
+        [("vertex", np.arange(len(x)).reshape(-1, 1))],
+        point_data={
+            "fluid": f["fluid"].astype(np.int32),
+            "density": f["density"],
+            "pressure": f["pressure"],
+            "velocity": f["velocity"],
+        },
+    )
 
 
 def mesh(sim: Simulation, fields: Optional[dict] = None) -> meshio.Mesh:
@@ -81,6 +110,7 @@ def interface_mesh(c: np.ndarray, spacing: float, level: float = 0.5) -> meshio.
     """The surface (3D) or curve (2D) where the cell-centred field ``c`` equals
     ``level``, in metres (cell k's centre at (k + ½)·spacing)."""
     from skimage import measure
+
     c = np.asarray(c, np.float64)
     if c.ndim == 3:
         verts, faces, _, _ = measure.marching_cubes(c, level, spacing=(spacing,) * 3)

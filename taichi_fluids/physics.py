@@ -4,6 +4,7 @@
 those (``ti.static`` branches) and allocate only the fields they use; the plan
 prints itself as "modelling: ...; skipped: ...".
 """
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,25 +32,26 @@ class Plan:
     densities, kinematic viscosities, contact angles), the pair matrices (σ of each
     immiscible pair, D of each miscible one, which pairs mix; 0 or False on the
     diagonal), the sides, and which terms are modelled (the booleans)."""
+
     dim: int
     n_fluids: int
     gravity: bool
     obstacles: bool
     initial_velocity: bool
-    sides: tuple              # ((kind of x-, kind of x+), (y-, y+), ...)
-    surface_tension: bool = False     # some pair is immiscible: double-well energy
-    fickian: bool = False             # some miscible pair has D > 0
+    sides: tuple  # ((kind of x-, kind of x+), (y-, y+), ...)
+    surface_tension: bool = False  # some pair is immiscible: double-well energy
+    fickian: bool = False  # some miscible pair has D > 0
     density_contrast: bool = False
     viscosity_contrast: bool = False
-    wetting: bool = False             # a contact angle other than 90 degrees
-    names: tuple = ()                 # the fluids, in the scene's order
-    fill: int = 0                     # index of the fluid that fills the domain
-    density: tuple = ()               # kg/m³ per fluid
-    viscosity: tuple = ()             # m²/s per fluid (kinematic)
-    contact_angle: tuple = ()         # degrees per fluid on the solids (Scene.contact_angle)
-    sigma: tuple = ()                 # N/m, σ[i][j] of each immiscible pair
-    diffusivity: tuple = ()           # m²/s, D[i][j] of each miscible pair
-    miscible: tuple = ()              # miscible[i][j]: the pair mixes
+    wetting: bool = False  # a contact angle other than 90 degrees
+    names: tuple = ()  # the fluids, in the scene's order
+    fill: int = 0  # index of the fluid that fills the domain
+    density: tuple = ()  # kg/m³ per fluid
+    viscosity: tuple = ()  # m²/s per fluid (kinematic)
+    contact_angle: tuple = ()  # degrees per fluid on the solids (Scene.contact_angle)
+    sigma: tuple = ()  # N/m, σ[i][j] of each immiscible pair
+    diffusivity: tuple = ()  # m²/s, D[i][j] of each miscible pair
+    miscible: tuple = ()  # miscible[i][j]: the pair mixes
 
     @property
     def walls(self):
@@ -79,11 +81,15 @@ class Plan:
         if self.n_fluids == 1:
             terms["phase field"] = False
         else:
-            terms.update({"surface tension": self.surface_tension,
-                          "Fickian mixing": self.fickian,
-                          "density contrast": self.density_contrast,
-                          "viscosity contrast": self.viscosity_contrast,
-                          "wetting": self.wetting})
+            terms.update(
+                {
+                    "surface tension": self.surface_tension,
+                    "Fickian mixing": self.fickian,
+                    "density contrast": self.density_contrast,
+                    "viscosity contrast": self.viscosity_contrast,
+                    "wetting": self.wetting,
+                }
+            )
         return terms
 
     def modelled(self, unsupported=()):
@@ -102,38 +108,47 @@ class Plan:
         scene asks for but ``method`` has no model of: 'not in <method>: ...'."""
         missing = [k for k, v in self.terms().items() if v and k in unsupported]
         head = f"{method} " if method else ""
-        return (f"{head}modelling: {', '.join(self.modelled(unsupported))}; "
-                f"skipped: {', '.join(self.skipped()) or 'nothing'}"
-                + (f"; not in {method}: {', '.join(missing)}" if missing else ""))
+        return (
+            f"{head}modelling: {', '.join(self.modelled(unsupported))}; "
+            f"skipped: {', '.join(self.skipped()) or 'nothing'}"
+            + (f"; not in {method}: {', '.join(missing)}" if missing else "")
+        )
 
 
 def plan(scene):
-    sides = tuple((scene.boundary[a + "-"], scene.boundary[a + "+"]) for a in "xyz"[:scene.dim])
+    sides = tuple((scene.boundary[a + "-"], scene.boundary[a + "+"]) for a in "xyz"[: scene.dim])
     kinds = scene.pairs.values()
     names = tuple(f.name for f in scene.fluids)
     dynamic = {f.density * f.viscosity for f in scene.fluids}
     n = len(names)
 
     def matrix(value, diagonal=0.0):
-        return tuple(tuple(diagonal if i == j else value(scene.pair(names[i], names[j])) for j in range(n))
-                     for i in range(n))
-    return Plan(dim=scene.dim, n_fluids=n,
-                gravity=any(g != 0 for g in scene.gravity),
-                obstacles=bool(scene.obstacles),
-                initial_velocity=scene.velocity is not None,
-                sides=sides,
-                surface_tension=any(isinstance(k, Immiscible) for k in kinds),
-                fickian=any(getattr(k, "diffusivity", 0) > 0 for k in kinds),
-                density_contrast=len({f.density for f in scene.fluids}) > 1,
-                viscosity_contrast=len(dynamic) > 1 or len({f.viscosity for f in scene.fluids}) > 1,
-                wetting=any(t != 90.0 for t in scene.contact_angles.values()),
-                names=names, fill=names.index(scene.fill),
-                density=tuple(float(f.density) for f in scene.fluids),
-                viscosity=tuple(float(f.viscosity) for f in scene.fluids),
-                contact_angle=tuple(float(scene.contact_angle(k)) for k in names),
-                sigma=matrix(lambda k: float(getattr(k, "surface_tension", 0.0))),
-                diffusivity=matrix(lambda k: float(getattr(k, "diffusivity", 0.0))),
-                miscible=matrix(lambda k: isinstance(k, Miscible), False))
+        return tuple(
+            tuple(diagonal if i == j else value(scene.pair(names[i], names[j])) for j in range(n))
+            for i in range(n)
+        )
+
+    return Plan(
+        dim=scene.dim,
+        n_fluids=n,
+        gravity=any(g != 0 for g in scene.gravity),
+        obstacles=bool(scene.obstacles),
+        initial_velocity=scene.velocity is not None,
+        sides=sides,
+        surface_tension=any(isinstance(k, Immiscible) for k in kinds),
+        fickian=any(getattr(k, "diffusivity", 0) > 0 for k in kinds),
+        density_contrast=len({f.density for f in scene.fluids}) > 1,
+        viscosity_contrast=len(dynamic) > 1 or len({f.viscosity for f in scene.fluids}) > 1,
+        wetting=any(t != 90.0 for t in scene.contact_angles.values()),
+        names=names,
+        fill=names.index(scene.fill),
+        density=tuple(float(f.density) for f in scene.fluids),
+        viscosity=tuple(float(f.viscosity) for f in scene.fluids),
+        contact_angle=tuple(float(scene.contact_angle(k)) for k in names),
+        sigma=matrix(lambda k: float(getattr(k, "surface_tension", 0.0))),
+        diffusivity=matrix(lambda k: float(getattr(k, "diffusivity", 0.0))),
+        miscible=matrix(lambda k: isinstance(k, Miscible), False),
+    )
 
 
 def spreading_coefficients(sigma, allow_zero=False):
@@ -151,12 +166,16 @@ def spreading_coefficients(sigma, allow_zero=False):
     spread = np.linalg.lstsq(a, b, rcond=None)[0]
     misfit = np.abs(a @ spread - b).max() / b.max()
     if misfit > 1e-3:
-        raise ValueError(f"the pair surface tensions {b.tolist()} cannot be written as "
-                         f"σ_ij = (Σ_i + Σ_j)/2 (off by {misfit:.1%}); with four or more fluids "
-                         "this model needs such additive tensions")
+        raise ValueError(
+            f"the pair surface tensions {b.tolist()} cannot be written as "
+            f"σ_ij = (Σ_i + Σ_j)/2 (off by {misfit:.1%}); with four or more fluids "
+            "this model needs such additive tensions"
+        )
     floor = -1e-9 * b.max() if allow_zero else 0.0
     if spread.min() <= floor:
-        raise ValueError(f"spreading coefficients {np.round(spread, 6).tolist()}: a fluid with "
-                         "σ_jk ≥ σ_ij + σ_ik would spread between the others, which this model "
-                         "does not handle; raise that fluid's tensions")
+        raise ValueError(
+            f"spreading coefficients {np.round(spread, 6).tolist()}: a fluid with "
+            "σ_jk ≥ σ_ij + σ_ik would spread between the others, which this model "
+            "does not handle; raise that fluid's tensions"
+        )
     return tuple(max(float(x), 0.0) for x in spread)

@@ -6,6 +6,7 @@ GGUI (Taichi's Vulkan renderer, offscreen) writes the image when a Vulkan
 device exists; otherwise Taichi's own image writer does, and one line says why
 GGUI was not used. Images use x to the right and y up.
 """
+
 import atexit
 import os
 import tempfile
@@ -24,17 +25,25 @@ PathLike = Union[str, Path]
 
 # Colour maps as control points (value in [0, 1] -> RGB), interpolated linearly.
 COLORMAPS = {
-    "viridis": ((0.0, (0.267, 0.005, 0.329)), (0.25, (0.229, 0.322, 0.546)),
-                (0.5, (0.128, 0.567, 0.551)), (0.75, (0.369, 0.789, 0.383)),
-                (1.0, (0.993, 0.906, 0.144))),
-    "coolwarm": ((0.0, (0.230, 0.299, 0.754)), (0.5, (0.865, 0.865, 0.865)),
-                 (1.0, (0.706, 0.016, 0.150))),
+    "viridis": (
+        (0.0, (0.267, 0.005, 0.329)),
+        (0.25, (0.229, 0.322, 0.546)),
+        (0.5, (0.128, 0.567, 0.551)),
+        (0.75, (0.369, 0.789, 0.383)),
+        (1.0, (0.993, 0.906, 0.144)),
+    ),
+    "coolwarm": ((0.0, (0.230, 0.299, 0.754)), (0.5, (0.865, 0.865, 0.865)), (1.0, (0.706, 0.016, 0.150))),
     "gray": ((0.0, (0.0, 0.0, 0.0)), (1.0, (1.0, 1.0, 1.0))),
 }
 SOLID_COLOR = (0.35, 0.35, 0.35)
 # one colour per fluid, in the scene's order: the first is the fill's backdrop-like pale tone
-FLUID_COLORS = ((0.93, 0.95, 0.98), (0.10, 0.35, 0.80), (0.85, 0.55, 0.10), (0.20, 0.65, 0.30),
-                (0.70, 0.15, 0.25))
+FLUID_COLORS = (
+    (0.93, 0.95, 0.98),
+    (0.10, 0.35, 0.80),
+    (0.85, 0.55, 0.10),
+    (0.20, 0.65, 0.30),
+    (0.70, 0.15, 0.25),
+)
 MIN_PIXELS = 384
 
 _ggui = {"error": None, "window": None, "size": None}
@@ -69,7 +78,7 @@ def colorize(values, cmap="viridis", vmin=None, vmax=None, mask=None):
 def mix(concentrations, colors=None, mask=None):
     """RGB of several fluids: Σ_k clip(c_k) colour_k, renormalised; ``mask`` cells grey.
     ``concentrations`` is a list of 2D arrays in the scene's fluid order."""
-    colors = colors or FLUID_COLORS[:len(concentrations)]
+    colors = colors or FLUID_COLORS[: len(concentrations)]
     c = np.clip(np.stack([np.asarray(k, np.float64) for k in concentrations], -1), 0, 1)
     c /= np.maximum(c.sum(-1, keepdims=True), 1e-12)
     rgb = c @ np.array(colors, np.float64)
@@ -78,8 +87,14 @@ def mix(concentrations, colors=None, mask=None):
     return rgb.astype(np.float32)
 
 
-def fluids_snapshot(concentrations: Sequence[np.ndarray], path: PathLike, mask: Optional[np.ndarray] = None,
-                    scale: Optional[int] = None, colors: Optional[Sequence] = None, backend: str = "auto") -> str:
+def fluids_snapshot(
+    concentrations: Sequence[np.ndarray],
+    path: PathLike,
+    mask: Optional[np.ndarray] = None,
+    scale: Optional[int] = None,
+    colors: Optional[Sequence] = None,
+    backend: str = "auto",
+) -> str:
     """PNG of the fluids in distinct colours (mid-plane z slice in 3D); returns the writer."""
     layers = [mid_slice(c) for c in concentrations]
     m = None if mask is None else mid_slice(mask).astype(bool)
@@ -126,8 +141,10 @@ def write_png(rgb: np.ndarray, path: PathLike, backend: str = "auto") -> str:
 def _unavailable(error):
     """Remember why GGUI failed and say once what is used instead."""
     _ggui["error"] = f"{type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}"
-    print(f"taichi_fluids: GGUI snapshots unavailable ({_ggui['error']}); using the built-in "
-          "PNG writer, and ray-marched isosurfaces for 3D views")
+    print(
+        f"taichi_fluids: GGUI snapshots unavailable ({_ggui['error']}); using the built-in "
+        "PNG writer, and ray-marched isosurfaces for 3D views"
+    )
 
 
 def ggui_unavailable():
@@ -166,9 +183,16 @@ def _close_window():
     _ggui["window"], _ggui["size"] = None, None
 
 
-def snapshot(values: np.ndarray, path: PathLike, cmap: str = "viridis", vmin: Optional[float] = None,
-             vmax: Optional[float] = None, mask: Optional[np.ndarray] = None, scale: Optional[int] = None,
-             backend: str = "auto") -> str:
+def snapshot(
+    values: np.ndarray,
+    path: PathLike,
+    cmap: str = "viridis",
+    vmin: Optional[float] = None,
+    vmax: Optional[float] = None,
+    mask: Optional[np.ndarray] = None,
+    scale: Optional[int] = None,
+    backend: str = "auto",
+) -> str:
     """Colour-map a 2D field (or the mid-plane z slice of a 3D one) into a PNG.
 
     ``scale`` repeats cells into pixels (default: at least MIN_PIXELS along the
@@ -188,6 +212,7 @@ def overview(sim: "Simulation", folder: PathLike, tag: str, fields: Optional[dic
     or its share of the particles: ``analysis.fluid_fractions``); the z mid-plane in 3D.
     ``options`` (``scale``, ``backend``) go to the writer; returns the path."""
     from .analysis import fluid_fractions
+
     f = sim.fields() if fields is None else fields
     Path(folder).mkdir(parents=True, exist_ok=True)
     if len(sim.scene.fluids) == 1 and "position" not in f:
@@ -205,7 +230,7 @@ def quantity(fields: dict, name: str) -> np.ndarray:
     ∂u_y/∂x - ∂u_x/∂y per cell (the z component in 3D)."""
     u = fields["velocity"]
     if name == "speed":
-        return np.sqrt((u ** 2).sum(-1))
+        return np.sqrt((u**2).sum(-1))
     if name == "vorticity":
         return np.gradient(u[..., 1], axis=0) - np.gradient(u[..., 0], axis=1)
     if name in ("density", "pressure"):
@@ -222,16 +247,20 @@ def animate(frames: Sequence[PathLike], path: PathLike, fps: int = 10) -> Option
     try:
         import imageio.v3 as iio
     except ImportError:
-        print("taichi_fluids: imageio is not installed; the frames stay as PNG files "
-              "(pip install imageio to join them)")
+        print(
+            "taichi_fluids: imageio is not installed; the frames stay as PNG files "
+            "(pip install imageio to join them)"
+        )
         return None
     frames = [iio.imread(str(f))[..., :3] for f in frames]
     if not frames:
         raise ValueError("animate: no frames given")
     shape = frames[0].shape
     if any(f.shape != shape for f in frames):
-        raise ValueError(f"animate: frames differ in size ({sorted({f.shape for f in frames})}); "
-                         "write them from one solver and resolution")
+        raise ValueError(
+            f"animate: frames differ in size ({sorted({f.shape for f in frames})}); "
+            "write them from one solver and resolution"
+        )
     options = {"duration": 1000 / fps, "loop": 0} if str(path).endswith(".gif") else {"fps": fps}
     iio.imwrite(str(path), np.stack(frames), **options)
     return path

@@ -12,6 +12,7 @@ nearest fluid cell, so that where they meet the line follows the obstacle's
 smooth surface. Both look through one ``Camera``, by default
 framed on the scene's bounds from above and in front of the side facing +z.
 """
+
 import importlib.util
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Optional, Sequence
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from .simulation import Simulation
 
 BACKGROUND = (1.0, 1.0, 1.0)
-BOX_TINT = (0.93, 0.93, 0.93)          # rays through the domain that meet no surface
+BOX_TINT = (0.93, 0.93, 0.93)  # rays through the domain that meet no surface
 EDGE_COLOR = (0.45, 0.45, 0.45)
 AMBIENT, DIFFUSE, SPECULAR = 0.35, 0.65, 0.25
 SIZE = (800, 600)
@@ -39,6 +40,7 @@ _notice = {"said": False}
 class Camera:
     """A perspective camera: ``position`` and ``lookat`` in metres, ``up`` a direction,
     ``fov`` the vertical field of view in degrees."""
+
     position: tuple
     lookat: tuple
     up: tuple = (0.0, 1.0, 0.0)
@@ -91,8 +93,15 @@ class Camera:
         return np.asarray(self.position) + 0.4 * reach * (up + 0.5 * right)
 
 
-def view(sim: "Simulation", path, fields: Optional[dict] = None, camera: Optional["Camera"] = None,
-         fluids: Optional[Sequence[str]] = None, size=SIZE, backend: str = "auto") -> str:
+def view(
+    sim: "Simulation",
+    path,
+    fields: Optional[dict] = None,
+    camera: Optional["Camera"] = None,
+    fluids: Optional[Sequence[str]] = None,
+    size=SIZE,
+    backend: str = "auto",
+) -> str:
     """A PNG of a 3D solver's state seen through ``camera`` (default
     ``Camera.framing(scene)``): the ``fluids`` named (default every fluid but the
     fill), the obstacles and the domain's edges. ``fields``: the solver's
@@ -112,12 +121,14 @@ def view(sim: "Simulation", path, fields: Optional[dict] = None, camera: Optiona
     runtime.require()
     f = sim.fields() if fields is None else fields
     if "position" not in f and "concentration" not in f:
-        raise ValueError("render3d.view: a single-fluid lattice has no interfaces to draw; "
-                         "render.snapshot shows its speed or vorticity on a slice")
+        raise ValueError(
+            "render3d.view: a single-fluid lattice has no interfaces to draw; "
+            "render.snapshot shows its speed or vorticity on a slice"
+        )
     c, solid = fluid_fractions(sim, f)
     spacing = np.asarray(scene.size) / c[0].shape
     colors = render.fluid_colors(scene)
-    if solid.any() and not solid.all():       # carry each fluid into the solids from the nearest fluid
+    if solid.any() and not solid.all():  # carry each fluid into the solids from the nearest fluid
         nearest = ndimage.distance_transform_edt(solid, return_distances=False, return_indices=True)
         c = [ck[tuple(nearest)] for ck in c]
     layers = [(_dominance(c, names.index(n)), colors[names.index(n)]) for n in drawn]
@@ -129,9 +140,12 @@ def view(sim: "Simulation", path, fields: Optional[dict] = None, camera: Optiona
             particles = None
             if "position" in f:
                 keep = np.isin(f["fluid"], [names.index(n) for n in drawn])
-                particles = (f["position"][keep], np.asarray(colors, np.float32)[f["fluid"][keep]],
-                             sim.spacing / 2)
-                layers = layers[len(drawn):]
+                particles = (
+                    f["position"][keep],
+                    np.asarray(colors, np.float32)[f["fluid"][keep]],
+                    sim.spacing / 2,
+                )
+                layers = layers[len(drawn) :]
             _ggui(scene, path, layers, spacing, particles, camera, size)
             return "ggui"
         if backend == "ggui":
@@ -151,8 +165,10 @@ def _missing_skimage():
     """Why GGUI's meshes cannot be made (said once), or None."""
     if importlib.util.find_spec("skimage") is None:
         if not _notice["said"]:
-            print("taichi_fluids: scikit-image is not installed; 3D views are ray-marched by the "
-                  "built-in renderer (pip install scikit-image for GGUI's meshes)")
+            print(
+                "taichi_fluids: scikit-image is not installed; 3D views are ray-marched by the "
+                "built-in renderer (pip install scikit-image for GGUI's meshes)"
+            )
             _notice["said"] = True
         return "scikit-image is not installed"
     return None
@@ -170,6 +186,7 @@ def _surface(occupancy, spacing):
     """Vertices, unit normals and triangles of the ½ level of a cell-centred
     ``occupancy``, closed where it meets the domain's sides."""
     from skimage import measure
+
     padded = np.pad(occupancy, 1)
     if padded.max() <= 0.5:
         return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3), int)
@@ -191,7 +208,7 @@ def _buffer(name, data, dtype=ti.f32):
         field = ti.Vector.field(3, dtype, capacity) if data.ndim == 2 else ti.field(dtype, capacity)
         _buffers[name] = field
     padded = np.zeros((field.shape[0],) + data.shape[1:], data.dtype)
-    padded[:len(data)] = data
+    padded[: len(data)] = data
     field.from_numpy(padded)
     return field
 
@@ -224,14 +241,23 @@ def _ggui(scene, path, layers, spacing, particles, camera, size):
         colors.append(np.broadcast_to(color, v.shape))
         start += len(v)
     if start:
-        s.mesh(_buffer("verts", np.concatenate(verts)), _buffer("faces", np.concatenate(faces).ravel(), ti.i32),
-               normals=_buffer("normals", np.concatenate(normals)),
-               per_vertex_color=_buffer("colors", np.concatenate(colors)), two_sided=True,
-               vertex_count=start, index_count=sum(t.size for t in faces))
+        s.mesh(
+            _buffer("verts", np.concatenate(verts)),
+            _buffer("faces", np.concatenate(faces).ravel(), ti.i32),
+            normals=_buffer("normals", np.concatenate(normals)),
+            per_vertex_color=_buffer("colors", np.concatenate(colors)),
+            two_sided=True,
+            vertex_count=start,
+            index_count=sum(t.size for t in faces),
+        )
     if particles is not None and len(particles[0]):
         x, rgb, radius = particles
-        s.particles(_buffer("particles", x), radius, per_vertex_color=_buffer("particle_colors", rgb),
-                    index_count=len(x))
+        s.particles(
+            _buffer("particles", x),
+            radius,
+            per_vertex_color=_buffer("particle_colors", rgb),
+            index_count=len(x),
+        )
     s.lines(_buffer("edges", _box_edges(scene.size)), width=2, color=EDGE_COLOR, vertex_count=24)
     canvas.set_background_color(BACKGROUND)
     canvas.scene(s)
@@ -245,8 +271,19 @@ def _builtin(path, layers, box, camera, size):
     colors = np.array([c for _, c in layers] or [BOX_TINT], np.float32)
     img = np.zeros((size[0], size[1], 3), np.float32)
     vec = ti.math.vec3
-    _march(occupancy, colors, img, vec(camera.position), vec(forward), vec(right), vec(up),
-           np.tan(np.radians(camera.fov) / 2), vec(box), vec(camera.light()), len(layers))
+    _march(
+        occupancy,
+        colors,
+        img,
+        vec(camera.position),
+        vec(forward),
+        vec(right),
+        vec(up),
+        np.tan(np.radians(camera.fov) / 2),
+        vec(box),
+        vec(camera.light()),
+        len(layers),
+    )
     render.write_png(img, path, backend="builtin")
 
 
@@ -259,16 +296,29 @@ def _sample(occ: ti.template(), k, p, h):
     w = g - i
     v = 0.0
     for a, b, c in ti.static(ti.ndrange(2, 2, 2)):
-        v += (occ[k, i[0] + a, i[1] + b, i[2] + c] * (w[0] if a else 1 - w[0])
-              * (w[1] if b else 1 - w[1]) * (w[2] if c else 1 - w[2]))
+        v += (
+            occ[k, i[0] + a, i[1] + b, i[2] + c]
+            * (w[0] if a else 1 - w[0])
+            * (w[1] if b else 1 - w[1])
+            * (w[2] if c else 1 - w[2])
+        )
     return v
 
 
 @ti.kernel
-def _march(occ: ti.types.ndarray(dtype=ti.f32, ndim=4), color: ti.types.ndarray(dtype=ti.math.vec3, ndim=1),
-           img: ti.types.ndarray(dtype=ti.math.vec3, ndim=2), eye: ti.math.vec3, forward: ti.math.vec3,
-           right: ti.math.vec3, up: ti.math.vec3, tan_half: ti.f32, box: ti.math.vec3,
-           light: ti.math.vec3, layers: ti.i32):
+def _march(
+    occ: ti.types.ndarray(dtype=ti.f32, ndim=4),
+    color: ti.types.ndarray(dtype=ti.math.vec3, ndim=1),
+    img: ti.types.ndarray(dtype=ti.math.vec3, ndim=2),
+    eye: ti.math.vec3,
+    forward: ti.math.vec3,
+    right: ti.math.vec3,
+    up: ti.math.vec3,
+    tan_half: ti.f32,
+    box: ti.math.vec3,
+    light: ti.math.vec3,
+    layers: ti.i32,
+):
     """Per pixel: the first ½ crossing of any layer along the ray (steps of half a
     cell, then bisection), lit by ambient, diffuse and specular light."""
     h = box / ti.Vector([occ.shape[1], occ.shape[2], occ.shape[3]])
@@ -295,7 +345,7 @@ def _march(occ: ti.types.ndarray(dtype=ti.f32, ndim=4), color: ti.types.ndarray(
                     t += ds
             if hit >= 0:
                 normal = ti.Vector([0.0, 0.0, 0.0])
-                if t == t0:                       # entered inside: the box's face
+                if t == t0:  # entered inside: the box's face
                     a = 0 if near[0] >= near[1] and near[0] >= near[2] else (1 if near[1] >= near[2] else 2)
                     normal[a] = -1.0 if d[a] > 0 else 1.0
                 else:

@@ -5,11 +5,12 @@ backend really in use (``ti.gpu`` and unavailable backends fall back to the CPU
 silently inside Taichi) and refuses f64 where the backend cannot do it.
 ``TAICHI_FLUIDS_ARCH`` sets the default backend when ``arch`` is not given.
 """
+
 import os
 
 import taichi as ti
 
-VERSION = "0.2.0"             # the package's version (pyproject.toml reads it here)
+VERSION = "0.2.0"  # the package's version (pyproject.toml reads it here)
 
 ARCHES = {"cpu": ti.cpu, "gpu": ti.gpu, "cuda": ti.cuda, "vulkan": ti.vulkan, "metal": ti.metal}
 PRECISIONS = {"f32": ti.f32, "f64": ti.f64}
@@ -25,29 +26,43 @@ def init(arch=None, precision="f32", quiet=True, **taichi_options):
     """
     arch = (arch or os.environ.get("TAICHI_FLUIDS_ARCH") or "cpu").lower()
     if arch not in ARCHES:
-        raise ValueError(f"arch={arch!r} is unknown; choose one of {sorted(ARCHES)} "
-                         "(or set TAICHI_FLUIDS_ARCH)")
+        raise ValueError(
+            f"arch={arch!r} is unknown; choose one of {sorted(ARCHES)} (or set TAICHI_FLUIDS_ARCH)"
+        )
     if precision not in PRECISIONS:
         raise ValueError(f"precision={precision!r} is unknown; choose 'f32' or 'f64'")
     if precision == "f64" and arch == "metal":
-        raise ValueError("precision='f64' is not available on Metal; use precision='f32' "
-                         "or arch='cpu'/'cuda'")
+        raise ValueError(
+            "precision='f64' is not available on Metal; use precision='f32' or arch='cpu'/'cuda'"
+        )
     request = (arch, precision)
     if _state:
         if _state["request"] != request:
-            raise RuntimeError(f"Taichi already runs with arch={_state['request'][0]!r}, "
-                               f"precision={_state['request'][1]!r}; one process runs one "
-                               "backend: start a new process for another")
+            raise RuntimeError(
+                f"Taichi already runs with arch={_state['request'][0]!r}, "
+                f"precision={_state['request'][1]!r}; one process runs one "
+                "backend: start a new process for another"
+            )
         return _state["arch"]
-    ti.init(arch=ARCHES[arch], default_fp=PRECISIONS[precision], default_ip=ti.i32,
-            log_level=ti.WARN if quiet else ti.INFO, offline_cache=True, **taichi_options)
+    ti.init(
+        arch=ARCHES[arch],
+        default_fp=PRECISIONS[precision],
+        default_ip=ti.i32,
+        log_level=ti.WARN if quiet else ti.INFO,
+        offline_cache=True,
+        **taichi_options,
+    )
     used = _arch_name(ti.lang.impl.current_cfg().arch)
     if arch not in ("gpu", used):
-        print(f"taichi_fluids: asked for arch={arch!r}, but Taichi runs on {used!r} "
-              f"(the {arch} backend is not available on this machine)")
+        print(
+            f"taichi_fluids: asked for arch={arch!r}, but Taichi runs on {used!r} "
+            f"(the {arch} backend is not available on this machine)"
+        )
     if precision == "f64" and used == "vulkan" and not _vulkan_has_f64():
-        raise ValueError("precision='f64' needs shaderFloat64, which this Vulkan device lacks; "
-                         "use precision='f32', or arch='cpu'/'cuda'")
+        raise ValueError(
+            "precision='f64' needs shaderFloat64, which this Vulkan device lacks; "
+            "use precision='f32', or arch='cpu'/'cuda'"
+        )
     _state.update(request=request, arch=used, precision=precision)
     return used
 
@@ -67,6 +82,7 @@ def _vulkan_has_f64():
     """Probe the device: a value that only f64 can hold must survive a kernel."""
     x = ti.field(ti.f64, shape=())
     try:
+
         @ti.kernel
         def probe():
             x[None] = 1.0 + 1e-12

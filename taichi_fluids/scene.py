@@ -2,6 +2,7 @@
 boundaries and gravity. Pure Python, validated on construction, shared by
 every method; nothing here touches Taichi.
 """
+
 from dataclasses import dataclass, field
 from typing import Callable, Dict, Optional, Sequence, Tuple, Union
 
@@ -16,6 +17,7 @@ AXES = "xyz"
 @dataclass(frozen=True)
 class Fluid:
     """A fluid: ``density`` in kg/m³ and kinematic ``viscosity`` in m²/s."""
+
     name: str
     density: float = 1000.0
     viscosity: float = 1.0e-6
@@ -24,28 +26,35 @@ class Fluid:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"Fluid.name must be a non-empty string, got {self.name!r}")
         if not self.density > 0:
-            raise ValueError(f"Fluid {self.name!r}: density={self.density} must be positive "
-                             "(kg/m³, e.g. 1000 for water)")
+            raise ValueError(
+                f"Fluid {self.name!r}: density={self.density} must be positive (kg/m³, e.g. 1000 for water)"
+            )
         if not self.viscosity > 0:
-            raise ValueError(f"Fluid {self.name!r}: viscosity={self.viscosity} must be positive "
-                             "(kinematic, m²/s, e.g. 1e-6 for water)")
+            raise ValueError(
+                f"Fluid {self.name!r}: viscosity={self.viscosity} must be positive "
+                "(kinematic, m²/s, e.g. 1e-6 for water)"
+            )
 
 
 @dataclass(frozen=True)
 class Immiscible:
     """A pair that keeps a sharp interface with ``surface_tension`` σ in N/m."""
+
     surface_tension: float
 
     def __post_init__(self):
         if not self.surface_tension > 0:
-            raise ValueError(f"Immiscible.surface_tension={self.surface_tension} must be positive "
-                             "(N/m, e.g. 0.072 for water/air); use Miscible(...) for fluids that mix")
+            raise ValueError(
+                f"Immiscible.surface_tension={self.surface_tension} must be positive "
+                "(N/m, e.g. 0.072 for water/air); use Miscible(...) for fluids that mix"
+            )
 
 
 @dataclass(frozen=True)
 class Miscible:
     """A pair that mixes; ``diffusivity`` D in m²/s adds Fickian diffusion
     (0: only the fourth-order smoothing of the bare Cahn-Hilliard model)."""
+
     diffusivity: float = 0.0
 
     def __post_init__(self):
@@ -56,13 +65,16 @@ class Miscible:
 @dataclass(frozen=True)
 class Region:
     """The initial place of a fluid: where ``shape`` is negative, ``fluid`` fills."""
+
     fluid: str
     shape: Shape
 
     def __post_init__(self):
         if not isinstance(self.shape, Shape):
-            raise ValueError(f"Region({self.fluid!r}).shape must be a shape "
-                             f"(Box, Sphere, Wedge, SDF), got {type(self.shape).__name__}")
+            raise ValueError(
+                f"Region({self.fluid!r}).shape must be a shape "
+                f"(Box, Sphere, Wedge, SDF), got {type(self.shape).__name__}"
+            )
 
 
 @dataclass(frozen=True)
@@ -78,6 +90,7 @@ class Scene:
     (no-slip) or 'free_slip'; unnamed sides are walls. ``velocity`` optionally
     gives the initial velocity, ``velocity(points) -> (..., dim)`` in m/s.
     """
+
     size: Sequence[float]
     fluids: Sequence[Fluid]
     pairs: Dict[Tuple[str, str], Union[Immiscible, Miscible]] = field(default_factory=dict)
@@ -147,24 +160,29 @@ class Scene:
         out = {}
         for key, kind in dict(pairs).items():
             if not (isinstance(key, tuple) and len(key) == 2):
-                raise ValueError(f"Scene.pairs key {key!r} must be a pair of fluid names, "
-                                 "e.g. ('air', 'water')")
+                raise ValueError(
+                    f"Scene.pairs key {key!r} must be a pair of fluid names, e.g. ('air', 'water')"
+                )
             for name in key:
                 self._check_name("pairs", name)
             a, b = key
             if a == b:
                 raise ValueError(f"Scene.pairs[{key!r}] pairs a fluid with itself; name two fluids")
             if not isinstance(kind, (Immiscible, Miscible)):
-                raise ValueError(f"Scene.pairs[{key!r}]={kind!r}; use Immiscible(surface_tension=...) "
-                                 "or Miscible(diffusivity=...)")
+                raise ValueError(
+                    f"Scene.pairs[{key!r}]={kind!r}; use Immiscible(surface_tension=...) "
+                    "or Miscible(diffusivity=...)"
+                )
             ordered = (a, b) if names.index(a) < names.index(b) else (b, a)
             if ordered in out:
                 raise ValueError(f"Scene.pairs names ({a!r}, {b!r}) twice; give each pair once")
             out[ordered] = kind
-        missing = [(a, b) for i, a in enumerate(names) for b in names[i + 1:] if (a, b) not in out]
+        missing = [(a, b) for i, a in enumerate(names) for b in names[i + 1 :] if (a, b) not in out]
         if missing:
-            raise ValueError(f"Scene.pairs lacks {missing}: say for every pair of fluids whether "
-                             "it is Immiscible(surface_tension=...) or Miscible(diffusivity=...)")
+            raise ValueError(
+                f"Scene.pairs lacks {missing}: say for every pair of fluids whether "
+                "it is Immiscible(surface_tension=...) or Miscible(diffusivity=...)"
+            )
         return out
 
     def _angles(self, angles):
@@ -172,12 +190,16 @@ class Scene:
         for name, theta in dict(angles).items():
             self._check_name("contact_angles", name)
             if not 0 < theta < 180:
-                raise ValueError(f"Scene.contact_angles[{name!r}]={theta}: an angle in degrees "
-                                 "strictly between 0 and 180, measured inside that fluid")
+                raise ValueError(
+                    f"Scene.contact_angles[{name!r}]={theta}: an angle in degrees "
+                    "strictly between 0 and 180, measured inside that fluid"
+                )
             out[name] = float(theta)
         if len(self.fluids) == 2 and len(out) == 2 and abs(sum(out.values()) - 180) > 1e-9:
-            raise ValueError(f"Scene.contact_angles {out}: the two fluids' angles must add up to "
-                             "180 degrees; give one of them")
+            raise ValueError(
+                f"Scene.contact_angles {out}: the two fluids' angles must add up to "
+                "180 degrees; give one of them"
+            )
         return out
 
     def contact_angle(self, name):
@@ -190,18 +212,22 @@ class Scene:
     def _sides(self, boundary):
         sides = {AXES[a] + s: "wall" for a in range(self.dim) for s in "-+"}
         for key, kind in dict(boundary).items():
-            keys = [key + "-", key + "+"] if key in AXES[:self.dim] else [key]
+            keys = [key + "-", key + "+"] if key in AXES[: self.dim] else [key]
             if not all(k in sides for k in keys):
-                raise ValueError(f"Scene.boundary: unknown side {key!r}; use an axis "
-                                 f"({', '.join(AXES[:self.dim])}) or a side such as 'x-', 'y+'")
+                raise ValueError(
+                    f"Scene.boundary: unknown side {key!r}; use an axis "
+                    f"({', '.join(AXES[: self.dim])}) or a side such as 'x-', 'y+'"
+                )
             if kind not in BOUNDARY_KINDS:
                 raise ValueError(f"Scene.boundary[{key!r}]={kind!r}; choose one of {BOUNDARY_KINDS}")
             for k in keys:
                 sides[k] = kind
-        for a in AXES[:self.dim]:
+        for a in AXES[: self.dim]:
             if (sides[a + "-"] == "periodic") != (sides[a + "+"] == "periodic"):
-                raise ValueError(f"Scene.boundary: axis {a} is periodic on one side only; "
-                                 f"set boundary['{a}'] = 'periodic' for both sides or neither")
+                raise ValueError(
+                    f"Scene.boundary: axis {a} is periodic on one side only; "
+                    f"set boundary['{a}'] = 'periodic' for both sides or neither"
+                )
         return sides
 
     def sample_points(self, lo=None, hi=None, n=None):
@@ -219,9 +245,10 @@ class Scene:
             return 0.0
         u = np.asarray(self.velocity(self.sample_points()), dtype=float)
         if u.shape[-1] != self.dim:
-            raise ValueError(f"Scene.velocity returned {u.shape[-1]} components per point; "
-                             f"the scene is {self.dim}D")
-        return float(np.sqrt((u ** 2).sum(-1)).max())
+            raise ValueError(
+                f"Scene.velocity returned {u.shape[-1]} components per point; the scene is {self.dim}D"
+            )
+        return float(np.sqrt((u**2).sum(-1)).max())
 
     def in_obstacle(self, points):
         """Which of ``points`` (shape (..., dim), metres) lie inside an obstacle."""
@@ -240,9 +267,11 @@ class Scene:
         for i, r in enumerate(self.regions):
             lo, hi = self._region_box(r)
             if np.any(lo >= hi) or not r.shape.inside(self.sample_points(lo, hi)).any():
-                raise ValueError(f"Scene.regions[{i}] ({r.fluid!r}, {type(r.shape).__name__}) "
-                                 "covers no part of the domain: it is empty or lies outside "
-                                 f"the domain [0, {self.size}] m; move or enlarge it")
+                raise ValueError(
+                    f"Scene.regions[{i}] ({r.fluid!r}, {type(r.shape).__name__}) "
+                    "covers no part of the domain: it is empty or lies outside "
+                    f"the domain [0, {self.size}] m; move or enlarge it"
+                )
             boxes.append((lo, hi))
         for i, (a, (alo, ahi)) in enumerate(zip(self.regions, boxes)):
             for j in range(i + 1, len(self.regions)):
@@ -252,6 +281,8 @@ class Scene:
                     continue
                 p = self.sample_points(lo, hi)
                 if (a.shape.inside(p) & b.shape.inside(p)).any():
-                    raise ValueError(f"Scene.regions[{i}] ({a.fluid!r}) and regions[{j}] "
-                                     f"({b.fluid!r}) overlap; every point may start in one "
-                                     "region only: shrink or move one of them")
+                    raise ValueError(
+                        f"Scene.regions[{i}] ({a.fluid!r}) and regions[{j}] "
+                        f"({b.fluid!r}) overlap; every point may start in one "
+                        "region only: shrink or move one of them"
+                    )

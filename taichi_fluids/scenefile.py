@@ -32,6 +32,7 @@ the pair kinds and the shapes), read with Python's tomllib:
 Every error names the file, the key and the fix. The demos' scenes ship with the
 package (``builtin``, ``BUILTIN``): ``load("drop_split")`` reads one by name.
 """
+
 import sys
 from importlib import resources
 from pathlib import Path
@@ -48,8 +49,19 @@ else:
 
 SHAPES = {"box": Box, "sphere": Sphere, "circle": Sphere, "wedge": Wedge}
 KINDS = {"immiscible": Immiscible, "miscible": Miscible}
-TOP = ("size", "fluids", "pairs", "fill", "regions", "obstacles", "boundary", "gravity",
-       "velocity", "contact_angles", "run")
+TOP = (
+    "size",
+    "fluids",
+    "pairs",
+    "fill",
+    "regions",
+    "obstacles",
+    "boundary",
+    "gravity",
+    "velocity",
+    "contact_angles",
+    "run",
+)
 RUN = ("duration", "lbm", "sph")
 BUILTIN = ("drop_split", "ink", "obstacle_flow", "puddle", "separation")
 
@@ -72,8 +84,7 @@ def builtin(name):
     """The path of the scene file ``name`` (without .toml) shipped in the package."""
     path = resources.files(__package__) / "scenes" / f"{name}.toml"
     if not path.is_file():
-        raise SceneFileError(f"{name}: no such scene file, nor a scene of the package "
-                             f"({', '.join(BUILTIN)})")
+        raise SceneFileError(f"{name}: no such scene file, nor a scene of the package ({', '.join(BUILTIN)})")
     return Path(str(path))
 
 
@@ -107,6 +118,7 @@ def load(path):
 
 def parse(data, source="scene"):
     """``load`` for an already parsed TOML document (a dict)."""
+
     def fail(key, message):
         raise SceneFileError(f"{source}: {key}: {message}")
 
@@ -114,8 +126,10 @@ def parse(data, source="scene"):
     for key in ("size", "fluids"):
         if key not in data:
             fail(key, "missing; every scene needs a size (metres) and its fluids")
-    fluids = [_build(Fluid, entry, f"fluids[{k}]", fail, ("name", "density", "viscosity"))
-              for k, entry in enumerate(_tables(data["fluids"], "fluids", fail))]
+    fluids = [
+        _build(Fluid, entry, f"fluids[{k}]", fail, ("name", "density", "viscosity"))
+        for k, entry in enumerate(_tables(data["fluids"], "fluids", fail))
+    ]
     pairs = {}
     for k, entry in enumerate(_tables(data.get("pairs", []), "pairs", fail)):
         key = f"pairs[{k}]"
@@ -125,8 +139,11 @@ def parse(data, source="scene"):
             fail(f"{key}.fluids", 'give the two fluid names, e.g. fluids = ["drop", "light"]')
         kind = [k for k in KINDS if k in entry]
         if len(kind) != 1:
-            fail(key, "give exactly one of immiscible = { surface_tension = ... } or "
-                      "miscible = { diffusivity = ... }")
+            fail(
+                key,
+                "give exactly one of immiscible = { surface_tension = ... } or "
+                "miscible = { diffusivity = ... }",
+            )
         pairs[tuple(names)] = _build(KINDS[kind[0]], entry[kind[0]], f"{key}.{kind[0]}", fail)
     regions = []
     for k, entry in enumerate(_tables(data.get("regions", []), "regions", fail)):
@@ -135,16 +152,24 @@ def parse(data, source="scene"):
         if not isinstance(entry.get("fluid"), str):
             fail(f"{key}.fluid", 'name the fluid that fills the shape, e.g. fluid = "drop"')
         regions.append(Region(entry["fluid"], _shape(entry, key, fail)))
-    obstacles = [_shape(entry, f"obstacles[{k}]", fail)
-                 for k, entry in enumerate(_tables(data.get("obstacles", []), "obstacles", fail))]
+    obstacles = [
+        _shape(entry, f"obstacles[{k}]", fail)
+        for k, entry in enumerate(_tables(data.get("obstacles", []), "obstacles", fail))
+    ]
     for key in ("boundary", "contact_angles"):
         if not isinstance(data.get(key, {}), dict):
-            fail(key, f"a table, e.g. {key} = " + ('{ x = "periodic" }' if key == "boundary"
-                                                    else "{ drop = 60.0 }"))
+            fail(
+                key,
+                f"a table, e.g. {key} = "
+                + ('{ x = "periodic" }' if key == "boundary" else "{ drop = 60.0 }"),
+            )
     velocity = data.get("velocity")
     if velocity is not None:
-        if not (isinstance(velocity, list) and all(isinstance(v, (int, float)) for v in velocity)
-                and len(velocity) == len(data["size"])):
+        if not (
+            isinstance(velocity, list)
+            and all(isinstance(v, (int, float)) for v in velocity)
+            and len(velocity) == len(data["size"])
+        ):
             fail("velocity", f"a uniform initial velocity, {len(data['size'])} numbers in m/s")
         velocity = Uniform(velocity)
     run = data.get("run", {})
@@ -153,13 +178,24 @@ def parse(data, source="scene"):
     _known(run, RUN, "run", fail)
     for method in ("lbm", "sph"):
         if not isinstance(run.get(method, {}), dict):
-            fail(f"run.{method}", f"a table of simulate() options, e.g. {method} = "
-                                  + ("{ resolution = 128 }" if method == "lbm" else "{ spacing = 1e-4 }"))
+            fail(
+                f"run.{method}",
+                f"a table of simulate() options, e.g. {method} = "
+                + ("{ resolution = 128 }" if method == "lbm" else "{ spacing = 1e-4 }"),
+            )
     try:
-        scene = Scene(size=data["size"], fluids=fluids, pairs=pairs, fill=data.get("fill"),
-                      regions=regions, obstacles=obstacles, boundary=data.get("boundary", {}),
-                      gravity=data.get("gravity"), velocity=velocity,
-                      contact_angles=data.get("contact_angles", {}))
+        scene = Scene(
+            size=data["size"],
+            fluids=fluids,
+            pairs=pairs,
+            fill=data.get("fill"),
+            regions=regions,
+            obstacles=obstacles,
+            boundary=data.get("boundary", {}),
+            gravity=data.get("gravity"),
+            velocity=velocity,
+            contact_angles=data.get("contact_angles", {}),
+        )
     except (ValueError, TypeError) as e:
         raise SceneFileError(f"{source}: {e}") from None
     return scene, run
@@ -174,15 +210,20 @@ def _tables(value, key, fail):
 def _known(entry, allowed, where, fail):
     for key in entry:
         if key not in allowed:
-            fail(f"{where}.{key}" if where != "the top level" else key,
-                 f"unknown key; {where} takes {', '.join(allowed)}")
+            fail(
+                f"{where}.{key}" if where != "the top level" else key,
+                f"unknown key; {where} takes {', '.join(allowed)}",
+            )
 
 
 def _shape(entry, key, fail):
     names = [k for k in entry if k in SHAPES]
     if len(names) != 1:
-        fail(key, f"give exactly one shape: {', '.join(SHAPES)}, e.g. "
-                  "sphere = { center = [0.5, 0.5], radius = 0.1 }")
+        fail(
+            key,
+            f"give exactly one shape: {', '.join(SHAPES)}, e.g. "
+            "sphere = { center = [0.5, 0.5], radius = 0.1 }",
+        )
     cls = SHAPES[names[0]]
     return _build(cls, entry[names[0]], f"{key}.{names[0]}", fail)
 

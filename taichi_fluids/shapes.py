@@ -4,6 +4,7 @@ Every shape maps points of shape (..., dim) in metres to signed distances
 (negative inside) with numpy, and gives a bounding box so the scene can check
 regions for emptiness and overlap. 2D shapes extrude along z in 3D scenes.
 """
+
 from dataclasses import dataclass
 from typing import Callable, Optional
 
@@ -33,6 +34,7 @@ class Shape:
 @dataclass(frozen=True)
 class Box(Shape):
     """Axis-aligned box between corners ``lo`` and ``hi``."""
+
     lo: tuple
     hi: tuple
 
@@ -58,6 +60,7 @@ class Box(Shape):
 @dataclass(frozen=True)
 class Sphere(Shape):
     """Sphere (3D) or circle (2D) of ``radius`` around ``center``."""
+
     center: tuple
     radius: float
 
@@ -83,6 +86,7 @@ class Wedge(Shape):
     """Isosceles triangle with its sharp edge at ``tip`` pointing along ``direction``
     (default +y), ``height`` from tip to base and ``half_angle`` in degrees; a
     triangular prism along z in 3D."""
+
     tip: tuple
     height: float
     half_angle: float = 20.0
@@ -91,8 +95,10 @@ class Wedge(Shape):
     def __post_init__(self):
         object.__setattr__(self, "tip", _vec("Wedge.tip", self.tip, dims=(2,)))
         if not self.height > 0 or not 0 < self.half_angle < 90:
-            raise ValueError("Wedge needs height > 0 and 0 < half_angle < 90 degrees, got "
-                             f"height={self.height}, half_angle={self.half_angle}")
+            raise ValueError(
+                "Wedge needs height > 0 and 0 < half_angle < 90 degrees, got "
+                f"height={self.height}, half_angle={self.half_angle}"
+            )
         d = np.array(_vec("Wedge.direction", self.direction, dims=(2,)))
         if not np.linalg.norm(d) > 0:
             raise ValueError("Wedge.direction must be a non-zero 2D vector")
@@ -117,6 +123,7 @@ class Wedge(Shape):
 class SDF(Shape):
     """Any signed-distance function ``fn(points) -> distances`` (negative inside);
     ``lo``/``hi`` bound it (the whole domain when omitted)."""
+
     fn: Callable
     lo: Optional[tuple] = None
     hi: Optional[tuple] = None
@@ -124,8 +131,10 @@ class SDF(Shape):
     def sdf(self, points):
         d = np.asarray(self.fn(points), dtype=float)
         if d.shape != points.shape[:-1]:
-            raise ValueError(f"SDF function returned shape {d.shape} for points of shape "
-                             f"{points.shape}; it must return one distance per point")
+            raise ValueError(
+                f"SDF function returned shape {d.shape} for points of shape "
+                f"{points.shape}; it must return one distance per point"
+            )
         return d
 
     def bounds(self, dim):

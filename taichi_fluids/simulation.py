@@ -8,6 +8,7 @@ A solver provides ``_step_once()`` (one step; returns its time step in seconds),
 fixed time step takes for ``duration``, None for an adaptive one), ``amounts()``,
 ``fields()`` and ``describe()``; everything else lives here.
 """
+
 import math
 import time
 from dataclasses import dataclass
@@ -25,6 +26,7 @@ class Amount:
     the integer the method conserves exactly for it (particles, or the fluid's total
     concentration in fixed-point units on the lattice), or None where the amount is
     conserved to round-off only (a single fluid on the lattice)."""
+
     mass: float
     exact: Optional[int] = None
 
@@ -41,8 +43,8 @@ class Simulation:
     state is checked for blow-up and kept as the last good state."""
 
     RATE_UNIT = ""
-    POINTS = ""             # what ``points`` counts
-    limit = None            # the time-step limit active in the last step, where adaptive
+    POINTS = ""  # what ``points`` counts
+    limit = None  # the time-step limit active in the last step, where adaptive
     scene = None
     plan = None
     points = 0
@@ -96,8 +98,7 @@ class Simulation:
     def advance(self, t: float, max_steps: Optional[int] = None) -> "Simulation":
         """Advance ``t`` simulated seconds (a fixed step: rounded to whole steps; an
         adaptive one: the last step ends at or past it), at most ``max_steps`` steps."""
-        self._run(self._targets(t, 1, max_steps)[0])
-        return self
+        return self.advance_to(self.time + t, max_steps)
 
     def advance_to(self, end: float, max_steps: Optional[int] = None) -> "Simulation":
         """Advance to simulated time ``end`` (a fixed step: to the nearest step; an
@@ -115,8 +116,9 @@ class Simulation:
         fixed = self.steps_in(end - self.time)
         return self.time >= end if fixed is None else fixed == 0
 
-    def chunks(self, duration: float, count: int,
-               max_steps: Optional[int] = None) -> Iterator[Tuple[int, float]]:
+    def chunks(
+        self, duration: float, count: int, max_steps: Optional[int] = None
+    ) -> Iterator[Tuple[int, float]]:
         """Advance ``duration`` simulated seconds (at most ``max_steps`` steps) in
         ``count`` near-equal chunks, yielding after each the steps done so far and the
         seconds spent stepping (device synchronised); ``duration`` may be ``math.inf``
@@ -139,8 +141,13 @@ class Simulation:
             raise ValueError("an unbounded duration needs max_steps")
         fixed = self.steps_in(duration) if math.isfinite(duration) else None
         total = fixed if max_steps is None else max_steps if fixed is None else min(fixed, max_steps)
-        return [(math.inf if fixed is not None else start + duration * k / count,
-                 None if total is None else first + round(total * k / count)) for k in range(1, count + 1)]
+        return [
+            (
+                math.inf if fixed is not None else start + duration * k / count,
+                None if total is None else first + round(total * k / count),
+            )
+            for k in range(1, count + 1)
+        ]
 
     def _run(self, target):
         end, last = target
@@ -154,16 +161,22 @@ class Simulation:
     def state(self) -> dict:
         """What later steps read from earlier ones, as numpy arrays and numbers:
         ``restore`` sets it back (a checkpoint is this state, saved)."""
-        return {"steps_done": self.steps_done, "time": self.time,
-                **{k: f.to_numpy() for k, f in self._state_fields().items()}}
+        return {
+            "steps_done": self.steps_done,
+            "time": self.time,
+            **{k: f.to_numpy() for k, f in self._state_fields().items()},
+        }
 
     def restore(self, state: dict) -> None:
         """Set the solver to a ``state()`` taken from a solver of the same scene and options."""
         fields = self._state_fields()
         if set(state) - {"steps_done", "time"} != set(fields) or any(
-                np.shape(state[k]) != _array_shape(f) for k, f in fields.items()):
-            raise ValueError("this state is of another scene, method or size: restore it into a "
-                             "solver built with the same scene file and options")
+            np.shape(state[k]) != _array_shape(f) for k, f in fields.items()
+        ):
+            raise ValueError(
+                "this state is of another scene, method or size: restore it into a "
+                "solver built with the same scene file and options"
+            )
         for k, f in fields.items():
             f.from_numpy(state[k])
         self.steps_done, self._time = int(state["steps_done"]), float(state["time"])
@@ -181,10 +194,10 @@ class Simulation:
         self.restore(self._good)
         raise SimulationDiverged(
             f"the run diverged by step {step + self.check_every} (t > {t:.4g} s): {what}; "
-            f"state of step {step} restored. {fix}")
+            f"state of step {step} restored. {fix}"
+        )
 
     # ---------------------------------------------------------------- read-outs
     def diagnostics(self) -> dict:
         """Step, time, each fluid's amount, and the solver's own figures."""
-        return {"step": self.steps_done, "time": self.time, "amounts": self.amounts(),
-                **self._diagnostics()}
+        return {"step": self.steps_done, "time": self.time, "amounts": self.amounts(), **self._diagnostics()}

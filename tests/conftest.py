@@ -1,5 +1,6 @@
 """One Taichi backend per test session: ``--arch cpu`` (default) or ``--arch vulkan``
 for the portability pass (``--arch cuda`` on a GPU machine)."""
+
 import pytest
 
 
@@ -15,9 +16,11 @@ def pytest_configure(config):
 @pytest.fixture(scope="session", autouse=True)
 def arch(request):
     import taichi_fluids as tf
+
     wanted = request.config.getoption("--arch")
     used = tf.init(wanted)
     if wanted != "gpu" and used != wanted:
-        pytest.exit(f"--arch {wanted} asked for, but Taichi runs on {used}: the backend is missing",
-                    returncode=1)
+        pytest.exit(
+            f"--arch {wanted} asked for, but Taichi runs on {used}: the backend is missing", returncode=1
+        )
     return used

@@ -1,4 +1,5 @@
 """Scenes shared by the tests, in SI units (water-like fluid)."""
+
 import numpy as np
 
 import taichi_fluids as tf
@@ -14,8 +15,9 @@ def channel(dim, cells, height=1e-3, g=1e-2, length_cells=2, obstacles=(), sides
     boundary = {"x": "periodic", "y": sides}
     if dim == 3:
         boundary["z"] = "periodic"
-    return tf.Scene(size=size, fluids=[WATER], boundary=boundary,
-                    gravity=(g,) + (0.0,) * (dim - 1), obstacles=obstacles)
+    return tf.Scene(
+        size=size, fluids=[WATER], boundary=boundary, gravity=(g,) + (0.0,) * (dim - 1), obstacles=obstacles
+    )
 
 
 def poiseuille(y, height, g, nu):
@@ -31,9 +33,10 @@ def demo_module(name):
     import importlib.util
     import sys
     from pathlib import Path
+
     path = Path(__file__).resolve().parents[1] / "demos" / f"{name}.py"
     if str(path.parent) not in sys.path:
-        sys.path.insert(0, str(path.parent))     # the demos' shared module, as when run
+        sys.path.insert(0, str(path.parent))  # the demos' shared module, as when run
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -46,9 +49,11 @@ def run_python(code, env=None, timeout=600, cwd=None):
     import os
     import subprocess
     import sys
+
     full_env = dict(os.environ, **(env or {}))
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          env=full_env, timeout=timeout, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=full_env, timeout=timeout, cwd=cwd
+    )
 
 
 _vulkan = {}

@@ -1,5 +1,6 @@
 """Short runs whose populations must agree across backends (run as a script it
 saves them: ``python tests/portability_case.py ARCH OUT.npz``)."""
+
 import sys
 
 import numpy as np
@@ -10,26 +11,56 @@ import taichi_fluids as tf
 def cases():
     water = tf.Fluid("water", 1000.0, 1e-6)
     wedge = tf.Wedge(tip=(0.6e-3, 0.4e-3), height=0.3e-3, half_angle=25)
-    yield ("channel_bgk", tf.Scene(
-        size=(1.2e-3, 0.8e-3), fluids=[water], boundary={"x": "periodic"}, gravity=(0.05, 0.0),
-        obstacles=[tf.Circle((0.3e-3, 0.45e-3), 0.12e-3), wedge]), dict(resolution=48), 400)
-    yield ("free_slip_trt", tf.Scene(
-        size=(1e-3, 1e-3), fluids=[water], boundary={"x": "free_slip"}, gravity=(0.0, -0.5),
-        velocity=lambda p: np.stack([np.sin(6e3 * p[..., 1]), 0 * p[..., 0]], -1) * 2e-3),
-        dict(resolution=32, collision="trt"), 300)
-    yield ("box_3d_trt", tf.Scene(
-        size=(1e-3, 0.5e-3, 0.5e-3), fluids=[water], boundary={"x": "periodic", "z": "free_slip"},
-        gravity=(0.05, 0.0, 0.0), obstacles=[tf.Sphere((0.5e-3, 0.25e-3, 0.25e-3), 0.1e-3)]),
-        dict(resolution=24, collision="trt"), 100)
+    yield (
+        "channel_bgk",
+        tf.Scene(
+            size=(1.2e-3, 0.8e-3),
+            fluids=[water],
+            boundary={"x": "periodic"},
+            gravity=(0.05, 0.0),
+            obstacles=[tf.Circle((0.3e-3, 0.45e-3), 0.12e-3), wedge],
+        ),
+        dict(resolution=48),
+        400,
+    )
+    yield (
+        "free_slip_trt",
+        tf.Scene(
+            size=(1e-3, 1e-3),
+            fluids=[water],
+            boundary={"x": "free_slip"},
+            gravity=(0.0, -0.5),
+            velocity=lambda p: np.stack([np.sin(6e3 * p[..., 1]), 0 * p[..., 0]], -1) * 2e-3,
+        ),
+        dict(resolution=32, collision="trt"),
+        300,
+    )
+    yield (
+        "box_3d_trt",
+        tf.Scene(
+            size=(1e-3, 0.5e-3, 0.5e-3),
+            fluids=[water],
+            boundary={"x": "periodic", "z": "free_slip"},
+            gravity=(0.05, 0.0, 0.0),
+            obstacles=[tf.Sphere((0.5e-3, 0.25e-3, 0.25e-3), 0.1e-3)],
+        ),
+        dict(resolution=24, collision="trt"),
+        100,
+    )
 
 
 def sph_tank():
     """Two SPH fluids (ratio 10) with interface tension settling under gravity."""
     top, bottom = tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
-    return tf.Scene(size=(0.1, 0.1), fluids=[top, bottom], fill="top",
-                    pairs={("top", "bottom"): tf.Immiscible(0.01)},
-                    regions=[tf.Region("bottom", tf.Circle((0.05, 0.03), 0.02))],
-                    boundary={"x": "periodic"}, gravity=(0.0, -9.81))
+    return tf.Scene(
+        size=(0.1, 0.1),
+        fluids=[top, bottom],
+        fill="top",
+        pairs={("top", "bottom"): tf.Immiscible(0.01)},
+        regions=[tf.Region("bottom", tf.Circle((0.05, 0.03), 0.02))],
+        boundary={"x": "periodic"},
+        gravity=(0.0, -9.81),
+    )
 
 
 def run():

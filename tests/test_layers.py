@@ -1,5 +1,6 @@
 """The package's layers read bottom-up: no module imports one of a higher layer
 (read from the source, so lazy imports inside functions count too)."""
+
 import ast
 from pathlib import Path
 
@@ -13,7 +14,7 @@ LAYERS = [  # bottom-up; a module may import its own layer and those below
     {"lbm", "sph"},
     {"render", "render3d", "export", "analysis", "checkpoint"},
     {"studies"},
-    {"cli"},                          # taichi-fluids run | bench (a study) | info
+    {"cli"},  # taichi-fluids run | bench (a study) | info
 ]
 
 
@@ -29,15 +30,17 @@ def imports(path):
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom):
             if node.level:
-                base = package[:len(package) - node.level + 1]
+                base = package[: len(package) - node.level + 1]
                 target = ".".join(base + tuple(filter(None, [node.module])))
             elif (node.module or "").startswith("taichi_fluids"):
-                target = node.module[len("taichi_fluids") + 1:]
+                target = node.module[len("taichi_fluids") + 1 :]
             else:
                 continue
             out |= {f"{target}.{a.name}".strip(".") if not target else target for a in node.names}
         elif isinstance(node, ast.Import):
-            out |= {a.name[len("taichi_fluids") + 1:] for a in node.names if a.name.startswith("taichi_fluids.")}
+            out |= {
+                a.name[len("taichi_fluids") + 1 :] for a in node.names if a.name.startswith("taichi_fluids.")
+            }
     return {m for m in out if m}
 
 
@@ -46,7 +49,7 @@ def test_no_module_imports_a_higher_layer():
     for path in sorted(PACKAGE.rglob("*.py")):
         module = ".".join(path.relative_to(PACKAGE).with_suffix("").parts)
         if module == "__init__":
-            continue                      # the package's face: it offers every layer
+            continue  # the package's face: it offers every layer
         own = layer_of(module)
         for target in imports(path):
             if target and target.split(".")[0] != "__init__" and layer_of(target) > own:
@@ -56,7 +59,11 @@ def test_no_module_imports_a_higher_layer():
 
 def test_the_library_never_imports_the_studies():
     """Only the command line (``bench``) reaches the studies."""
-    users = [str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py")
-             if "studies" not in p.parts and p.name != "cli.py"
-             and any(t.startswith("studies") for t in imports(p))]
+    users = [
+        str(p.relative_to(PACKAGE))
+        for p in PACKAGE.rglob("*.py")
+        if "studies" not in p.parts
+        and p.name != "cli.py"
+        and any(t.startswith("studies") for t in imports(p))
+    ]
     assert not users, users

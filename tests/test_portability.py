@@ -6,6 +6,7 @@ velocities agree to 10⁻²: the Tait pressure B((ρ/ρ0)^7 - 1) near rest turns
 backends' f32 rounding of the power (10⁻⁷) into pressure noise of order 7B·10⁻⁷,
 2.5·10⁻³ of the velocity after 100 steps here.
 """
+
 import subprocess
 import sys
 from pathlib import Path
@@ -28,6 +29,6 @@ def test_backends_agree(arch, tmp_path):
     theirs = np.load(out)
     for name, ours in portability_case.run().items():
         scale = np.abs(ours).max()
-        assert scale > 1e-4, name                                   # something happened
+        assert scale > 1e-4, name  # something happened
         err = np.abs(ours - theirs[name]).max() / scale
         assert err < (1e-2 if name.startswith("sph") else 2e-5), (name, err)

@@ -1,4 +1,5 @@
 """runtime.init: the one ti.init, the arch really used, refusals."""
+
 import pytest
 from helpers import run_python, vulkan_available
 
@@ -8,7 +9,7 @@ from taichi_fluids import runtime
 
 def test_reports_the_arch_in_use(arch):
     assert runtime.arch() == arch
-    assert tf.init(arch) == arch            # same request: no re-init
+    assert tf.init(arch) == arch  # same request: no re-init
 
 
 def test_refusals():
@@ -28,8 +29,9 @@ def test_environment_sets_the_default():
     assert r.stdout.strip().splitlines()[-1] == "cpu", r.stderr
     if not vulkan_available():
         pytest.skip("no Vulkan device on this machine (install mesa-vulkan-drivers)")
-    r = run_python("import taichi_fluids as tf; print(tf.init(precision='f64'))",
-                   env={"TAICHI_FLUIDS_ARCH": "vulkan"})
+    r = run_python(
+        "import taichi_fluids as tf; print(tf.init(precision='f64'))", env={"TAICHI_FLUIDS_ARCH": "vulkan"}
+    )
     assert r.stdout.strip().splitlines()[-1] == "vulkan", r.stderr
 
 

@@ -1,5 +1,6 @@
 """The contract both solvers keep (``taichi_fluids.simulation``): the same calls, the
 same shapes of answer, on the lattice and with particles."""
+
 import math
 
 import numpy as np
@@ -8,9 +9,14 @@ import pytest
 import taichi_fluids as tf
 from taichi_fluids.simulation import Amount, Simulation
 
-DROP = tf.Scene(size=(0.01, 0.01), fluids=[tf.Fluid("drop", 1000.0, 1e-5), tf.Fluid("host", 100.0, 1e-5)],
-                fill="host", pairs={("drop", "host"): tf.Immiscible(0.01)},
-                regions=[tf.Region("drop", tf.Circle((0.005, 0.004), 0.002))], gravity=(0.0, -1.0))
+DROP = tf.Scene(
+    size=(0.01, 0.01),
+    fluids=[tf.Fluid("drop", 1000.0, 1e-5), tf.Fluid("host", 100.0, 1e-5)],
+    fill="host",
+    pairs={("drop", "host"): tf.Immiscible(0.01)},
+    regions=[tf.Region("drop", tf.Circle((0.005, 0.004), 0.002))],
+    gravity=(0.0, -1.0),
+)
 METHODS = {"lbm": {"resolution": 24}, "sph": {"resolution": 20}}
 
 
@@ -29,9 +35,9 @@ def test_both_methods_answer_the_contract(sim):
     drop = amounts["drop"]
     if sim.POINTS == "cells":
         width = 4 * 0.01 / 24
-        assert drop.mass == pytest.approx(1000 * (math.pi * 0.002 ** 2 + math.pi ** 3 * width ** 2 / 48), rel=0.03)
+        assert drop.mass == pytest.approx(1000 * (math.pi * 0.002**2 + math.pi**3 * width**2 / 48), rel=0.03)
     else:
-        assert drop.exact == 52 and drop.mass == pytest.approx(52 * 1000 * 0.0005 ** 2, rel=0.005)
+        assert drop.exact == 52 and drop.mass == pytest.approx(52 * 1000 * 0.0005**2, rel=0.005)
     assert all(isinstance(a.exact, int) and a.exact > 0 for a in amounts.values())
     d = sim.diagnostics()
     assert {"step", "time", "amounts", "max_speed"} <= set(d) and d["amounts"] == amounts

@@ -14,6 +14,7 @@ skipped with a note):
 
     python benchmarks/peers/peers.py [--reps 3] [--json benchmarks/results/peers.json]
 """
+
 import argparse
 import importlib.util
 import json
@@ -37,19 +38,21 @@ def lbmpy_mlups(dim, n, steps, reps):
     import pystencils as ps
     from lbmpy import LBMConfig, LBStencil, Method, Stencil
     from lbmpy.lbstep import LatticeBoltzmannStep
+
     stencil = Stencil.D2Q9 if dim == 2 else Stencil.D3Q19
-    step = LatticeBoltzmannStep(domain_size=(n,) * dim, periodicity=True,
-                                lbm_config=LBMConfig(stencil=LBStencil(stencil), method=Method.SRT,
-                                                     relaxation_rate=1.8),
-                                optimization={"target": ps.Target.CPU, "openmp": os.cpu_count(),
-                                              "double_precision": False})
+    step = LatticeBoltzmannStep(
+        domain_size=(n,) * dim,
+        periodicity=True,
+        lbm_config=LBMConfig(stencil=LBStencil(stencil), method=Method.SRT, relaxation_rate=1.8),
+        optimization={"target": ps.Target.CPU, "openmp": os.cpu_count(), "double_precision": False},
+    )
     step.run(10)
     times = []
     for _ in range(reps):
         t0 = time.perf_counter()
         step.run(steps)
         times.append(time.perf_counter() - t0)
-    return n ** dim * steps / statistics.median(times) / 1e6
+    return n**dim * steps / statistics.median(times) / 1e6
 
 
 def lbmpy_laplace(radius, n, steps, mobility, reps, sigma=0.01, alpha=1.0):
@@ -65,18 +68,25 @@ def lbmpy_laplace(radius, n, steps, mobility, reps, sigma=0.01, alpha=1.0):
     import numpy as np
     import pystencils as ps
     from lbmpy.phasefield.scenarios import create_n_phase_model
+
     dh = ps.create_data_handling((n, n), periodicity=True)
     add, fill = dh.add_array, dh.fill
     # f32: PhaseFieldStep adds φ, μ, F and P as float64, which double_precision=False refuses
     dh.add_array = lambda *a, dtype=np.float32, **kw: add(*a, dtype=dtype, **kw)
     # a single order parameter is a scalar array, which lbmpy 2.0 fills with value_idx=0 (an assertion)
     dh.fill = lambda name, val, value_idx=None, **kw: fill(
-        name, val, value_idx if dh.values_per_cell(name) else None, **kw)
+        name, val, value_idx if dh.values_per_cell(name) else None, **kw
+    )
     # one thread: at n = 62 its six kernels a step are too short for OpenMP, which ran 200 times
     # slower while another process held one of 2 cores (0.28 MLUPS against 57 on one thread)
-    sc = create_n_phase_model(alpha=alpha, num_phases=2, surface_tensions=lambda i, j: sigma if i != j else 0,
-                              data_handling=dh, cahn_hilliard_gammas=2 * mobility,
-                              optimization={"openmp": False, "double_precision": False})
+    sc = create_n_phase_model(
+        alpha=alpha,
+        num_phases=2,
+        surface_tensions=lambda i, j: sigma if i != j else 0,
+        data_handling=dh,
+        cahn_hilliard_gammas=2 * mobility,
+        optimization={"openmp": False, "double_precision": False},
+    )
     for b in dh.iterate(ghost_layers=False):
         x, y = b.midpoint_arrays
         r = np.hypot(x - n / 2, y - n / 2)
@@ -88,8 +98,11 @@ def lbmpy_laplace(radius, n, steps, mobility, reps, sigma=0.01, alpha=1.0):
         t0 = time.perf_counter()
         sc.run(len(part))
         rates.append(n * n * len(part) / (time.perf_counter() - t0) / 1e6)
-    rho, P, phi = (dh.gather_array(sc.hydro_lbm_step.density_data_name),
-                   dh.gather_array(sc.pressure_tensor_field_name), sc.phi[:, :])  # P: xx, xy, yy
+    rho, P, phi = (
+        dh.gather_array(sc.hydro_lbm_step.density_data_name),
+        dh.gather_array(sc.pressure_tensor_field_name),
+        sc.phi[:, :],
+    )  # P: xx, xy, yy
     p = rho / 3 + (P[..., 0] + P[..., 2]) / 2
     dp = p[phi > 0.99].mean() - p[phi < 0.01].mean()
     spurious = float(np.sqrt((dh.gather_array(sc.vel_field_name) ** 2).sum(-1)).max())
@@ -103,8 +116,12 @@ def splishsplash_rate(simulated, reps):
     preload = ":".join(str(p) for p in sorted(libs.glob("libGL*.so*")) if "GLU" not in p.name)
     rates, particles = [], 0
     for _ in range(reps):
-        r = subprocess.run([sys.executable, str(HERE / "splishsplash_dambreak.py"), str(simulated)],
-                           capture_output=True, text=True, env=dict(os.environ, LD_PRELOAD=preload))
+        r = subprocess.run(
+            [sys.executable, str(HERE / "splishsplash_dambreak.py"), str(simulated)],
+            capture_output=True,
+            text=True,
+            env=dict(os.environ, LD_PRELOAD=preload),
+        )
         line = next((out for out in r.stdout.splitlines() if out.startswith("{")), None)
         if line is None:
             raise RuntimeError(f"SPlisHSPlasH failed (exit {r.returncode}): {r.stderr[-300:]}")
@@ -130,8 +147,12 @@ def main(argv=None):
     if importlib.util.find_spec("lbmpy"):
         for dim, n, steps in ((2, 512, 200), (3, 128, 40)):
             ours = throughput.lbm_mlups(1, dim, n, "bgk", False, steps, args.reps)
-            pair(f"lbmpy D{dim}Q{9 if dim == 2 else 19} BGK {n}^{dim} f32", lbmpy_mlups(dim, n, steps, args.reps),
-                 ours, "MLUPS")
+            pair(
+                f"lbmpy D{dim}Q{9 if dim == 2 else 19} BGK {n}^{dim} f32",
+                lbmpy_mlups(dim, n, steps, args.reps),
+                ours,
+                "MLUPS",
+            )
         radius, n, steps = 16, 62, 8000
         runs = [validation.laplace_lattice(radius, n, steps) for _ in range(args.reps)]
         error, spurious, mlups = lbmpy_laplace(radius, n, steps, runs[0].sim.energy.mobility, args.reps)
@@ -144,8 +165,12 @@ def main(argv=None):
     if importlib.util.find_spec("pysplishsplash"):
         particles, peer = splishsplash_rate(0.25, args.reps)
         n, ours = throughput.sph_rate(3, 22, 200, args.reps)
-        pair(f"SPlisHSPlasH WCSPH dam break ({particles} / our {n})", peer / 1e6, ours / 1e6,
-             "M particle-steps/s")
+        pair(
+            f"SPlisHSPlasH WCSPH dam break ({particles} / our {n})",
+            peer / 1e6,
+            ours / 1e6,
+            "M particle-steps/s",
+        )
     else:
         print("pysplishsplash is not installed: skipped (pip install pysplishsplash)")
     if args.json:

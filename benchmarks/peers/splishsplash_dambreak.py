@@ -5,6 +5,7 @@ system libGLX (mesa, for Vulkan) its bundled libGLdispatch crashes on import.
 
     python benchmarks/peers/splishsplash_dambreak.py [simulated seconds]
 """
+
 import importlib.metadata
 import json
 import os
@@ -24,14 +25,16 @@ def shipped_scene(name):
     for f in dist.files or ():
         if f.name == name and "Scenes" in f.parts:
             return Path(dist.locate_file(f)).resolve()
-    raise FileNotFoundError(f"pysplishsplash installed no scene {name}; reinstall it (pip install pysplishsplash)")
+    raise FileNotFoundError(
+        f"pysplishsplash installed no scene {name}; reinstall it (pip install pysplishsplash)"
+    )
 
 
 def main():
     simulated = float(sys.argv[1]) if len(sys.argv) > 1 else 0.2
     original = shipped_scene(Path(sph.Extras.Scenes.DamBreakModel).name)
     scene = json.loads(original.read_text())
-    scene["Configuration"]["simulationMethod"] = 0            # WCSPH
+    scene["Configuration"]["simulationMethod"] = 0  # WCSPH
     for body in scene.get("RigidBodies", []):
         body["geometryFile"] = str((original.parent / body["geometryFile"]).resolve())
     folder = Path(tempfile.mkdtemp())
@@ -42,15 +45,16 @@ def main():
     count = {"steps": 0, "particles": 0}
     clock = []
 
-    def step():            # the simulation's objects live only while it runs
+    def step():  # the simulation's objects live only while it runs
         clock.append(time.perf_counter())
         count["particles"] = sph.Simulation.getCurrent().getFluidModel(0).numActiveParticles()
+
     base.setTimeStepCB(step)
     base.run()
     # from the end of the first step (boundary maps built) to the end of the last
     count["steps"], count["seconds"] = len(clock) - 1, clock[-1] - clock[0]
     print(json.dumps(count), flush=True)
-    os._exit(0)          # its teardown crashes after the run
+    os._exit(0)  # its teardown crashes after the run
 
 
 if __name__ == "__main__":

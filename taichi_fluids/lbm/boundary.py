@@ -8,6 +8,7 @@ f_i(x, t+1) = f*_i(x - c_i, t) inside the fluid, with at the domain sides
   with m(i) the direction mirrored in the wall's axis d.
 Everything about the sides is resolved at compile time (``ti.static``).
 """
+
 from itertools import combinations
 
 import taichi as ti
@@ -21,9 +22,9 @@ PERIODIC, WALL = KINDS.index("periodic"), KINDS.index("wall")
 class Boundaries:
     def __init__(self, lat, sides, shape, solid=None):
         self.lat = lat
-        self.sides = sides          # per axis: (kind at the low side, kind at the high side)
+        self.sides = sides  # per axis: (kind at the low side, kind at the high side)
         self.shape = tuple(shape)
-        self.solid = solid          # u8 field, 1 in obstacle cells; None without obstacles
+        self.solid = solid  # u8 field, 1 in obstacle cells; None without obstacles
         self.has_solid = solid is not None
 
     def _inflow_kind(self, i, d):
@@ -33,8 +34,9 @@ class Boundaries:
 
     def _reflections(self, i):
         """(bit mask of reflected axes, mirrored direction) for every free-slip combination."""
-        axes = [d for d in range(self.lat.dim)
-                if self.lat.c[i][d] != 0 and self._inflow_kind(i, d) == "free_slip"]
+        axes = [
+            d for d in range(self.lat.dim) if self.lat.c[i][d] != 0 and self._inflow_kind(i, d) == "free_slip"
+        ]
         out = []
         for k in range(1, len(axes) + 1):
             for subset in combinations(axes, k):

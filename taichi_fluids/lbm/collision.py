@@ -12,6 +12,7 @@ the flow rather than of the weights (FluidX3D's DDF shifting; docs/references.md
 
 The source S = S⁺ + S⁻ (even and odd parts) comes from ``forcing``.
 """
+
 from dataclasses import dataclass
 
 import taichi as ti
@@ -42,8 +43,6 @@ def equilibrium(lat: ti.template(), drho, rho, u):
     return even, odd
 
 
-
-
 @ti.data_oriented
 @dataclass(frozen=True)
 class BGK:
@@ -61,6 +60,7 @@ class BGK:
 @dataclass(frozen=True)
 class TRT:
     """Two relaxation times: τ⁺ = τ for the even part, τ⁻ = ½ + Λ/(τ - ½) for the odd."""
+
     magic: float = 3.0 / 16.0
 
     name = "TRT"
@@ -74,8 +74,7 @@ class TRT:
             o = ti.static(lat.opp[i])
             ne_even = (h[i] + h[o]) / 2 - eq_even[i]
             ne_odd = (h[i] - h[o]) / 2 - eq_odd[i]
-            out[i] = (h[i] - wp * ne_even - wm * ne_odd
-                      + (1 - wp / 2) * s_even[i] + (1 - wm / 2) * s_odd[i])
+            out[i] = h[i] - wp * ne_even - wm * ne_odd + (1 - wp / 2) * s_even[i] + (1 - wm / 2) * s_odd[i]
         return out
 
 

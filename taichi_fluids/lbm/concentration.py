@@ -6,9 +6,10 @@ as fixed-point integers (FIXED_POINT units per unit concentration) and the rest
 population takes the remainder of each cell's integer total, so every fluid's
 amount is an exact integer invariant of collision and streaming.
 """
+
 import taichi as ti
 
-FIXED_POINT = 2 ** 28          # i32 populations: |g| < 8, resolution 3.7e-9
+FIXED_POINT = 2**28  # i32 populations: |g| < 8, resolution 3.7e-9
 TAU_G = 1.0
 
 

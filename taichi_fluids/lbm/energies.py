@@ -21,6 +21,7 @@ has exactly the two-fluid σ_ij, W and the effective mobility M_0/(2σ_ij).
 
 Three or more fluids of which some mix: ``GroupedEnergy``.
 """
+
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -30,8 +31,8 @@ import taichi as ti
 from ..physics import spreading_coefficients
 from .stencils import laplacian_eigenvalues
 
-DEFAULT_GROWTH = 0.5            # default M: half the explicit step's stability limit
-MISCIBLE_MOBILITY = 0.05        # default M without gradient energy
+DEFAULT_GROWTH = 0.5  # default M: half the explicit step's stability limit
+MISCIBLE_MOBILITY = 0.05  # default M without gradient energy
 
 
 class Energy(Protocol):
@@ -39,23 +40,42 @@ class Energy(Protocol):
     variables v (one fixed-point lattice each) are the first N-1 fluids'
     concentrations, or (``GroupedEnergy``) phase fractions and members."""
 
-    n_potentials: int       # chemical potentials μ per cell
-    transform: tuple        # (T, t): the first N-1 fluids' c = T v + t
-    mobilities: tuple       # M of each evolved variable's lattice (lattice units)
-    fickian: tuple          # per variable: mixes by explicit Fickian face fluxes
-    drifts: tuple           # per variable: moves with its phase's Cahn-Hilliard velocity
-    phase_groups: tuple     # the fluids of each immiscible phase
+    n_potentials: int  # chemical potentials μ per cell
+    transform: tuple  # (T, t): the first N-1 fluids' c = T v + t
+    mobilities: tuple  # M of each evolved variable's lattice (lattice units)
+    fickian: tuple  # per variable: mixes by explicit Fickian face fluxes
+    drifts: tuple  # per variable: moves with its phase's Cahn-Hilliard velocity
+    phase_groups: tuple  # the fluids of each immiscible phase
 
-    def to_variables(self, c): """Evolved variables from the first N-1 fluids' c (numpy)."""
-    def fluids(self, v): """ti.func: the first N-1 fluids' c from the variables."""
-    def phases_of(self, v): """ti.func: every phase's fraction."""
-    def chemical(self, v, lap): """ti.func: μ from the variables and their Laplacians."""
-    def capillary(self, mu, grad): """ti.func: the capillary force Σ μ_i ∇c_i."""
-    def potential(self, v, mu): """ti.func: per variable, the potential its lattice diffuses down."""
-    def drift(self, v, grad_mu, j): """ti.func: variable j's drift velocity (where ``drifts``)."""
-    def composition(self, v): """ti.func: per variable, y and its phase's share (where ``fickian``)."""
-    def face_flux(self, y, share, y_near, share_near, j): """ti.func: variable j's Fickian face flux."""
-    def describe(self, names): """One line of the lattice-unit coefficients."""
+    def to_variables(self, c):
+        """Evolved variables from the first N-1 fluids' c (numpy)."""
+
+    def fluids(self, v):
+        """ti.func: the first N-1 fluids' c from the variables."""
+
+    def phases_of(self, v):
+        """ti.func: every phase's fraction."""
+
+    def chemical(self, v, lap):
+        """ti.func: μ from the variables and their Laplacians."""
+
+    def capillary(self, mu, grad):
+        """ti.func: the capillary force Σ μ_i ∇c_i."""
+
+    def potential(self, v, mu):
+        """ti.func: per variable, the potential its lattice diffuses down."""
+
+    def drift(self, v, grad_mu, j):
+        """ti.func: variable j's drift velocity (where ``drifts``)."""
+
+    def composition(self, v):
+        """ti.func: per variable, y and its phase's share (where ``fickian``)."""
+
+    def face_flux(self, y, share, y_near, share_near, j):
+        """ti.func: variable j's Fickian face flux."""
+
+    def describe(self, names):
+        """One line of the lattice-unit coefficients."""
 
 
 class FluidVariables:
@@ -93,9 +113,10 @@ class FluidVariables:
 @dataclass(frozen=True)
 class FreeEnergy(FluidVariables):
     """Lattice-unit coefficients of one fluid pair's free energy and its mobility."""
+
     beta: float
     kappa: float
-    diffusivity: float   # Fickian D of a miscible pair
+    diffusivity: float  # Fickian D of a miscible pair
     mobility: float
 
     @classmethod
@@ -112,7 +133,7 @@ class FreeEnergy(FluidVariables):
             beta, kappa, diffusivity = 12 * sigma / width, 1.5 * sigma * width, 0.0
         else:
             beta, kappa = 0.0, kappa or 0.0
-            diffusivity = plan.diffusivity[0][1] * units.dt / units.dx ** 2
+            diffusivity = plan.diffusivity[0][1] * units.dt / units.dx**2
         lam_g, lam_mu = laplacian_eigenvalues(flow_lattice, scalar_lattice)
         stiffness = lam_g * (2 * beta + kappa * lam_mu)
         if mobility is None:
@@ -121,9 +142,11 @@ class FreeEnergy(FluidVariables):
             raise ValueError(f"mobility={mobility} must be positive (lattice units)")
         growth = mobility * stiffness
         if growth > 1.0:
-            raise ValueError(f"mobility={mobility:.3g} makes the Cahn-Hilliard step unstable "
-                             f"(M λ_g (2β + κ λ_μ) = {growth:.3g} > 1): use a mobility below "
-                             f"{mobility / growth:.3g}")
+            raise ValueError(
+                f"mobility={mobility:.3g} makes the Cahn-Hilliard step unstable "
+                f"(M λ_g (2β + κ λ_μ) = {growth:.3g} > 1): use a mobility below "
+                f"{mobility / growth:.3g}"
+            )
         return cls(beta=beta, kappa=kappa, diffusivity=diffusivity, mobility=float(mobility))
 
     @property
@@ -151,8 +174,10 @@ class FreeEnergy(FluidVariables):
     n_potentials = 1
 
     def describe(self, names):
-        return (f"M = {self.mobility:.3g}, σ = {self.surface_tension():.3g}, β = {self.beta:.3g}, "
-                f"κ = {self.kappa:.3g}")
+        return (
+            f"M = {self.mobility:.3g}, σ = {self.surface_tension():.3g}, β = {self.beta:.3g}, "
+            f"κ = {self.kappa:.3g}"
+        )
 
     @ti.func
     def potential(self, c, mu):
@@ -165,7 +190,8 @@ class FreeEnergy(FluidVariables):
 class ConsistentEnergy(FluidVariables):
     """Boyer-Lapuerta free energy of N ≥ 3 immiscible fluids (see the module text).
     The first N-1 fluids are evolved; the last is 1 - Σ c."""
-    spread: tuple        # Σ_i, lattice units, all N fluids
+
+    spread: tuple  # Σ_i, lattice units, all N fluids
     width: float
     m0: float
 
@@ -176,8 +202,10 @@ class ConsistentEnergy(FluidVariables):
         stiffness = lam_g * (24 / width + 1.5 * width * lam_mu) / 2
         m0 = DEFAULT_GROWTH / stiffness if mobility is None else float(mobility)
         if not 0 < m0 * stiffness <= 1.0:
-            raise ValueError(f"mobility={m0:.3g} makes the Cahn-Hilliard step unstable: use a "
-                             f"positive mobility below {1 / stiffness:.3g}")
+            raise ValueError(
+                f"mobility={m0:.3g} makes the Cahn-Hilliard step unstable: use a "
+                f"positive mobility below {1 / stiffness:.3g}"
+            )
         return cls(spreading_coefficients(sigma), float(width), m0)
 
     @property
@@ -249,19 +277,23 @@ def miscible_groups(plan):
                     raise ValueError(
                         f"{names[i]!r} and {names[j]!r} are immiscible but both mix with "
                         f"{[names[k] for k in members if k not in (i, j)]}: fluids that mix "
-                        "with a common fluid must mix with each other; make the pair Miscible")
+                        "with a common fluid must mix with each other; make the pair Miscible"
+                    )
         if len(set(inside)) > 1:
-            raise ValueError(f"the miscible fluids {[names[i] for i in members]} have different "
-                             "diffusivities; one D per group of mixing fluids is modelled")
+            raise ValueError(
+                f"the miscible fluids {[names[i] for i in members]} have different "
+                "diffusivities; one D per group of mixing fluids is modelled"
+            )
     for a, ga in enumerate(groups):
-        for gb in groups[a + 1:]:
+        for gb in groups[a + 1 :]:
             tensions = {plan.sigma[i][j] for i in ga for j in gb}
             if max(tensions) > min(tensions) * (1 + 1e-9):
                 mixing, other = (ga, gb) if len(ga) > 1 else (gb, ga)
                 raise ValueError(
                     f"{[names[i] for i in mixing]} mix, so they meet {[names[j] for j in other]} "
                     f"with one surface tension; the pairs give {sorted(tensions)} N/m: make "
-                    "them equal")
+                    "them equal"
+                )
     return tuple(groups)
 
 
@@ -284,13 +316,14 @@ class GroupedEnergy:
     exact. Without members this is ``ConsistentEnergy`` over the phases; with every
     pair miscible there is one phase and Fickian mixing only.
     """
-    phases: object         # ConsistentEnergy over the phases, or None for one phase
-    groups: tuple          # fluid indices per phase, the carrier last; the last fluid's last
-    members: tuple         # (fluid, phase) of each evolved member, after the G-1 phases
-    diffusivity: tuple     # D_A per phase (lattice units)
-    mobility: tuple        # M_A per phase
-    FLOOR = 1e-6           # φ below which y is taken over FLOOR
-    DRIFT_FLOOR = 0.05     # φ below which v_A is taken over DRIFT_FLOOR
+
+    phases: object  # ConsistentEnergy over the phases, or None for one phase
+    groups: tuple  # fluid indices per phase, the carrier last; the last fluid's last
+    members: tuple  # (fluid, phase) of each evolved member, after the G-1 phases
+    diffusivity: tuple  # D_A per phase (lattice units)
+    mobility: tuple  # M_A per phase
+    FLOOR = 1e-6  # φ below which y is taken over FLOOR
+    DRIFT_FLOOR = 0.05  # φ below which v_A is taken over DRIFT_FLOOR
 
     @classmethod
     def for_plan(cls, plan, units, width, flow_lattice, scalar_lattice, mobility=None):
@@ -299,22 +332,28 @@ class GroupedEnergy:
         names = plan.names
         phases, mobilities = None, (0.0,)
         if len(groups) > 1:
-            sigma = [[0.0 if a == b else units.surface_tension(plan.sigma[ga[0]][gb[0]])
-                for b, gb in enumerate(groups)] for a, ga in enumerate(groups)]
-            phases = ConsistentEnergy.for_tensions(sigma, width, flow_lattice, scalar_lattice,
-                                                   mobility)
+            sigma = [
+                [
+                    0.0 if a == b else units.surface_tension(plan.sigma[ga[0]][gb[0]])
+                    for b, gb in enumerate(groups)
+                ]
+                for a, ga in enumerate(groups)
+            ]
+            phases = ConsistentEnergy.for_tensions(sigma, width, flow_lattice, scalar_lattice, mobility)
             mobilities = tuple(phases.m0 / s for s in phases.spread)
         limit = 1 / (4 * plan.dim)
         diffusivity = []
         for members in groups:
             d = 0.0
             if len(members) > 1:
-                d = plan.diffusivity[members[0]][members[1]] * units.dt / units.dx ** 2
+                d = plan.diffusivity[members[0]][members[1]] * units.dt / units.dx**2
             if d > limit:
-                raise ValueError(f"the diffusivity of {[names[i] for i in members]} is "
-                                 f"{d:.3g} Δx²/Δt, beyond {limit:.3g} (half the explicit "
-                                 "step's limit): use a smaller time step (a larger velocity=) "
-                                 "or coarser cells")
+                raise ValueError(
+                    f"the diffusivity of {[names[i] for i in members]} is "
+                    f"{d:.3g} Δx²/Δt, beyond {limit:.3g} (half the explicit "
+                    "step's limit): use a smaller time step (a larger velocity=) "
+                    "or coarser cells"
+                )
             diffusivity.append(d)
         members = tuple((k, a) for a, g in enumerate(groups) for k in g[:-1])
         return cls(phases, groups, members, tuple(diffusivity), tuple(mobilities))
@@ -370,13 +409,12 @@ class GroupedEnergy:
 
     @property
     def mobilities(self):
-        return self.mobility[:self.n_phases - 1] + (0.0,) * len(self.members)
+        return self.mobility[: self.n_phases - 1] + (0.0,) * len(self.members)
 
     @property
     def fickian(self):
         """Per evolved variable: a member that mixes by Fick's law."""
-        return ((False,) * (self.n_phases - 1)
-                + tuple(self.diffusivity[a] > 0 for k, a in self.members))
+        return (False,) * (self.n_phases - 1) + tuple(self.diffusivity[a] > 0 for k, a in self.members)
 
     @property
     def drifts(self):
@@ -420,8 +458,9 @@ class GroupedEnergy:
     @ti.func
     def _phase_rows(self, m):
         """The rows of the evolved phases (the first G-1) of a matrix over the variables."""
-        return [ti.Vector([m[a, d] for d in ti.static(range(m.m))])
-                for a in ti.static(range(self.n_potentials))]
+        return [
+            ti.Vector([m[a, d] for d in ti.static(range(m.m))]) for a in ti.static(range(self.n_potentials))
+        ]
 
     @ti.func
     def _mu_all(self, mu):
@@ -454,8 +493,9 @@ class GroupedEnergy:
         """v_A = -M_A ∇μ_A / max(φ_A, DRIFT_FLOOR) of variable j's phase (``grad_mu``: the rows
         ∇μ_A of the evolved phases)."""
         k, a = ti.static(self.members[j - self.n_phases + 1])
-        return ((-self.mobility[a] / ti.max(self._phase_all(v)[a], self.DRIFT_FLOOR))
-                * self._mu_all(self._phase_rows(grad_mu))[a])
+        return (-self.mobility[a] / ti.max(self._phase_all(v)[a], self.DRIFT_FLOOR)) * self._mu_all(
+            self._phase_rows(grad_mu)
+        )[a]
 
     @ti.func
     def composition(self, v):

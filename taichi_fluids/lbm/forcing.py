@@ -4,6 +4,7 @@ S_i = w_i [(e_i - u)/c_s² + (e_i·u) e_i/c_s⁴] · F with u = (Σ f_i e_i + F/
 Returned split into its even part w_i [(e·u)(e·F)/c_s⁴ - u·F/c_s²] and odd
 part w_i (e·F)/c_s², which the collision scales by (1 - ω⁺/2) and (1 - ω⁻/2).
 """
+
 import taichi as ti
 
 from .collision import cdot

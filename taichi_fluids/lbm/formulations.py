@@ -26,6 +26,7 @@ what parts them (the Cahn-Hilliard flux moves c, not mass) is pressure: it needs
 Each method takes δ = Σh (the arriving populations' sum), ρ(c), ∇ρ(c) (zero
 without density contrast) and u, and is fused into the phase-field step.
 """
+
 from dataclasses import dataclass
 
 import taichi as ti
@@ -38,9 +39,10 @@ from .lattice import CS2
 @dataclass(frozen=True)
 class PressureFormulation:
     """Σf = p/c_s²; ``contrast``: the fluids' densities differ (the u·∇ρ source)."""
+
     contrast: bool
     key = "pressure"
-    rest_density_in_populations = False     # the populations start at p = 0
+    rest_density_in_populations = False  # the populations start at p = 0
 
     @ti.func
     def density(self, delta, rho_c):
@@ -76,9 +78,10 @@ class PressureFormulation:
 @dataclass(frozen=True)
 class DensityFormulation:
     """Σf = ρ with the force c_s²∇ρ(c) (the simple baseline)."""
+
     contrast: bool
     key = "density"
-    rest_density_in_populations = True      # the populations start at rest at ρ(c)
+    rest_density_in_populations = True  # the populations start at rest at ρ(c)
 
     @ti.func
     def density(self, delta, rho_c):

@@ -7,6 +7,7 @@ Each lattice keeps its velocities ``c``, weights ``w``, opposite directions
 all as plain Python values so kernels unroll over them with ``ti.static``.
 D2Q9, D3Q19 and D2Q5 have c_s² = 1/3, D3Q7 (rest weight 1/4) has 1/4.
 """
+
 from dataclasses import dataclass
 from fractions import Fraction
 from itertools import product
@@ -18,10 +19,10 @@ CS2 = 1.0 / 3.0
 class Lattice:
     name: str
     dim: int
-    c: tuple        # Q velocity vectors, integer components
-    w: tuple        # Q weights (float)
-    opp: tuple      # opp[i]: index of -c[i]
-    mirror: tuple   # mirror[d][i]: index of c[i] with component d negated
+    c: tuple  # Q velocity vectors, integer components
+    w: tuple  # Q weights (float)
+    opp: tuple  # opp[i]: index of -c[i]
+    mirror: tuple  # mirror[d][i]: index of c[i] with component d negated
     cs2: float
 
     @property
@@ -41,8 +42,8 @@ def _build(name, dim, weight_of):
     index = {v: i for i, v in enumerate(c)}
     opp = tuple(index[tuple(-x for x in v)] for v in c)
     mirror = tuple(
-        tuple(index[tuple(-x if k == d else x for k, x in enumerate(v))] for v in c)
-        for d in range(dim))
+        tuple(index[tuple(-x if k == d else x for k, x in enumerate(v))] for v in c) for d in range(dim)
+    )
     cs2 = float(sum(wi * v[0] ** 2 for wi, v in zip(w, c)))
     return Lattice(name, dim, c, w, opp, mirror, cs2)
 

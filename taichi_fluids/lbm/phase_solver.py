@@ -2,6 +2,7 @@
 integer lattices, the chemical potentials, then one fused kernel for the flow
 lattice (``formulations``) and every concentration lattice (``concentration``).
 """
+
 import numpy as np
 import taichi as ti
 
@@ -41,11 +42,21 @@ class PhaseFieldSolver(LatticeSolver):
     ``kappa`` (the gradient energy of a miscible pair) in lattice units.
     """
 
-    def __init__(self, scene, resolution, interface_width=4.0, mobility=None, kappa=None,
-                 formulation="pressure", verbose=True, **options):
+    def __init__(
+        self,
+        scene,
+        resolution,
+        interface_width=4.0,
+        mobility=None,
+        kappa=None,
+        formulation="pressure",
+        verbose=True,
+        **options,
+    ):
         if not interface_width >= 2:
-            raise ValueError(f"interface_width={interface_width} cells is too thin to resolve; "
-                             "use 3 to 5 cells")
+            raise ValueError(
+                f"interface_width={interface_width} cells is too thin to resolve; use 3 to 5 cells"
+            )
         if formulation not in FORMULATIONS:
             raise ValueError(f"formulation={formulation!r} is unknown; choose one of {tuple(FORMULATIONS)}")
         self.interface_width = float(interface_width)
@@ -55,13 +66,13 @@ class PhaseFieldSolver(LatticeSolver):
         scene, un = self.scene, self.units
         self.n_evolved = k = self.plan.n_fluids - 1
         self.scalar = scalar_for_dim(scene.dim)
-        self.energy = energy_for(self.plan, un, self.interface_width, self.lattice, self.scalar,
-                                 mobility, kappa)
+        self.energy = energy_for(
+            self.plan, un, self.interface_width, self.lattice, self.scalar, mobility, kappa
+        )
         self.gamma = tuple(m / (self.scalar.cs2 * (TAU_G - 0.5)) for m in self.energy.mobilities)
         self.rho_k = tuple(rho / un.rho0 for rho in self.plan.density)
         self.nu_k = tuple(un.viscosity(nu) for nu in self.plan.viscosity)
-        self.g = [[populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)]
-                  for _ in range(k)]
+        self.g = [[populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)] for _ in range(k)]
         self.c = ti.Vector.field(k, runtime.real(), shape=self.shape)
         self.mu = ti.Vector.field(self.energy.n_potentials, runtime.real(), shape=self.shape)
         self.drifting = any(self.energy.drifts)
@@ -74,7 +85,7 @@ class PhaseFieldSolver(LatticeSolver):
         self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid)
         if self.plan.wetting:
             self.cosines = wall_cosines(self.plan, self.energy.phase_groups)
-            self.wetted = len(self.energy.phase_groups) - 1     # evolved phase variables
+            self.wetted = len(self.energy.phase_groups) - 1  # evolved phase variables
             self.wall_normal = ti.Vector.field(scene.dim, runtime.real(), shape=self.shape)
             self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
         u = self._initial_velocity()
@@ -103,9 +114,14 @@ class PhaseFieldSolver(LatticeSolver):
         if ti.static(self.plan.wetting):
             if not inside:
                 e_dot_n = ti.Vector(self.lattice.c[i]).cast(self.c.dtype).dot(self.wall_normal[x])
-                v = wetting_ghosts(self.c[x], self.energy.phases_of(self.c[x]),
-                                   self.wetted, e_dot_n, self.cosines,
-                                   self.interface_width)
+                v = wetting_ghosts(
+                    self.c[x],
+                    self.energy.phases_of(self.c[x]),
+                    self.wetted,
+                    e_dot_n,
+                    self.cosines,
+                    self.interface_width,
+                )
         return v
 
     def _load_concentration(self, c, u):
@@ -149,15 +165,18 @@ class PhaseFieldSolver(LatticeSolver):
         if c.shape == self.shape and self.n_evolved == 1:
             c = c[..., None]
         if c.shape != self.shape + (self.n_evolved,):
-            raise ValueError(f"concentration of shape {c.shape} given; expected "
-                             f"{self.shape + (self.n_evolved,)}")
+            raise ValueError(
+                f"concentration of shape {c.shape} given; expected {self.shape + (self.n_evolved,)}"
+            )
         self._load_concentration(c, self.lattice_fields()["u"])
         self._keep_good()
 
     def describe(self):
-        return (super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
-                f"{self.energy.describe(self.plan.names)} (lattice); "
-                f"density ratio {max(self.rho_k) / min(self.rho_k):.4g}, {self.formulation.key} formulation")
+        return (
+            super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
+            f"{self.energy.describe(self.plan.names)} (lattice); "
+            f"density ratio {max(self.rho_k) / min(self.rho_k):.4g}, {self.formulation.key} formulation"
+        )
 
     # ---------------------------------------------------------------- kernels
     @ti.kernel
@@ -288,8 +307,9 @@ class PhaseFieldSolver(LatticeSolver):
                     self._ch_write(self.g[k][1 - cur], x, total, k, self.c[x], self.mu[x], uk)
 
     @ti.kernel
-    def _phase_moments_kernel(self, src: ti.template(), rho: ti.types.ndarray(),
-                              u: ti.types.ndarray(), p: ti.types.ndarray()):
+    def _phase_moments_kernel(
+        self, src: ti.template(), rho: ti.types.ndarray(), u: ti.types.ndarray(), p: ti.types.ndarray()
+    ):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             r, v, pr = 1.0, ti.Vector([0.0] * self.lattice.dim), 0.0
             if self._is_fluid(x):
@@ -325,8 +345,14 @@ class PhaseFieldSolver(LatticeSolver):
         names = self.plan.names
         concentration = {name: c[..., k] for k, name in enumerate(names[:-1])}
         concentration[names[-1]] = 1 - c.sum(-1)
-        return {"rho": rho, "u": u, "p": p, "solid": self.solid_mask(),
-                "concentration": concentration, "mu": self.mu.to_numpy()}
+        return {
+            "rho": rho,
+            "u": u,
+            "p": p,
+            "solid": self.solid_mask(),
+            "concentration": concentration,
+            "mu": self.mu.to_numpy(),
+        }
 
     def fields(self):
         """As ``LatticeSolver.fields``, plus ``concentration``: {fluid name: c} per fluid."""
@@ -341,8 +367,12 @@ class PhaseFieldSolver(LatticeSolver):
         totals = [int(g[self.current].to_numpy().astype(np.int64)[:, fluid].sum()) for g in self.g]
         cells = int(fluid.sum()) * FIXED_POINT
         rows, shift = self.energy.transform
-        exact = [sum(int(r) * t for r, t in zip(row, totals)) + int(t0) * cells
-                 for row, t0 in zip(rows, shift)]
+        exact = [
+            sum(int(r) * t for r, t in zip(row, totals)) + int(t0) * cells for row, t0 in zip(rows, shift)
+        ]
         exact.append(cells - sum(exact))
-        volume = self.units.dx ** self.scene.dim / FIXED_POINT
-        return {name: Amount(rho * n * volume, n) for name, rho, n in zip(self.plan.names, self.plan.density, exact)}
+        volume = self.units.dx**self.scene.dim / FIXED_POINT
+        return {
+            name: Amount(rho * n * volume, n)
+            for name, rho, n in zip(self.plan.names, self.plan.density, exact)
+        }

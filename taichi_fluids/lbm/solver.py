@@ -11,6 +11,7 @@ layout chosen per backend (``populations_field``).
 Only what the plan needs is compiled: no gravity, no forcing term; no
 obstacles, no solid mask; no free-slip side, no reflection code.
 """
+
 import math
 
 import numpy as np
@@ -24,7 +25,7 @@ from .collision import COLLISIONS, equilibrium
 from .forcing import guo_source
 from .lattice import CS2, for_dim
 
-SPEED_LIMIT = 0.3   # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
+SPEED_LIMIT = 0.3  # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
 
 
 def populations_field(dtype, q, shape):
@@ -55,18 +56,34 @@ class LatticeSolver(Simulation):
     studies (``studies.stability``), and ``describe()`` lists what was passed over.
     """
 
-    RATE_UNIT = "MLUPS"          # of points (cells) × steps per second, in millions
+    RATE_UNIT = "MLUPS"  # of points (cells) × steps per second, in millions
     POINTS = "cells"
 
-    def __init__(self, scene, resolution, collision="bgk", velocity=None, dt=None,
-                 check_every=200, refuse_unstable=True, formulation=None):
+    def __init__(
+        self,
+        scene,
+        resolution,
+        collision="bgk",
+        velocity=None,
+        dt=None,
+        check_every=200,
+        refuse_unstable=True,
+        formulation=None,
+    ):
         self.scene = scene
         self.plan = physics.plan(scene)
-        self.units = lbm_units.choose(scene, resolution, collision, velocity=velocity, dt=dt,
-                                      refuse=refuse_unstable, formulation=formulation)
+        self.units = lbm_units.choose(
+            scene,
+            resolution,
+            collision,
+            velocity=velocity,
+            dt=dt,
+            refuse=refuse_unstable,
+            formulation=formulation,
+        )
         self.lattice = lat = for_dim(scene.dim)
         self.shape = tuple(max(1, round(s / self.units.dx)) for s in scene.size)
-        self.points = int(np.prod(self.shape))          # cells advanced per step
+        self.points = int(np.prod(self.shape))  # cells advanced per step
         self.collision = COLLISIONS[collision]()
         self.gravity = tuple(self.units.acceleration(g) for g in scene.gravity)
         self.check_every = int(check_every)
@@ -90,8 +107,10 @@ class LatticeSolver(Simulation):
     # ----------------------------------------------------------------- set-up
     def describe(self):
         cells = "×".join(map(str, self.shape))
-        text = (f"{self.plan.describe('LBM')}\n  {self.lattice.name} {self.collision.name} on "
-                f"{cells} cells ({runtime.arch()}, {runtime.precision()}); {self.units.describe()}")
+        text = (
+            f"{self.plan.describe('LBM')}\n  {self.lattice.name} {self.collision.name} on "
+            f"{cells} cells ({runtime.arch()}, {runtime.precision()}); {self.units.describe()}"
+        )
         size = tuple(n * self.units.dx for n in self.shape)
         if any(abs(a - b) > 1e-6 * b for a, b in zip(size, self.scene.size)):
             text += f"\n  the lattice covers {tuple(round(s, 9) for s in size)} m (whole cells)"
@@ -116,12 +135,11 @@ class LatticeSolver(Simulation):
         return u
 
     @ti.kernel
-    def _init_kernel(self, dst: ti.template(), drho: ti.types.ndarray(),
-                     u: ti.types.ndarray()):
+    def _init_kernel(self, dst: ti.template(), drho: ti.types.ndarray(), u: ti.types.ndarray()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             v = ti.Vector([u[x, d] for d in ti.static(range(self.lattice.dim))])
             if ti.static(self.plan.gravity):
-                v -= ti.Vector(self.gravity) / 2   # so that (Σ f c + F/2)/ρ = u at t = 0
+                v -= ti.Vector(self.gravity) / 2  # so that (Σ f c + F/2)/ρ = u at t = 0
             even, odd = equilibrium(self.lattice, drho[x], 1 + drho[x], v)
             for i in ti.static(range(self.lattice.q)):
                 dst[i, x] = even[i] + odd[i]
@@ -173,10 +191,12 @@ class LatticeSolver(Simulation):
 
     def _si(self, f):
         un = self.units
-        return {"density": f["rho"] * un.rho0,
-                "velocity": f["u"] * un.dx / un.dt,
-                "pressure": f["p"] * un.rho0 * (un.dx / un.dt) ** 2,
-                "solid": f["solid"]}
+        return {
+            "density": f["rho"] * un.rho0,
+            "velocity": f["u"] * un.dx / un.dt,
+            "pressure": f["p"] * un.rho0 * (un.dx / un.dt) ** 2,
+            "solid": f["solid"],
+        }
 
     def populations(self):
         """The stored shifted populations h = f - w, shape (Q, *cells)."""
@@ -192,10 +212,14 @@ class LatticeSolver(Simulation):
         f = self.lattice_fields()
         speed = np.sqrt((f["u"].astype(np.float64) ** 2).sum(-1))
         fluid = ~f["solid"]
-        energy = 0.5 * f["rho"].astype(np.float64) * speed ** 2
-        return {"mass": self.mass(), "max_speed": float(speed.max() * self.units.dx / self.units.dt),
-                "max_speed_lattice": float(speed.max()), "max_mach": float(speed.max() / math.sqrt(CS2)),
-                "kinetic_energy": float(energy[fluid].sum())}
+        energy = 0.5 * f["rho"].astype(np.float64) * speed**2
+        return {
+            "mass": self.mass(),
+            "max_speed": float(speed.max() * self.units.dx / self.units.dt),
+            "max_speed_lattice": float(speed.max()),
+            "max_mach": float(speed.max() / math.sqrt(CS2)),
+            "kinetic_energy": float(energy[fluid].sum()),
+        }
 
     # ------------------------------------------------------- blow-up guard
     def _state_fields(self):
@@ -210,10 +234,12 @@ class LatticeSolver(Simulation):
         cell = tuple(int(k) for k in np.argwhere(bad)[0])
         where = tuple(round((k + 0.5) * self.units.dx, 6) for k in cell)
         what = "non-finite" if not np.isfinite(speed[cell]) else f"speed {speed[cell]:.3f} (lattice)"
-        return (f"{what} at cell {cell}, x = {where} m",
-                f"τ = {self.units.tau:.4f}, Ma planned {self.units.mach:.3f}: the flow is faster than "
-                "planned; pass a larger velocity= (smaller time step), raise the resolution, or use "
-                "collision='trt'")
+        return (
+            f"{what} at cell {cell}, x = {where} m",
+            f"τ = {self.units.tau:.4f}, Ma planned {self.units.mach:.3f}: the flow is faster than "
+            "planned; pass a larger velocity= (smaller time step), raise the resolution, or use "
+            "collision='trt'",
+        )
 
 
 @ti.data_oriented
@@ -223,8 +249,7 @@ class LBMSolver(LatticeSolver):
 
     def __init__(self, scene, resolution, collision="bgk", verbose=True, **options):
         super().__init__(scene, resolution, collision, **options)
-        self._init_kernel(self.f[self.current], np.zeros(self.shape, self.dtype),
-                          self._initial_velocity())
+        self._init_kernel(self.f[self.current], np.zeros(self.shape, self.dtype), self._initial_velocity())
         self._ready(verbose)
 
     @ti.func
@@ -248,8 +273,9 @@ class LBMSolver(LatticeSolver):
                 if ti.static(self.plan.gravity):
                     s_even, s_odd = guo_source(self.lattice, u, force)
                 eq_even, eq_odd = equilibrium(self.lattice, drho, rho, u)
-                h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd,
-                                           ti.static(self.units.tau))
+                h = self.collision.collide(
+                    self.lattice, h, eq_even, eq_odd, s_even, s_odd, ti.static(self.units.tau)
+                )
                 for i in ti.static(range(self.lattice.q)):
                     dst[i, x] = h[i]
 
@@ -259,8 +285,7 @@ class LBMSolver(LatticeSolver):
         return self.units.dt
 
     @ti.kernel
-    def _moments_kernel(self, src: ti.template(), rho: ti.types.ndarray(),
-                        u: ti.types.ndarray()):
+    def _moments_kernel(self, src: ti.template(), rho: ti.types.ndarray(), u: ti.types.ndarray()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             r, v = 1.0, ti.Vector([0.0] * self.lattice.dim)
             if self._is_fluid(x):
@@ -278,4 +303,4 @@ class LBMSolver(LatticeSolver):
     def amounts(self):
         """The fluid's mass from the lattice mass (conserved to round-off)."""
         (fluid,) = self.scene.fluids
-        return {fluid.name: Amount(self.mass() * self.units.rho0 * self.units.dx ** self.scene.dim)}
+        return {fluid.name: Amount(self.mass() * self.units.rho0 * self.units.dx**self.scene.dim)}

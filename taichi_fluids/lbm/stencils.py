@@ -7,6 +7,7 @@ A stencil reads its neighbours through ``field.near(x, i)``, so the caller
 decides what lies beyond a wall or inside a solid (``boundary.Neighbours``, or
 the wetting ghosts of ``phase_solver``).
 """
+
 import taichi as ti
 
 from .concentration import TAU_G
@@ -21,8 +22,10 @@ def checkerboard(lat, scale=1.0):
 def laplacian_eigenvalues(flow_lattice, scalar_lattice):
     """λ_g of the concentration lattice's diffusion (Γ = M/(c_s²(τ_g - ½))) and λ_μ of
     the chemical potential's isotropic Laplacian, at the checkerboard mode."""
-    return (checkerboard(scalar_lattice, 1 / (scalar_lattice.cs2 * (TAU_G - 0.5))),
-            checkerboard(flow_lattice, 2 / flow_lattice.cs2))
+    return (
+        checkerboard(scalar_lattice, 1 / (scalar_lattice.cs2 * (TAU_G - 0.5))),
+        checkerboard(flow_lattice, 2 / flow_lattice.cs2),
+    )
 
 
 @ti.func

@@ -9,6 +9,7 @@ numbers and what to change, before any field is allocated.
 Lattice relations (docs/references.md §1): ν_lu = ν Δt/Δx², τ = ν_lu/c_s² + ½,
 u_lu = u Δt/Δx, Ma = u_lu/c_s, g_lu = g Δt²/Δx.
 """
+
 import math
 from dataclasses import dataclass
 
@@ -20,46 +21,48 @@ MACH_TARGET = 0.05
 TAU_MIN = {"bgk": 0.51, "trt": 0.505}
 HYDROSTATIC_MAX = 0.1
 # two or more fluids: the stability map's boundaries (``_mapped_limits``)
-TAU_MAPPED = 1e-3                                  # τ - ½, the lowest mapped
+TAU_MAPPED = 1e-3  # τ - ½, the lowest mapped
 RATIO_TAU = {  # above each density ratio, at least this τ - ½ (infinite: refused at any τ)
     "bgk": ((1.0, 0.01), (10.0, 0.1)),
-    "density": ((1.0, 0.1), (10.0, 0.3), (100.0, math.inf)),     # the density formulation, Σf = ρ
+    "density": ((1.0, 0.1), (10.0, 0.3), (100.0, math.inf)),  # the density formulation, Σf = ρ
 }
-SIGMA_STRONG = 0.05                                # σ/ρ̄ (lattice) past which the stricter limit holds
-CAPILLARY_SPEED = {"trt": (15.0, 2.9), "bgk": (math.inf, 5.5)}   # σ/(ρ̄ν) up to / past SIGMA_STRONG
+SIGMA_STRONG = 0.05  # σ/ρ̄ (lattice) past which the stricter limit holds
+CAPILLARY_SPEED = {"trt": (15.0, 2.9), "bgk": (math.inf, 5.5)}  # σ/(ρ̄ν) up to / past SIGMA_STRONG
 
 
 @dataclass(frozen=True)
 class LatticeUnits:
-    dx: float          # m
-    dt: float          # s
-    rho0: float        # kg/m³, the density that maps to ρ_lu = 1
-    tau: float         # of the least viscous fluid (the one nearest the bound)
-    velocity: float    # the speed the step was chosen for, m/s
-    mach: float        # lattice Mach number at that speed
-    overridden: tuple = ()   # refusals passed over with refuse=False
+    dx: float  # m
+    dt: float  # s
+    rho0: float  # kg/m³, the density that maps to ρ_lu = 1
+    tau: float  # of the least viscous fluid (the one nearest the bound)
+    velocity: float  # the speed the step was chosen for, m/s
+    mach: float  # lattice Mach number at that speed
+    overridden: tuple = ()  # refusals passed over with refuse=False
 
     def speed(self, u):
         return u * self.dt / self.dx
 
     def acceleration(self, g):
-        return g * self.dt ** 2 / self.dx
+        return g * self.dt**2 / self.dx
 
     def viscosity(self, nu):
         """ν (m²/s) in lattice units."""
-        return nu * self.dt / self.dx ** 2
+        return nu * self.dt / self.dx**2
 
     def surface_tension(self, sigma):
         """σ (N/m) in lattice units, with ρ0 as lattice density 1 (2D: per unit depth)."""
-        return sigma * self.dt ** 2 / (self.rho0 * self.dx ** 3)
+        return sigma * self.dt**2 / (self.rho0 * self.dx**3)
 
     def steps(self, t):
         """Number of steps covering ``t`` seconds."""
         return max(0, round(t / self.dt))
 
     def describe(self):
-        return (f"Δx = {self.dx:.4g} m, Δt = {self.dt:.4g} s, τ = {self.tau:.4f}, "
-                f"Ma = {self.mach:.3f} at {self.velocity:.3g} m/s")
+        return (
+            f"Δx = {self.dx:.4g} m, Δt = {self.dt:.4g} s, τ = {self.tau:.4f}, "
+            f"Ma = {self.mach:.3f} at {self.velocity:.3g} m/s"
+        )
 
 
 def expected_speed(scene):
@@ -87,13 +90,15 @@ def capillary_step(p, dx):
     """Brackbill's capillary time-step limit √(ρ̄ Δx³ / (2π σ)) over the immiscible
     pairs of the plan ``p`` (ρ̄ the pair's mean density), s; infinite without surface
     tension."""
-    limits = [math.sqrt((p.density[i] + p.density[j]) / 2 * dx ** 3 / (2 * math.pi * p.sigma[i][j]))
-              for i, j in p.pairs() if p.sigma[i][j] > 0]
+    limits = [
+        math.sqrt((p.density[i] + p.density[j]) / 2 * dx**3 / (2 * math.pi * p.sigma[i][j]))
+        for i, j in p.pairs()
+        if p.sigma[i][j] > 0
+    ]
     return min(limits, default=math.inf)
 
 
-def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=True,
-           formulation=None):
+def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=True, formulation=None):
     """Lattice units for ``scene`` at ``resolution`` cells along x.
 
     ``velocity`` (m/s) overrides the estimated top speed; ``dt`` (s) forces the
@@ -116,19 +121,20 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
     if not math.isfinite(u):
         raise UnstableParameters(
             "gravity along a periodic axis with no walls accelerates the flow without bound; "
-            "pass velocity= (the top speed you expect, m/s) or add walls or obstacles")
+            "pass velocity= (the top speed you expect, m/s) or add walls or obstacles"
+        )
     tau_min = TAU_MIN[collision]
 
     def tau_of(step, nu):
-        return nu * step / dx ** 2 / CS2 + 0.5
+        return nu * step / dx**2 / CS2 + 0.5
 
     def mach_of(step):
         return u * step / dx / math.sqrt(CS2)
 
-    dt_tau_min = (tau_min - 0.5) * CS2 * dx ** 2 / nu_lo
+    dt_tau_min = (tau_min - 0.5) * CS2 * dx**2 / nu_lo
     dt_cap = capillary_step(p, dx)
     if dt is None:
-        dt = min((1.0 - 0.5) * CS2 * dx ** 2 / nu_hi, dt_cap)
+        dt = min((1.0 - 0.5) * CS2 * dx**2 / nu_hi, dt_cap)
         if u > 0:
             dt = min(dt, MACH_TARGET * math.sqrt(CS2) * dx / u)
         dt = max(dt, dt_tau_min)
@@ -140,32 +146,41 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
             f"relaxation time τ = {tau:.4f} is below the safe bound {floor:.4g} for {collision.upper()} "
             + ("" if p.n_fluids == 1 else "(the lowest the stability map covers) ")
             + f"(ν = {nu_lo:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
-            f"{(floor - 0.5) * CS2 * dx ** 2 / nu_lo:.3g} s (or leave dt unset), a finer resolution"
+            f"{(floor - 0.5) * CS2 * dx**2 / nu_lo:.3g} s (or leave dt unset), a finer resolution"
             + (", or collision='trt'" if p.n_fluids == 1 and collision == "bgk" else "")
-            + " (τ - ½ = ν Δt / (c_s² Δx²))")
+            + " (τ - ½ = ν Δt / (c_s² Δx²))"
+        )
     if mach > MACH_MAX:
         problems.append(
             f"lattice Mach number {mach:.3f} exceeds {MACH_MAX} at the expected speed {u:.3g} m/s "
             f"(Δx = {dx:.3g} m, Δt = {dt:.3g} s, τ = {tau:.4f}, ν = {nu_lo:.3g} m²/s): "
-            + ("use a smaller time step" if dt > dt_tau_min * 1.000001 else
-               f"raise the resolution (Δt ∝ Δx² at fixed τ: about {_resolution_for(resolution, mach)} "
-               "cells along x), lower the speed, or raise the viscosity"))
+            + (
+                "use a smaller time step"
+                if dt > dt_tau_min * 1.000001
+                else f"raise the resolution (Δt ∝ Δx² at fixed τ: about {_resolution_for(resolution, mach)} "
+                "cells along x), lower the speed, or raise the viscosity"
+            )
+        )
     if dt > dt_cap * 1.000001:
         problems.append(
             f"the time step {dt:.3g} s exceeds the capillary limit √(ρ̄Δx³/2πσ) = {dt_cap:.3g} s "
             f"(Δx = {dx:.3g} m): "
-            + ("use a smaller time step" if dt > dt_tau_min * 1.000001 else
-               "raise the resolution, use collision='trt', or lower the surface tension"))
+            + (
+                "use a smaller time step"
+                if dt > dt_tau_min * 1.000001
+                else "raise the resolution, use collision='trt', or lower the surface tension"
+            )
+        )
     if p.n_fluids > 1:
         problems += _mapped_limits(p, collision, formulation, tau, dt, dx)
-    walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim))
-              if not scene.periodic(a)]
-    hydro = sum(abs(g) * s for g, s in walled) * dt ** 2 / dx ** 2 / CS2
+    walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim)) if not scene.periodic(a)]
+    hydro = sum(abs(g) * s for g, s in walled) * dt**2 / dx**2 / CS2
     if hydro > HYDROSTATIC_MAX:
         problems.append(
             f"gravity compresses the lattice fluid by {100 * hydro:.1f} % over the domain "
             f"(Σ g_lu H/c_s² = {hydro:.3f} > {HYDROSTATIC_MAX}; Δt = {dt:.3g} s): use a smaller "
-            "time step or a higher resolution")
+            "time step or a higher resolution"
+        )
     if problems and refuse:
         raise UnstableParameters(problems[0])
     return LatticeUnits(dx=dx, dt=dt, rho0=rho0, tau=tau, velocity=u, mach=mach, overridden=tuple(problems))
@@ -186,8 +201,10 @@ def _mapped_limits(p, collision, formulation, tau, dt, dx):
     at 10."""
     problems = []
     ratio = p.density_ratio
-    fixes = {"bgk": ("BGK", "use collision='trt', or raise the viscosity"),
-             "density": ("the density formulation (Σf = ρ)", "use formulation='pressure' (the default)")}
+    fixes = {
+        "bgk": ("BGK", "use collision='trt', or raise the viscosity"),
+        "density": ("the density formulation (Σf = ρ)", "use formulation='pressure' (the default)"),
+    }
     for key in (collision, formulation):
         steps = [(r, t) for r, t in RATIO_TAU.get(key, ()) if ratio > r * (1 + 1e-9)]
         if not steps:
@@ -196,22 +213,25 @@ def _mapped_limits(p, collision, formulation, tau, dt, dx):
         if math.isinf(need):
             problems.append(f"{what} blows up above density ratio {above:g} (here {ratio:.4g}): {fix}")
         elif tau - 0.5 < need * (1 - 1e-9):
-            problems.append(f"{what} at density ratio {ratio:.3g} blows up below τ = {0.5 + need:g} "
-                            f"(here τ = {tau:.4f}): {fix}" + ("" if key == "bgk" else ", or raise the viscosity"))
+            problems.append(
+                f"{what} at density ratio {ratio:.3g} blows up below τ = {0.5 + need:g} "
+                f"(here τ = {tau:.4f}): {fix}" + ("" if key == "bgk" else ", or raise the viscosity")
+            )
     rho0 = p.density[p.fill]
     for i, j in p.pairs():
         if not p.sigma[i][j] > 0:
             continue
         a, b = p.names[i], p.names[j]
-        sigma = p.sigma[i][j] * dt ** 2 / (rho0 * dx ** 3)
+        sigma = p.sigma[i][j] * dt**2 / (rho0 * dx**3)
         mean = (p.density[i] + p.density[j]) / 2 / rho0
-        nu = min(p.viscosity[i], p.viscosity[j]) * dt / dx ** 2
+        nu = min(p.viscosity[i], p.viscosity[j]) * dt / dx**2
         limit = CAPILLARY_SPEED[collision][sigma > SIGMA_STRONG * mean]
         if sigma / (mean * nu) > limit:
             problems.append(
                 f"the capillary speed σ/(ρ̄ν) of {a}/{b} is {sigma / (mean * nu):.3g} in lattice units "
                 f"(σ/ρ̄ = {sigma / mean:.3g}), over the {limit:g} that {collision.upper()} holds there: "
-                "raise the resolution (it falls as Δx), raise the viscosity, or lower σ")
+                "raise the resolution (it falls as Δx), raise the viscosity, or lower σ"
+            )
     return problems
 
 

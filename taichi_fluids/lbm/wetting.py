@@ -2,6 +2,7 @@
 phase field's gradient (the ghost-node form n·∇c = -(4/W) cos θ c(1 - c),
 docs/references.md §1), for two fluids and, through Young's law, for three or more.
 """
+
 import numpy as np
 import taichi as ti
 
@@ -23,14 +24,18 @@ def wall_cosines(plan, groups):
     for a, g in enumerate(groups):
         angles = {plan.contact_angle[k] for k in g}
         if len(angles) > 1:
-            raise ValueError(f"the mixing fluids {[names[k] for k in g]} have different contact "
-                             "angles; give them one angle")
+            raise ValueError(
+                f"the mixing fluids {[names[k] for k in g]} have different contact "
+                "angles; give them one angle"
+            )
         theta = angles.pop()
         if a == fill:
             if theta != 90.0:
-                raise ValueError(f"with three or more fluids the contact angles are measured "
-                                 f"against the fill {names[plan.fill]!r}; leave out "
-                                 f"{[names[k] for k in g]}")
+                raise ValueError(
+                    f"with three or more fluids the contact angles are measured "
+                    f"against the fill {names[plan.fill]!r}; leave out "
+                    f"{[names[k] for k in g]}"
+                )
             gamma.append(0.0)
         else:
             gamma.append(-plan.sigma[g[0]][plan.fill] * np.cos(np.radians(theta)))
@@ -43,7 +48,8 @@ def wall_cosines(plan, groups):
                     raise ValueError(
                         f"the contact angles give {names[ga[0]]!r} against {names[gb[0]]!r} "
                         f"cos θ = {cos:.3g} by Young's law: no equilibrium angle (one would "
-                        "spread over the wall); bring the angles closer to 90 degrees")
+                        "spread over the wall); bring the angles closer to 90 degrees"
+                    )
                 out[a][b] = float(cos)
     return tuple(tuple(row) for row in out)
 

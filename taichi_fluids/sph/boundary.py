@@ -7,6 +7,7 @@ number of particles fills each side. Boundary particles continue the lattice for
 obstacles to that depth below their surface, so each has the rest volume V_0 of
 a fluid particle: Akinci's V_b = 1/Σ_b' W_bb' is for a single sampled layer.
 """
+
 import numpy as np
 
 

@@ -24,6 +24,7 @@ x_ij = x_i - x_j, v_ij = v_i - v_j.
 μ̄_ij is the harmonic mean of the two dynamic viscosities. Pressure from the
 Tait equation p = B((ρ/ρ0)^7 - 1), B = ρ0 c²/7 (Becker & Teschner 2007).
 """
+
 from dataclasses import dataclass
 
 import taichi as ti
@@ -47,8 +48,8 @@ def harmonic(a, b):
 class SP08:
     dim: int
     h: float
-    v0: float               # rest volume of a particle, 1/δ0
-    smoothing: type = CubicSpline   # or kernels.WendlandC2
+    v0: float  # rest volume of a particle, 1/δ0
+    smoothing: type = CubicSpline  # or kernels.WendlandC2
     name = "SP08 density contrast"
     key = "sp08"
 
@@ -87,8 +88,9 @@ class SP08:
 
     @ti.func
     def viscous_pair(self, x, r, v, m_i, d_i, m_j, d_j, mu, rho_i, rho_j):
-        return (2 * mu / (d_i * d_j) / m_i * x.dot(self.kernel.grad(x, r))
-                / (r * r + 0.01 * self.h * self.h)) * v
+        return (
+            2 * mu / (d_i * d_j) / m_i * x.dot(self.kernel.grad(x, r)) / (r * r + 0.01 * self.h * self.h)
+        ) * v
 
     @ti.func
     def viscous_wall(self, x, r, v, m_i, d_i, mu, rho0_i):
@@ -98,6 +100,7 @@ class SP08:
 @dataclass(frozen=True)
 class StandardSummation:
     """What MON92 and MCG03 share: ρ_i = Σ_j m_j W_ij + Σ_b ρ0_i V_0 W_ib, V = m/ρ."""
+
     dim: int
     h: float
     v0: float
@@ -128,7 +131,7 @@ class StandardSummation:
 
 @dataclass(frozen=True)
 class MON92(StandardSummation):
-    smoothing: type = CubicSpline   # or kernels.WendlandC2
+    smoothing: type = CubicSpline  # or kernels.WendlandC2
     name = "standard, Mon92 forces"
     key = "mon92"
 
@@ -146,8 +149,9 @@ class MON92(StandardSummation):
 
     @ti.func
     def viscous_pair(self, x, r, v, m_i, d_i, m_j, d_j, mu, rho_i, rho_j):
-        return (2 * m_j * mu / (rho_i * rho_j) * x.dot(self.kernel.grad(x, r))
-                / (r * r + 0.01 * self.h * self.h)) * v
+        return (
+            2 * m_j * mu / (rho_i * rho_j) * x.dot(self.kernel.grad(x, r)) / (r * r + 0.01 * self.h * self.h)
+        ) * v
 
 
 @dataclass(frozen=True)

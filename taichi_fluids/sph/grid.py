@@ -8,6 +8,7 @@ and sorts each cell's few indices, so the order (and every sum over neighbours)
 is the same from run to run. Periodic axes wrap cells and distances (minimum
 image); they need at least three cells.
 """
+
 import math
 
 import taichi as ti
@@ -29,12 +30,14 @@ class NeighbourGrid:
         for d in range(self.dim):
             n = max(1, int(math.floor(self.span[d] / self.h)))
             if self.periodic[d] and n < 3:
-                raise ValueError(f"a periodic axis {self.span[d]:.3g} m long holds fewer than three "
-                                 f"kernel supports ({self.h:.3g} m): enlarge it or use a finer spacing")
+                raise ValueError(
+                    f"a periodic axis {self.span[d]:.3g} m long holds fewer than three "
+                    f"kernel supports ({self.h:.3g} m): enlarge it or use a finer spacing"
+                )
             shape.append(n)
         self.shape = tuple(shape)
         self.cell_size = tuple(s / n for s, n in zip(self.span, self.shape))
-        self.strides = tuple(int(math.prod(self.shape[d + 1:])) for d in range(self.dim))
+        self.strides = tuple(int(math.prod(self.shape[d + 1 :])) for d in range(self.dim))
         self.n_cells = int(math.prod(self.shape))
         self.n_blocks = -(-self.n_cells // BLOCK)
         self.count = ti.field(ti.i32, self.n_cells)
@@ -169,4 +172,4 @@ class NeighbourGrid:
     @property
     def n_offsets(self):
         """3^dim: the cells of a neighbourhood, for ``cell_range``."""
-        return 3 ** self.dim
+        return 3**self.dim

@@ -13,6 +13,7 @@ Each kernel has ``w(r)`` and ``grad(x, r)`` (x the vector from the neighbour to 
 particle, r = |x|); ``Viscosity`` has ``laplacian(r)``. The density kernels also
 take numpy arrays of r in ``values(r)`` (the rest sums over a particle lattice).
 """
+
 import math
 from dataclasses import dataclass
 
@@ -27,7 +28,7 @@ class CubicSpline:
 
     @property
     def sigma(self):
-        return 40 / (7 * math.pi * self.h ** 2) if self.dim == 2 else 8 / (math.pi * self.h ** 3)
+        return 40 / (7 * math.pi * self.h**2) if self.dim == 2 else 8 / (math.pi * self.h**3)
 
     @ti.func
     def w(self, r):
@@ -53,8 +54,7 @@ class CubicSpline:
 
     def values(self, r):
         q = np.asarray(r) / self.h
-        return self.sigma * np.where(q <= 0.5, 6 * (q ** 3 - q ** 2) + 1,
-                                     np.where(q < 1, 2 * (1 - q) ** 3, 0.0))
+        return self.sigma * np.where(q <= 0.5, 6 * (q**3 - q**2) + 1, np.where(q < 1, 2 * (1 - q) ** 3, 0.0))
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ class WendlandC2:
 
     @property
     def sigma(self):
-        return 7 / (math.pi * self.h ** 2) if self.dim == 2 else 21 / (2 * math.pi * self.h ** 3)
+        return 7 / (math.pi * self.h**2) if self.dim == 2 else 21 / (2 * math.pi * self.h**3)
 
     @ti.func
     def w(self, r):
@@ -94,7 +94,7 @@ class Poly6:
 
     @property
     def sigma(self):
-        return 4 / (math.pi * self.h ** 8) if self.dim == 2 else 315 / (64 * math.pi * self.h ** 9)
+        return 4 / (math.pi * self.h**8) if self.dim == 2 else 315 / (64 * math.pi * self.h**9)
 
     @ti.func
     def w(self, r):
@@ -115,7 +115,7 @@ class Spiky:
 
     @property
     def sigma(self):
-        return 30 / (math.pi * self.h ** 5) if self.dim == 2 else 45 / (math.pi * self.h ** 6)
+        return 30 / (math.pi * self.h**5) if self.dim == 2 else 45 / (math.pi * self.h**6)
 
     @ti.func
     def grad(self, x, r):
@@ -132,7 +132,7 @@ class Viscosity:
 
     @property
     def sigma(self):
-        return 40 / (math.pi * self.h ** 5) if self.dim == 2 else 45 / (math.pi * self.h ** 6)
+        return 40 / (math.pi * self.h**5) if self.dim == 2 else 45 / (math.pi * self.h**6)
 
     @ti.func
     def laplacian(self, r):
@@ -142,4 +142,4 @@ class Viscosity:
         return out
 
 
-SMOOTHING = {"cubic": CubicSpline, "wendland": WendlandC2}   # the kernels SP08 and Mon92 may use
+SMOOTHING = {"cubic": CubicSpline, "wendland": WendlandC2}  # the kernels SP08 and Mon92 may use

@@ -13,6 +13,7 @@ unequal rest densities a light particle beside heavy ones feels the heavy fluid'
 stiffness, c√(ρmax/ρmin); c_eff is twice that (once that kept a ratio-100 tank at
 rest on 20 particles across but not on 16).
 """
+
 import math
 from dataclasses import dataclass
 
@@ -23,35 +24,35 @@ from .boundary import spacings
 from .formulations import FORMULATIONS
 from .kernels import SMOOTHING, Poly6
 
-ACOUSTIC = 0.4                  # the acoustic limit's Courant number, Δt = 0.4 Δx / (c_eff + |v|max)
-WENDLAND_SUPPORT_MIN = 2.5      # spacings: over 2 the oscillating drop did not oscillate
-MON92_RATIO_MAX = 10.0          # the stability map's boundaries (``refusals``)
+ACOUSTIC = 0.4  # the acoustic limit's Courant number, Δt = 0.4 Δx / (c_eff + |v|max)
+WENDLAND_SUPPORT_MIN = 2.5  # spacings: over 2 the oscillating drop did not oscillate
+MON92_RATIO_MAX = 10.0  # the stability map's boundaries (``refusals``)
 COURANT_MAX = 2.0
-NO_TENSION_DT = 1e30            # the capillary limit without interface tension
+NO_TENSION_DT = 1e30  # the capillary limit without interface tension
 
 
 @dataclass(frozen=True)
 class Parameters:
-    dx: tuple               # m, the lattice spacing per axis (whole particles along each side)
-    spacing: float          # m, the largest of them
-    h: float                # m, the kernel support
-    layers: int             # rows of boundary particles behind a wall
-    formulation: object     # ``formulations``: SP08, MON92 or MCG03, with its kernel
-    smoothing: type         # the smoothing kernel's class (the colour field's too)
-    rest_sum: float         # the formulation's kernel sum over a full lattice neighbourhood
-    speed: float            # m/s, the flow speed the sound speed is set from
-    sound: float            # m/s, c
-    signal: float           # m/s, c_eff = c · stiffening
+    dx: tuple  # m, the lattice spacing per axis (whole particles along each side)
+    spacing: float  # m, the largest of them
+    h: float  # m, the kernel support
+    layers: int  # rows of boundary particles behind a wall
+    formulation: object  # ``formulations``: SP08, MON92 or MCG03, with its kernel
+    smoothing: type  # the smoothing kernel's class (the colour field's too)
+    rest_sum: float  # the formulation's kernel sum over a full lattice neighbourhood
+    speed: float  # m/s, the flow speed the sound speed is set from
+    sound: float  # m/s, c
+    signal: float  # m/s, c_eff = c · stiffening
     dt_factor: float
-    nu_max: float           # m²/s
-    rho0: tuple             # kg/m³ per fluid
-    mass: tuple             # per fluid: ρ0 over the rest sum
-    tait_b: tuple           # per fluid: B = ρ0 c²/7
-    mu: tuple               # per fluid: dynamic viscosity ρ0 ν
-    spread: tuple           # per fluid: spreading coefficient Σ_k (N/m), 0 without tension
-    capillary_dt: float     # s
-    background: float       # Pa, p_b with interface tension
-    contact: float          # m, the contact repulsion's reach (¾ spacing)
+    nu_max: float  # m²/s
+    rho0: tuple  # kg/m³ per fluid
+    mass: tuple  # per fluid: ρ0 over the rest sum
+    tait_b: tuple  # per fluid: B = ρ0 c²/7
+    mu: tuple  # per fluid: dynamic viscosity ρ0 ν
+    spread: tuple  # per fluid: spreading coefficient Σ_k (N/m), 0 without tension
+    capillary_dt: float  # s
+    background: float  # Pa, p_b with interface tension
+    contact: float  # m, the contact repulsion's reach (¾ spacing)
     overridden: tuple = ()  # refusals passed over with refuse=False
 
     @property
@@ -76,18 +77,24 @@ def refusals(formulation, contrast, dt_factor):
     1), ratio 10 ran at f = 16 (1.0); above COURANT_MAX it is refused."""
     problems = []
     if formulation == "mcg03" and contrast > 1 + 1e-9:
-        problems.append(f"formulation 'mcg03' blows up at density ratio {contrast:.3g} (it does from "
-                        "ratio 2 on): use 'sp08' (density contrast), or refuse_unstable=False to "
-                        "measure the baseline")
+        problems.append(
+            f"formulation 'mcg03' blows up at density ratio {contrast:.3g} (it does from "
+            "ratio 2 on): use 'sp08' (density contrast), or refuse_unstable=False to "
+            "measure the baseline"
+        )
     if formulation == "mon92" and contrast > MON92_RATIO_MAX:
-        problems.append(f"formulation 'mon92' blows up at density ratio {contrast:.3g} (above "
-                        f"{MON92_RATIO_MAX:g}): use 'sp08' (density contrast), or refuse_unstable=False "
-                        "to measure the baseline")
+        problems.append(
+            f"formulation 'mon92' blows up at density ratio {contrast:.3g} (above "
+            f"{MON92_RATIO_MAX:g}): use 'sp08' (density contrast), or refuse_unstable=False "
+            "to measure the baseline"
+        )
     courant = ACOUSTIC * dt_factor / stiffening(contrast)
     if courant > COURANT_MAX:
-        problems.append(f"dt_factor={dt_factor:g} puts the acoustic step at a Courant number of "
-                        f"{courant:.3g} with the densest fluid's sound speed, over {COURANT_MAX:g}: use "
-                        f"at most {dt_factor * COURANT_MAX / courant:.3g} (1: the stated limits)")
+        problems.append(
+            f"dt_factor={dt_factor:g} puts the acoustic step at a Courant number of "
+            f"{courant:.3g} with the densest fluid's sound speed, over {COURANT_MAX:g}: use "
+            f"at most {dt_factor * COURANT_MAX / courant:.3g} (1: the stated limits)"
+        )
     return problems
 
 
@@ -96,28 +103,43 @@ def stiffening(contrast):
     return 2 * math.sqrt(contrast) if contrast > 1 else 1.0
 
 
-def choose(scene, plan, spacing=None, resolution=None, formulation="sp08", support=2.0, speed=None,
-           dt_factor=1.0, kernel=None, refuse=True):
+def choose(
+    scene,
+    plan,
+    spacing=None,
+    resolution=None,
+    formulation="sp08",
+    support=2.0,
+    speed=None,
+    dt_factor=1.0,
+    kernel=None,
+    refuse=True,
+):
     """The parameters of ``scene`` (its ``plan``) at a particle ``spacing`` (m) or
     ``resolution`` (particles along x). Raises ValueError for input that cannot run
     and UnstableParameters for input the stability map saw blow up (``refuse=False``
     records those in ``overridden`` instead)."""
     if formulation not in FORMULATIONS:
-        raise ValueError(f"formulation={formulation!r} is unknown; choose one of "
-                         f"{sorted(FORMULATIONS)}")
+        raise ValueError(f"formulation={formulation!r} is unknown; choose one of {sorted(FORMULATIONS)}")
     if kernel not in (None, *SMOOTHING) or (formulation == "mcg03" and kernel is not None):
-        raise ValueError(f"kernel={kernel!r} is not available for {formulation!r}: 'sp08' and 'mon92' "
-                         f"take one of {sorted(SMOOTHING)}, 'mcg03' has its own (poly6, spiky, viscosity)")
+        raise ValueError(
+            f"kernel={kernel!r} is not available for {formulation!r}: 'sp08' and 'mon92' "
+            f"take one of {sorted(SMOOTHING)}, 'mcg03' has its own (poly6, spiky, viscosity)"
+        )
     smoothing = SMOOTHING[kernel or "cubic"]
     if kernel == "wendland" and support < WENDLAND_SUPPORT_MIN:
-        raise ValueError(f"kernel='wendland' over support={support:g} spacings is too narrow (over 2 "
-                         "the oscillating drop does not oscillate and the square drop misses σ/R by "
-                         f"12 %): pass support={WENDLAND_SUPPORT_MIN:g} or more")
+        raise ValueError(
+            f"kernel='wendland' over support={support:g} spacings is too narrow (over 2 "
+            "the oscillating drop does not oscillate and the square drop misses σ/R by "
+            f"12 %): pass support={WENDLAND_SUPPORT_MIN:g} or more"
+        )
     if (spacing is None) == (resolution is None):
         raise ValueError("give the particle spacing= (m) or resolution= (particles along x), one of them")
     if resolution is not None:
         if not (isinstance(resolution, int) and resolution >= 2):
-            raise ValueError(f"resolution={resolution!r} must be an integer number of particles along x (≥ 2)")
+            raise ValueError(
+                f"resolution={resolution!r} must be an integer number of particles along x (≥ 2)"
+            )
         spacing = scene.size[0] / resolution
     if not spacing > 0:
         raise ValueError(f"spacing={spacing} must be a positive length in metres")
@@ -137,19 +159,36 @@ def choose(scene, plan, spacing=None, resolution=None, formulation="sp08", suppo
     speed = float(speed) if speed is not None else expected_speed(scene, plan)
     sound = 10 * max(speed, 1e-12)
     spread = _spreading(plan)
-    tait_b = tuple(float(r * sound ** 2 / 7) for r in rho0)
+    tait_b = tuple(float(r * sound**2 / 7) for r in rho0)
     tension = any(x > 0 for x in spread)
     largest = float(dx.max())
     return Parameters(
-        dx=tuple(float(d) for d in dx), spacing=largest, h=h, layers=int(math.ceil(support)),
-        formulation=form, smoothing=smoothing, rest_sum=rest_sum, speed=speed, sound=sound,
-        signal=sound * stiffening(contrast), dt_factor=float(dt_factor), nu_max=float(max(plan.viscosity)),
-        rho0=tuple(float(r) for r in rho0), mass=tuple(float(r * (1.0 / rest_sum)) for r in rho0),
-        tait_b=tait_b, mu=tuple(float(r * n) for r, n in zip(rho0, plan.viscosity)), spread=spread,
-        capillary_dt=(0.25 * math.sqrt(rho0.min() * largest ** 3 / (2 * math.pi * max(spread)))
-                      if tension else NO_TENSION_DT),
+        dx=tuple(float(d) for d in dx),
+        spacing=largest,
+        h=h,
+        layers=int(math.ceil(support)),
+        formulation=form,
+        smoothing=smoothing,
+        rest_sum=rest_sum,
+        speed=speed,
+        sound=sound,
+        signal=sound * stiffening(contrast),
+        dt_factor=float(dt_factor),
+        nu_max=float(max(plan.viscosity)),
+        rho0=tuple(float(r) for r in rho0),
+        mass=tuple(float(r * (1.0 / rest_sum)) for r in rho0),
+        tait_b=tait_b,
+        mu=tuple(float(r * n) for r, n in zip(rho0, plan.viscosity)),
+        spread=spread,
+        capillary_dt=(
+            0.25 * math.sqrt(rho0.min() * largest**3 / (2 * math.pi * max(spread)))
+            if tension
+            else NO_TENSION_DT
+        ),
         background=_background_pressure(scene, plan, tait_b) if tension else 0.0,
-        contact=0.75 * largest, overridden=tuple(problems))
+        contact=0.75 * largest,
+        overridden=tuple(problems),
+    )
 
 
 def _lattice_sum(dim, dx, support, smoothing):
@@ -157,11 +196,14 @@ def _lattice_sum(dim, dx, support, smoothing):
     kernel, the poly6 sum for MCG03 (each formulation's mass is ρ0 over its sum)."""
     h = support * dx.min()
     k = int(math.ceil(support)) + 1
-    offsets = np.stack(np.meshgrid(*[np.arange(-k, k + 1) * dx[d] for d in range(dim)],
-                                   indexing="ij"), -1).reshape(-1, dim)
+    offsets = np.stack(
+        np.meshgrid(*[np.arange(-k, k + 1) * dx[d] for d in range(dim)], indexing="ij"), -1
+    ).reshape(-1, dim)
     r = np.linalg.norm(offsets, axis=1)
-    return {"smoothing": float(smoothing(dim, h).values(r).sum()),
-            "poly6": float(Poly6(dim, h).values(r).sum())}
+    return {
+        "smoothing": float(smoothing(dim, h).values(r).sum()),
+        "poly6": float(Poly6(dim, h).values(r).sum()),
+    }
 
 
 def _fall_height(scene):
@@ -169,8 +211,9 @@ def _fall_height(scene):
     g = np.array(scene.gravity)
     if not np.any(g):
         return 0.0
-    return max((s for d, s in enumerate(scene.size) if g[d] != 0 and not scene.periodic(d)),
-               default=max(scene.size))
+    return max(
+        (s for d, s in enumerate(scene.size) if g[d] != 0 and not scene.periodic(d)), default=max(scene.size)
+    )
 
 
 def expected_speed(scene, plan):
@@ -179,9 +222,14 @@ def expected_speed(scene, plan):
     denser fluid's (the light fluid of a drop moves with the dense one), whichever
     is larger."""
     fall = math.sqrt(2 * np.linalg.norm(scene.gravity) * _fall_height(scene))
-    capillary = max([math.sqrt(plan.sigma[i][j] / (max(plan.density[i], plan.density[j])
-                                                   * min(scene.size) / 10))
-                     for i, j in plan.pairs() if plan.sigma[i][j] > 0], default=0.0)
+    capillary = max(
+        [
+            math.sqrt(plan.sigma[i][j] / (max(plan.density[i], plan.density[j]) * min(scene.size) / 10))
+            for i, j in plan.pairs()
+            if plan.sigma[i][j] > 0
+        ],
+        default=0.0,
+    )
     return max(fall, capillary)
 
 

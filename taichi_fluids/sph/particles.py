@@ -3,6 +3,7 @@ variable, pressures and fluid indices, fluid particles first (``n_fluid``) and
 boundary particles after them (fluid index -1), with the per-fluid constants of
 the run's ``parameters`` (mass, rest density, Tait coefficient, viscosity) and the
 read-outs the pair terms share (a particle's mass, volume and density)."""
+
 import taichi as ti
 
 
@@ -25,10 +26,10 @@ class Particles:
         self.x = ti.Vector.field(dim, real, self.n)
         self.v = ti.Vector.field(dim, real, self.n)
         self.a = ti.Vector.field(dim, real, self.n)
-        self.d = ti.field(real, self.n)          # density variable: δ (SP08) or ρ
+        self.d = ti.field(real, self.n)  # density variable: δ (SP08) or ρ
         self.p = ti.field(real, self.n)
-        self.kind = ti.field(ti.i32, self.n)     # fluid index, -1 for boundary
-        self.p_wall = ti.field(real, max(1, n_boundary))   # boundary particles' pressure
+        self.kind = ti.field(ti.i32, self.n)  # fluid index, -1 for boundary
+        self.p_wall = ti.field(real, max(1, n_boundary))  # boundary particles' pressure
 
     @ti.func
     def mass_of(self, j):

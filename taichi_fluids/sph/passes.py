@@ -11,6 +11,7 @@ run's parameters, not the solver.
 - ``Force``: the pressure and viscous pair terms of the formulation, the wall terms
   and the contact repulsion from boundary particles.
 """
+
 import taichi as ti
 
 from .formulations import harmonic
@@ -58,7 +59,7 @@ class Force:
         the densest fluid's stiffness, which a light particle caught between a heavy
         fluid and a wall lacks; zero at rest, where no particle comes that near."""
         q = 1 - r / self.params.contact
-        return self.params.rho0_max / rho0_i * self.params.sound ** 2 / self.params.spacing * q * q
+        return self.params.rho0_max / rho0_i * self.params.sound**2 / self.params.spacing * q * q
 
     @ti.func
     def pair(self, i, j, x, r, acc: ti.template()):

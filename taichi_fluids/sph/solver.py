@@ -37,9 +37,9 @@ from .particles import Particles, per_fluid
 from .passes import DensitySum, Force, WallPressure
 from .tension import InterfaceTension
 
-ORDERED = {ti.f32: ti.i32, ti.f64: ti.i64}   # an integer type of each float's width
+ORDERED = {ti.f32: ti.i32, ti.f64: ti.i64}  # an integer type of each float's width
 LIMITS = ("acoustic", "force", "viscous", "capillary")
-UNSUPPORTED = ("wetting", "Fickian mixing")      # scene terms this solver has no model of
+UNSUPPORTED = ("wetting", "Fickian mixing")  # scene terms this solver has no model of
 
 
 @ti.data_oriented
@@ -60,15 +60,38 @@ class SPHSolver(Simulation):
     them anyway (to measure a baseline). Wendland C2 over fewer than 2.5 spacings is
     refused as too narrow (ValueError)."""
 
-    RATE_UNIT = "M particle-steps/s"     # of points (fluid particles) × steps per second
+    RATE_UNIT = "M particle-steps/s"  # of points (fluid particles) × steps per second
     POINTS = "fluid particles"
 
-    def __init__(self, scene, spacing=None, resolution=None, formulation="sp08", support=2.0, speed=None,
-                 damping=0.0, dt_factor=1.0, check_every=200, verbose=True, refuse_unstable=True, kernel=None):
+    def __init__(
+        self,
+        scene,
+        spacing=None,
+        resolution=None,
+        formulation="sp08",
+        support=2.0,
+        speed=None,
+        damping=0.0,
+        dt_factor=1.0,
+        check_every=200,
+        verbose=True,
+        refuse_unstable=True,
+        kernel=None,
+    ):
         self.scene = scene
         self.plan = physics.plan(scene)
-        self.params = par = parameters.choose(scene, self.plan, spacing, resolution, formulation, support,
-                                              speed, dt_factor, kernel, refuse=refuse_unstable)
+        self.params = par = parameters.choose(
+            scene,
+            self.plan,
+            spacing,
+            resolution,
+            formulation,
+            support,
+            speed,
+            dt_factor,
+            kernel,
+            refuse=refuse_unstable,
+        )
         runtime.require()
         self.dim = dim = scene.dim
         xf, fluid, xb = lattice(scene, par.dx, par.layers)
@@ -76,13 +99,13 @@ class SPHSolver(Simulation):
             raise ValueError("no fluid particle fits in the domain: use a finer spacing")
         self.formulation = par.formulation
         self.n_fluid, self.n = len(xf), len(xf) + len(xb)
-        self.points = self.n_fluid                      # particles advanced per step
+        self.points = self.n_fluid  # particles advanced per step
         self.damping = float(damping)
         self.gravity_scale = 1.0
         real = runtime.real()
         self.dtype = np.float32 if real == ti.f32 else np.float64
         self.particles = ps = Particles(dim, len(xf), len(xb), par, real)
-        self.extremes = ti.Vector.field(2, ORDERED[real], shape=())   # max |a|, |v| as ordered bits
+        self.extremes = ti.Vector.field(2, ORDERED[real], shape=())  # max |a|, |v| as ordered bits
         self.dt_field = ti.field(real, shape=())
         self.limit_index = ti.field(ti.i32, shape=())
         self.gravity = tuple(float(g) for g in scene.gravity)
@@ -93,8 +116,7 @@ class SPHSolver(Simulation):
         lo = [0.0 if scene.periodic(d) else -par.layers * dx[d] for d in range(dim)]
         hi = [s if scene.periodic(d) else s + par.layers * dx[d] for d, s in enumerate(scene.size)]
         self.grid = NeighbourGrid(lo, hi, par.h, [scene.periodic(d) for d in range(dim)], self.n)
-        self.tension = (InterfaceTension(ps, par, self.grid, self.plan.n_fluids, real)
-                        if par.tension else None)
+        self.tension = InterfaceTension(ps, par, self.grid, self.plan.n_fluids, real) if par.tension else None
         self.density_sum, self.wall_sum = DensitySum(ps), WallPressure(ps, self.gravity)
         self.force_sum = Force(ps, par, self.no_slip)
         self.dt = 0.0
@@ -123,15 +145,17 @@ class SPHSolver(Simulation):
         return any(k == "wall" for side in self.plan.sides for k in side) or self.plan.obstacles
 
     def describe(self):
-        fluid = self.particles.kind.to_numpy()[:self.n_fluid]
+        fluid = self.particles.kind.to_numpy()[: self.n_fluid]
         counts = ", ".join(f"{n} {int((fluid == k).sum())}" for k, n in enumerate(self.plan.names))
         par = self.params
-        return (f"{self.plan.describe('SPH', unsupported=UNSUPPORTED)}\n"
-                f"  {self.formulation.name}, {self.formulation.kernel.__class__.__name__} kernel, {self.dim}D, "
-                f"{self.n_fluid} fluid particles ({counts}) and {self.n - self.n_fluid} boundary "
-                f"particles, spacing {par.spacing:.3g} m, support {par.h:.3g} m "
-                f"({runtime.arch()}, {runtime.precision()}); sound speed {self.params.sound:.3g} m/s"
-                + physics.overridden(par.overridden))
+        return (
+            f"{self.plan.describe('SPH', unsupported=UNSUPPORTED)}\n"
+            f"  {self.formulation.name}, {self.formulation.kernel.__class__.__name__} kernel, {self.dim}D, "
+            f"{self.n_fluid} fluid particles ({counts}) and {self.n - self.n_fluid} boundary "
+            f"particles, spacing {par.spacing:.3g} m, support {par.h:.3g} m "
+            f"({runtime.arch()}, {runtime.precision()}); sound speed {self.params.sound:.3g} m/s"
+            + physics.overridden(par.overridden)
+        )
 
     # ---------------------------------------------------------------- kernels
     @ti.func
@@ -144,8 +168,7 @@ class SPHSolver(Simulation):
             self.grid.gather(ps.x, i, self.density_sum, s)
             ps.d[i] = s
             rho = self.formulation.density(per_fluid(ps.mass, k_i), s)
-            ps.p[i] = (tait(rho, per_fluid(ps.rho0, k_i), per_fluid(ps.tait_b, k_i))
-                       + self.params.background)
+            ps.p[i] = tait(rho, per_fluid(ps.rho0, k_i), per_fluid(ps.tait_b, k_i)) + self.params.background
 
     @ti.func
     def _wall_pressures(self, gravity):
@@ -179,9 +202,14 @@ class SPHSolver(Simulation):
         for _ in range(1):
             a_max = ti.bit_cast(self.extremes[None][0], self.dt_field.dtype)
             v_max = ti.bit_cast(self.extremes[None][1], self.dt_field.dtype)
-            limits = ti.Vector([parameters.ACOUSTIC * self.params.spacing / (self.params.signal + v_max),
-                                0.25 * ti.sqrt(self.params.spacing / ti.max(a_max, 1e-30)),
-                                0.125 * self.params.spacing ** 2 / self.params.nu_max, self.params.capillary_dt])
+            limits = ti.Vector(
+                [
+                    parameters.ACOUSTIC * self.params.spacing / (self.params.signal + v_max),
+                    0.25 * ti.sqrt(self.params.spacing / ti.max(a_max, 1e-30)),
+                    0.125 * self.params.spacing**2 / self.params.nu_max,
+                    self.params.capillary_dt,
+                ]
+            )
             k = 0
             for j in ti.static(range(1, 4)):
                 if limits[j] < limits[k]:
@@ -245,13 +273,19 @@ class SPHSolver(Simulation):
         if not bad.any():
             return None
         i = int(np.argmax(bad))
-        what = ("non-finite" if not np.isfinite(speed[i]) else
-                f"speed {speed[i]:.3g} m/s (signal speed {self.params.signal:.3g} m/s)" if speed[i] > self.params.signal
-                else "through a wall or into an obstacle")
-        return (f"particle {i} ({self.scene.fluids[f['fluid'][i]].name}) {what} at "
-                f"x = {tuple(round(float(c), 6) for c in x[i])} m",
-                "Pass a larger speed= (stiffer fluids, a smaller time step), a finer spacing, or "
-                "damping= while the scene settles")
+        what = (
+            "non-finite"
+            if not np.isfinite(speed[i])
+            else f"speed {speed[i]:.3g} m/s (signal speed {self.params.signal:.3g} m/s)"
+            if speed[i] > self.params.signal
+            else "through a wall or into an obstacle"
+        )
+        return (
+            f"particle {i} ({self.scene.fluids[f['fluid'][i]].name}) {what} at "
+            f"x = {tuple(round(float(c), 6) for c in x[i])} m",
+            "Pass a larger speed= (stiffer fluids, a smaller time step), a finer spacing, or "
+            "damping= while the scene settles",
+        )
 
     # ------------------------------------------------------------- read-out
     def fields(self):
@@ -262,15 +296,20 @@ class SPHSolver(Simulation):
         kind = ps.kind.to_numpy()[:n]
         d = ps.d.to_numpy()[:n].astype(np.float64)
         density = self.formulation.densities(np.array(self.mass)[kind], d)
-        return {"position": ps.x.to_numpy()[:n], "velocity": ps.v.to_numpy()[:n],
-                "density": density, "pressure": ps.p.to_numpy()[:n] - self.params.background, "fluid": kind}
+        return {
+            "position": ps.x.to_numpy()[:n],
+            "velocity": ps.v.to_numpy()[:n],
+            "density": density,
+            "pressure": ps.p.to_numpy()[:n] - self.params.background,
+            "fluid": kind,
+        }
 
     def amounts(self):
         """Each fluid's mass, and its particle count (``exact``)."""
-        kind = self.particles.kind.to_numpy()[:self.n_fluid]
+        kind = self.particles.kind.to_numpy()[: self.n_fluid]
         counts = [int((kind == k).sum()) for k in range(len(self.scene.fluids))]
         return {f.name: Amount(n * m, n) for f, n, m in zip(self.scene.fluids, counts, self.mass)}
 
     def _diagnostics(self):
-        speed = np.linalg.norm(self.particles.v.to_numpy()[:self.n_fluid], axis=1)
+        speed = np.linalg.norm(self.particles.v.to_numpy()[: self.n_fluid], axis=1)
         return {"dt": self.dt, "limit": self.limit, "max_speed": float(speed.max())}

@@ -13,6 +13,7 @@ The unnormalised n^k is the surface delta, so σ comes out in physical units;
 with spreading coefficients Σ_k (σ_ij = (Σ_i + Σ_j)/2, ``physics``) two fluids
 give σκn and three give each pair its own tension.
 """
+
 import taichi as ti
 
 THRESHOLD = 0.01
@@ -92,11 +93,16 @@ class InterfaceTension:
 
 
 @ti.data_oriented
-class Colour:
-    """Σ_j V_j c^k_j W_ij per fluid k and Σ_j V_j W_ij."""
+class TensionPass:
+    """A neighbour pass of ``InterfaceTension``: its ``pair`` reads the tension's fields."""
 
     def __init__(self, tension):
         self.t = tension
+
+
+@ti.data_oriented
+class Colour(TensionPass):
+    """Σ_j V_j c^k_j W_ij per fluid k and Σ_j V_j W_ij."""
 
     @ti.func
     def pair(self, i, j, x, r, acc: ti.template()):
@@ -110,11 +116,8 @@ class Colour:
 
 
 @ti.data_oriented
-class Normal:
+class Normal(TensionPass):
     """n^k_i = Σ_j V_j (⟨c^k⟩_j - ⟨c^k⟩_i) ∇W_ij."""
-
-    def __init__(self, tension):
-        self.t = tension
 
     @ti.func
     def pair(self, i, j, x, r, acc: ti.template()):
@@ -125,11 +128,8 @@ class Normal:
 
 
 @ti.data_oriented
-class Curvature:
+class Curvature(TensionPass):
     """acc rows: the curvature sum and the volume sum, per fluid."""
-
-    def __init__(self, tension):
-        self.t = tension
 
     @ti.func
     def pair(self, i, j, x, r, acc: ti.template()):

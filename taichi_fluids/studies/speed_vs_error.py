@@ -14,6 +14,7 @@ once at a small size (it checks the harness, not the speed).
 
 ``--only`` runs those cases again into the latest report in ``--out``.
 """
+
 import argparse
 import datetime
 import json
@@ -29,7 +30,7 @@ import numpy as np
 
 from . import validation
 
-RESULTS = Path("out/bench")            # in the working directory, unless --out
+RESULTS = Path("out/bench")  # in the working directory, unless --out
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,7 @@ class Case:
     ``expected``, with what its ``error`` is and what its ``size`` counts.
     ``--quick`` runs each option at ``quick`` with ``shorter`` added to its
     arguments."""
+
     name: str
     title: str
     expected: str
@@ -54,52 +56,131 @@ class Case:
 def _laplace(radius, steps=None, **option):
     """8000 steps up to R = 16, longer in proportion to R² beyond (the drop relaxes
     viscously over R²/ν)."""
-    return validation.laplace_lattice(radius, steps=steps or round(8000 * max(1.0, (radius / 16) ** 2)),
-                                      **option)
+    return validation.laplace_lattice(
+        radius, steps=steps or round(8000 * max(1.0, (radius / 16) ** 2)), **option
+    )
 
 
 CASES = (
-    Case("laplace_lbm", "Laplace law, 2D drop at rest (lattice)", "Δp = σ/R", "|Δp R/σ - 1|",
-         "R (cells)", _laplace,
-         {"TRT": {}, "BGK": {"collision": "bgk"}, "TRT, ratio 10": {"ratio": 10.0},
-          "TRT, ratio 1000": {"ratio": 1000.0}, "BGK, ratio 1000": {"collision": "bgk", "ratio": 1000.0},
-          "TRT, simple ρ": {"formulation": "density"},
-          "TRT, simple ρ, ratio 10": {"formulation": "density", "ratio": 10.0}},
-         (8, 16, 32), 8, {"steps": 500}),
-    Case("laplace_sph", "Laplace law, 2D square drop relaxing (particles)", "Δp = σ/R",
-         "|Δp R/σ - 1| over t = 1-2 s", "particles across", validation.square_drop,
-         {"SP08": {}, "SP08, support 3": {"support": 3.0},
-          "SP08, Wendland, support 2.5": {"kernel": "wendland", "support": 2.5},
-          "Mon92": {"formulation": "mon92"}, "MCG03": {"formulation": "mcg03"}},
-         (20, 40, 60), 20, {"duration": 1.1}),
-    Case("layered_poiseuille", "Two-layer Poiseuille, viscosity ratio 10 (lattice)",
-         "piecewise parabola", "relative L2 of u", "cells across", validation.layered_poiseuille,
-         {"TRT": {}, "BGK": {"collision": "bgk"}}, (16, 32, 64, 128), 16),
-    Case("fickian_mixing", "Fickian mixing of a miscible layer (lattice)", "erf profile",
-         "max |c - c_exact|", "cells along the line", validation.fickian_layer,
-         {"TRT, W = 4": {}}, (32, 64, 128, 256), 32),
-    Case("contact_angle", "Contact angle 60° of a cap on a wall (lattice)", "θ = 60°",
-         "|θ - 60°| (degrees)", "cells across", lambda n, **o: validation.contact_angle(n=n, **o),
-         {"TRT": {}}, (48, 64, 96, 128), 32),
-    Case("tank_sph", "Two-layer hydrostatic tank, density ratio 10 (particles)",
-         "two-layer hydrostatic pressure", "L2 of the pressure profile / ρgH", "particles across",
-         lambda n, **o: validation.tank(10.0, n=n, **o),
-         {"SP08": {}, "SP08, Wendland, support 2.5": {"kernel": "wendland", "support": 2.5},
-          "Mon92": {"formulation": "mon92"}, "MCG03": {"formulation": "mcg03", "refuse_unstable": False}},
-         (10, 20, 30), 10, {"duration": 0.3}),
-    Case("oscillating_drop", "Oscillating 2D drop, mode 2 (particles)",
-         "T = 2π/ω, ω² = 6σ/((ρ_in+ρ_out)R³)", "|T/T_exact - 1|", "particles across",
-         validation.oscillating_drop,
-         {"SP08": {}, "SP08, Wendland, support 2.5": {"kernel": "wendland", "support": 2.5},
-          "Mon92": {"formulation": "mon92"}},
-         (20, 40, 80), 20),
-    Case("drop_split", "The demo: a drop at ratio 100 splits on a wedge", "two drops",
-         "|drops - 2| at 90 ms", "cells or particles across",
-         lambda n, **o: validation.drop_split(resolution=n, **o),
-         {"lattice": {"method": "lbm"}, "particles": {"method": "sph"},
-          "lattice, simple ρ": {"method": "lbm", "formulation": "density", "refuse_unstable": False}},
-         {"lattice": (32, 64, 128), "particles": (24, 48), "lattice, simple ρ": (64, 128)}, 32,
-         {"duration": 0.002}),
+    Case(
+        "laplace_lbm",
+        "Laplace law, 2D drop at rest (lattice)",
+        "Δp = σ/R",
+        "|Δp R/σ - 1|",
+        "R (cells)",
+        _laplace,
+        {
+            "TRT": {},
+            "BGK": {"collision": "bgk"},
+            "TRT, ratio 10": {"ratio": 10.0},
+            "TRT, ratio 1000": {"ratio": 1000.0},
+            "BGK, ratio 1000": {"collision": "bgk", "ratio": 1000.0},
+            "TRT, simple ρ": {"formulation": "density"},
+            "TRT, simple ρ, ratio 10": {"formulation": "density", "ratio": 10.0},
+        },
+        (8, 16, 32),
+        8,
+        {"steps": 500},
+    ),
+    Case(
+        "laplace_sph",
+        "Laplace law, 2D square drop relaxing (particles)",
+        "Δp = σ/R",
+        "|Δp R/σ - 1| over t = 1-2 s",
+        "particles across",
+        validation.square_drop,
+        {
+            "SP08": {},
+            "SP08, support 3": {"support": 3.0},
+            "SP08, Wendland, support 2.5": {"kernel": "wendland", "support": 2.5},
+            "Mon92": {"formulation": "mon92"},
+            "MCG03": {"formulation": "mcg03"},
+        },
+        (20, 40, 60),
+        20,
+        {"duration": 1.1},
+    ),
+    Case(
+        "layered_poiseuille",
+        "Two-layer Poiseuille, viscosity ratio 10 (lattice)",
+        "piecewise parabola",
+        "relative L2 of u",
+        "cells across",
+        validation.layered_poiseuille,
+        {"TRT": {}, "BGK": {"collision": "bgk"}},
+        (16, 32, 64, 128),
+        16,
+    ),
+    Case(
+        "fickian_mixing",
+        "Fickian mixing of a miscible layer (lattice)",
+        "erf profile",
+        "max |c - c_exact|",
+        "cells along the line",
+        validation.fickian_layer,
+        {"TRT, W = 4": {}},
+        (32, 64, 128, 256),
+        32,
+    ),
+    Case(
+        "contact_angle",
+        "Contact angle 60° of a cap on a wall (lattice)",
+        "θ = 60°",
+        "|θ - 60°| (degrees)",
+        "cells across",
+        lambda n, **o: validation.contact_angle(n=n, **o),
+        {"TRT": {}},
+        (48, 64, 96, 128),
+        32,
+    ),
+    Case(
+        "tank_sph",
+        "Two-layer hydrostatic tank, density ratio 10 (particles)",
+        "two-layer hydrostatic pressure",
+        "L2 of the pressure profile / ρgH",
+        "particles across",
+        lambda n, **o: validation.tank(10.0, n=n, **o),
+        {
+            "SP08": {},
+            "SP08, Wendland, support 2.5": {"kernel": "wendland", "support": 2.5},
+            "Mon92": {"formulation": "mon92"},
+            "MCG03": {"formulation": "mcg03", "refuse_unstable": False},
+        },
+        (10, 20, 30),
+        10,
+        {"duration": 0.3},
+    ),
+    Case(
+        "oscillating_drop",
+        "Oscillating 2D drop, mode 2 (particles)",
+        "T = 2π/ω, ω² = 6σ/((ρ_in+ρ_out)R³)",
+        "|T/T_exact - 1|",
+        "particles across",
+        validation.oscillating_drop,
+        {
+            "SP08": {},
+            "SP08, Wendland, support 2.5": {"kernel": "wendland", "support": 2.5},
+            "Mon92": {"formulation": "mon92"},
+        },
+        (20, 40, 80),
+        20,
+    ),
+    Case(
+        "drop_split",
+        "The demo: a drop at ratio 100 splits on a wedge",
+        "two drops",
+        "|drops - 2| at 90 ms",
+        "cells or particles across",
+        lambda n, **o: validation.drop_split(resolution=n, **o),
+        {
+            "lattice": {"method": "lbm"},
+            "particles": {"method": "sph"},
+            "lattice, simple ρ": {"method": "lbm", "formulation": "density", "refuse_unstable": False},
+        },
+        {"lattice": (32, 64, 128), "particles": (24, 48), "lattice, simple ρ": (64, 128)},
+        32,
+        {"duration": 0.002},
+    ),
 )
 
 
@@ -110,15 +191,21 @@ def run_case(case, size, option, quick=False):
     t0 = time.perf_counter()
     try:
         r = case.run(size, **kwargs)
-    except Exception as e:           # a diverged or refused run is a result too
+    except Exception as e:  # a diverged or refused run is a result too
         record.update(status=f"{type(e).__name__}: {str(e).splitlines()[0]}", wall=time.perf_counter() - t0)
         return record
     error = None if r.error is None or not math.isfinite(r.error) else float(r.error)
     details = {k: _number(v) for k, v in r.details.items()}
-    record.update(status="ok" if error is not None else details.get("failure", "no result"),
-                  error=error, seconds=r.seconds, work=int(r.work), unit=r.sim.RATE_UNIT,
-                  throughput=r.work / r.seconds if r.seconds > 0 else None,
-                  wall=time.perf_counter() - t0, details=details)
+    record.update(
+        status="ok" if error is not None else details.get("failure", "no result"),
+        error=error,
+        seconds=r.seconds,
+        work=int(r.work),
+        unit=r.sim.RATE_UNIT,
+        throughput=r.work / r.seconds if r.seconds > 0 else None,
+        wall=time.perf_counter() - t0,
+        details=details,
+    )
     return record
 
 
@@ -137,33 +224,49 @@ def sizes(case, option, quick=False):
 
 def _machine(arch):
     from ..runtime import VERSION, taichi_version
-    return {"node": platform.node(), "processor": platform.processor() or platform.machine(),
-            "cores": os.cpu_count(), "backend": arch, "python": platform.python_version(),
-            "taichi": taichi_version(), "numpy": np.__version__,
-            "taichi_fluids": VERSION,
-            "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
+
+    return {
+        "node": platform.node(),
+        "processor": platform.processor() or platform.machine(),
+        "cores": os.cpu_count(),
+        "backend": arch,
+        "python": platform.python_version(),
+        "taichi": taichi_version(),
+        "numpy": np.__version__,
+        "taichi_fluids": VERSION,
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
 
 
 def markdown(report):
     """The runs as one table per case."""
     m = report["machine"]
-    lines = [f"Speed against error: {m.get('earlier', m['date'])}, {m['backend']} on {m['processor']} "
-             f"({m['cores']} cores), taichi {m['taichi']}{', quick' if report['quick'] else ''}"
-             + (f"; {', '.join(m['updated'])} run again {m['date']}" if "updated" in m else "") + ".", ""]
+    lines = [
+        f"Speed against error: {m.get('earlier', m['date'])}, {m['backend']} on {m['processor']} "
+        f"({m['cores']} cores), taichi {m['taichi']}{', quick' if report['quick'] else ''}"
+        + (f"; {', '.join(m['updated'])} run again {m['date']}" if "updated" in m else "")
+        + ".",
+        "",
+    ]
     for case in CASES:
         runs = [r for r in report["runs"] if r["case"] == case.name]
         if not runs:
             continue
-        lines += [f"**{case.title}** — against {case.expected}; error {case.error}", "",
-                  f"| option | {case.size} | error | wall time (s) | throughput | notes |",
-                  "|---|---|---|---|---|---|"]
+        lines += [
+            f"**{case.title}** — against {case.expected}; error {case.error}",
+            "",
+            f"| option | {case.size} | error | wall time (s) | throughput | notes |",
+            "|---|---|---|---|---|---|",
+        ]
         for r in runs:
             if r["status"] != "ok":
                 lines.append(f"| {r['option']} | {r['size']} | — | — | — | {r['status'][:90]} |")
                 continue
             notes = ", ".join(f"{k} {_short(v)}" for k, v in r["details"].items())
-            lines.append(f"| {r['option']} | {r['size']} | {r['error']:.3g} | {r['seconds']:.3g} | "
-                         f"{r['throughput'] / 1e6:.3g} {r['unit']} | {notes} |")
+            lines.append(
+                f"| {r['option']} | {r['size']} | {r['error']:.3g} | {r['seconds']:.3g} | "
+                f"{r['throughput'] / 1e6:.3g} {r['unit']} | {notes} |"
+            )
         lines.append("")
     return "\n".join(lines)
 
@@ -177,6 +280,7 @@ def plots(report, out):
     written, or None without matplotlib."""
     try:
         import matplotlib
+
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         import matplotlib.ticker
@@ -185,8 +289,11 @@ def plots(report, out):
         return None
     written = []
     for case in CASES:
-        runs = [r for r in report["runs"] if r["case"] == case.name and r["status"] == "ok"
-                and r["error"] and r["seconds"] > 0]
+        runs = [
+            r
+            for r in report["runs"]
+            if r["case"] == case.name and r["status"] == "ok" and r["error"] and r["seconds"] > 0
+        ]
         if not runs or case.name == "drop_split":
             continue
         fig, ax = plt.subplots(figsize=(5, 3.6), dpi=100)
@@ -215,11 +322,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="speed_vs_error", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="every option once, small (checks the harness)")
     ap.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal")
-    ap.add_argument("--out", default=None, help=f"results folder (default {RESULTS}; --quick: out/bench-quick)")
-    ap.add_argument("--only", default=None, help="comma-separated case names: "
-                    + ", ".join(c.name for c in CASES))
+    ap.add_argument(
+        "--out", default=None, help=f"results folder (default {RESULTS}; --quick: out/bench-quick)"
+    )
+    ap.add_argument(
+        "--only", default=None, help="comma-separated case names: " + ", ".join(c.name for c in CASES)
+    )
     args = ap.parse_args(argv)
     import taichi_fluids as tf
+
     names = args.only.split(",") if args.only else [c.name for c in CASES]
     unknown = sorted(set(names) - {c.name for c in CASES})
     if unknown:
@@ -229,7 +340,7 @@ def main(argv=None):
     arch = tf.init(args.arch, quiet=True)
     report = {"machine": _machine(arch), "quick": args.quick, "runs": []}
     earlier = sorted(out.glob("speed_vs_error_*.json"))
-    if args.only and earlier:            # the latest report, with these cases run again
+    if args.only and earlier:  # the latest report, with these cases run again
         kept = json.loads(earlier[-1].read_text())
         if kept["quick"] == args.quick:
             report["runs"] = [r for r in kept["runs"] if r["case"] not in names]
@@ -240,15 +351,21 @@ def main(argv=None):
             for size in sizes(case, option, args.quick):
                 record = run_case(case, size, option, args.quick)
                 report["runs"].append(record)
-                shown = (f"error {record['error']:.3g}, {record['seconds']:.3g} s"
-                         if record["status"] == "ok" else record["status"][:100])
+                shown = (
+                    f"error {record['error']:.3g}, {record['seconds']:.3g} s"
+                    if record["status"] == "ok"
+                    else record["status"][:100]
+                )
                 print(f"{case.name:20} {option:18} {size:>4}: {shown}", flush=True)
     stamp = report["machine"]["date"].replace(":", "").replace("-", "")[:13]
     (out / f"speed_vs_error_{stamp}.json").write_text(json.dumps(report, indent=1))
     (out / "speed_vs_error.md").write_text(markdown(report))
     written = plots(report, out)
-    print(f"results in {out}/ ({len(report['runs'])} runs"
-          + (f", {len(written)} plots" if written else "") + ")")
+    print(
+        f"results in {out}/ ({len(report['runs'])} runs"
+        + (f", {len(written)} plots" if written else "")
+        + ")"
+    )
     return 0
 
 

@@ -22,6 +22,7 @@ Each point is also put to the solver's own checks: ``refused`` holds the
 message of an up-front refusal, and the run then goes ahead with
 ``refuse_unstable=False`` to see whether the refusal was right.
 """
+
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -45,15 +46,16 @@ FALL_RATIOS = (10.0, 100.0, 1000.0)
 FALL_RESOLUTIONS = (32, 48, 64, 128)
 DT_FACTORS = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 FORMULATIONS = ("sp08", "mon92", "mcg03")
-ADVECTION = 0.02                        # lattice units
+ADVECTION = 0.02  # lattice units
 TANK_SPEED_BOUND = math.sqrt(2 * 9.81 * validation.TANK_HEIGHT)
-TANK_ACROSS = 10                        # particles across the particle map's tank
+TANK_ACROSS = 10  # particles across the particle map's tank
 
 
 @dataclass
 class Point:
     """One run of a map: its inputs, the refusal (None if accepted), and whether it ran
     stably (with the reason when not)."""
+
     inputs: dict
     refused: str = None
     stable: bool = False
@@ -67,16 +69,19 @@ class Point:
 
 def sheared_drop(tau_excess, ratio, sigma_lu, collision, n=32, radius=8, passes=1.0, **options):
     """The lattice map's scene and solver options: ν from τ - ½ at Δt = DT."""
-    nu = tau_excess / 3 * validation.DX ** 2 / validation.DT
+    nu = tau_excess / 3 * validation.DX**2 / validation.DT
     u = ADVECTION * validation.DX / validation.DT
     host = tf.Fluid("host", validation.RHO / ratio, nu)
     size = (n * validation.DX,) * 2
-    scene = tf.Scene(size=size, fluids=[tf.Fluid("drop", validation.RHO, nu), host], fill="host",
-                     pairs={("drop", "host"): tf.Immiscible(validation.sigma_si(sigma_lu, validation.RHO / ratio))},
-                     regions=[tf.Region("drop", tf.Circle((size[0] / 2, size[1] / 2), radius * validation.DX))],
-                     boundary={"x": "periodic", "y": "periodic"},
-                     velocity=lambda p: np.stack([u * np.sin(2 * np.pi * p[..., 1] / size[1]),
-                                                  0 * p[..., 1]], -1))
+    scene = tf.Scene(
+        size=size,
+        fluids=[tf.Fluid("drop", validation.RHO, nu), host],
+        fill="host",
+        pairs={("drop", "host"): tf.Immiscible(validation.sigma_si(sigma_lu, validation.RHO / ratio))},
+        regions=[tf.Region("drop", tf.Circle((size[0] / 2, size[1] / 2), radius * validation.DX))],
+        boundary={"x": "periodic", "y": "periodic"},
+        velocity=lambda p: np.stack([u * np.sin(2 * np.pi * p[..., 1] / size[1]), 0 * p[..., 1]], -1),
+    )
     steps = round(passes * n / ADVECTION)
     return scene, dict(resolution=n, collision=collision, dt=validation.DT, **options), steps
 
@@ -91,10 +96,18 @@ def _simulate(point, scene, **options):
 
 
 def lattice_point(tau_excess, ratio, sigma_lu, collision, formulation="pressure", **kw):
-    scene, options, steps = sheared_drop(tau_excess, ratio, sigma_lu, collision,
-                                         formulation=formulation, **kw)
-    point = Point({"tau_excess": tau_excess, "ratio": ratio, "sigma": sigma_lu, "collision": collision,
-                   "formulation": formulation})
+    scene, options, steps = sheared_drop(
+        tau_excess, ratio, sigma_lu, collision, formulation=formulation, **kw
+    )
+    point = Point(
+        {
+            "tau_excess": tau_excess,
+            "ratio": ratio,
+            "sigma": sigma_lu,
+            "collision": collision,
+            "formulation": formulation,
+        }
+    )
     sim = _simulate(point, scene, **options)
     try:
         sim.step(steps)
@@ -102,7 +115,7 @@ def lattice_point(tau_excess, ratio, sigma_lu, collision, formulation="pressure"
         point.reason = str(e).split(";")[0]
         return point
     u = sim.lattice_fields()["u"]
-    fastest = float(np.sqrt((u ** 2).sum(-1)).max())
+    fastest = float(np.sqrt((u**2).sum(-1)).max())
     point.stable = bool(np.isfinite(u).all()) and fastest < 5 * ADVECTION
     point.reason = f"|u| ≤ {fastest / ADVECTION:.2g} U"
     return point
@@ -126,15 +139,18 @@ def falling_point(ratio, resolution):
     scene, duration = falling_scene(ratio)
     point = Point({"ratio": ratio, "resolution": resolution})
     sim = _simulate(point, scene, resolution=resolution)
-    point.inputs.update(mach=sim.units.mach, tau_excess=sim.units.tau - 0.5,
-                        sigma=sim.units.surface_tension(scene.pairs[("drop", "light")].surface_tension))
+    point.inputs.update(
+        mach=sim.units.mach,
+        tau_excess=sim.units.tau - 0.5,
+        sigma=sim.units.surface_tension(scene.pairs[("drop", "light")].surface_tension),
+    )
     try:
         sim.advance(duration)
     except tf.SimulationDiverged as e:
         point.reason = str(e).split(";")[0]
         return point
     u = sim.lattice_fields()["u"]
-    fastest = float(np.sqrt((u ** 2).sum(-1)).max()) / sim.units.speed(sim.units.velocity)
+    fastest = float(np.sqrt((u**2).sum(-1)).max()) / sim.units.speed(sim.units.velocity)
     point.stable = bool(np.isfinite(u).all()) and fastest < 2
     point.reason = f"|u| ≤ {fastest:.2g} √(2gH)"
     return point
@@ -156,8 +172,14 @@ def particle_point(ratio, dt_factor, formulation, n=TANK_ACROSS):
 
 
 def lattice_map(**kw):
-    return [lattice_point(t, r, s, c, f, **kw) for f in LATTICE_FORMULATIONS for c in COLLISIONS
-            for s in SIGMAS for r in RATIOS for t in TAU_EXCESS]
+    return [
+        lattice_point(t, r, s, c, f, **kw)
+        for f in LATTICE_FORMULATIONS
+        for c in COLLISIONS
+        for s in SIGMAS
+        for r in RATIOS
+        for t in TAU_EXCESS
+    ]
 
 
 def falling_map():
@@ -174,17 +196,33 @@ def refusal(name, inputs):
     (``lbm.units.choose``, ``sph.parameters.choose``), without a field or a step."""
     try:
         if name == "lbm":
-            scene, options, _ = sheared_drop(inputs["tau_excess"], inputs["ratio"], inputs["sigma"],
-                                             inputs["collision"], formulation=inputs["formulation"])
-            units.choose(scene, options["resolution"], options["collision"], dt=options["dt"],
-                         formulation=options["formulation"])
+            scene, options, _ = sheared_drop(
+                inputs["tau_excess"],
+                inputs["ratio"],
+                inputs["sigma"],
+                inputs["collision"],
+                formulation=inputs["formulation"],
+            )
+            units.choose(
+                scene,
+                options["resolution"],
+                options["collision"],
+                dt=options["dt"],
+                formulation=options["formulation"],
+            )
         elif name == "fall":
-            units.choose(falling_scene(inputs["ratio"])[0], inputs["resolution"], "trt",
-                         formulation="pressure")
+            units.choose(
+                falling_scene(inputs["ratio"])[0], inputs["resolution"], "trt", formulation="pressure"
+            )
         else:
             scene = validation.tank_scene(inputs["ratio"])
-            parameters.choose(scene, physics.plan(scene), spacing=validation.TANK_HEIGHT / TANK_ACROSS,
-                              formulation=inputs["formulation"], dt_factor=inputs["dt_factor"])
+            parameters.choose(
+                scene,
+                physics.plan(scene),
+                spacing=validation.TANK_HEIGHT / TANK_ACROSS,
+                formulation=inputs["formulation"],
+                dt_factor=inputs["dt_factor"],
+            )
     except UnstableParameters as e:
         return str(e)
     return None

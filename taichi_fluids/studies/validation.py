@@ -11,6 +11,7 @@ case's own ``details``.
 Lattice scenes are in SI units chosen so that lattice values are round:
 Δx = 0.1 mm at the reference resolution, ν = 10⁻⁶ m²/s, Δt = Δx²/(6ν) (τ = 1).
 """
+
 import math
 import time
 from dataclasses import dataclass, field
@@ -46,6 +47,7 @@ class Stopwatch:
     """Wall time and work of the stepping after the first chunk of steps (which
     compiles the kernels): ``lap(sim)`` after every chunk, ``result(sim)`` at the
     end for (seconds, cell- or particle-steps) since the first lap."""
+
     t0 = None
 
     def lap(self, sim):
@@ -61,7 +63,7 @@ class Stopwatch:
 def sigma_si(sigma_lu, rho_ref):
     """σ in N/m that is ``sigma_lu`` in lattice units with ``rho_ref`` as lattice
     density 1 (at Δx = DX, Δt = DT)."""
-    return sigma_lu * rho_ref * DX ** 3 / DT ** 2
+    return sigma_lu * rho_ref * DX**3 / DT**2
 
 
 def drop(n, radius, dim=2, ratio=1.0, sigma_lu=0.01, **scene):
@@ -69,10 +71,15 @@ def drop(n, radius, dim=2, ratio=1.0, sigma_lu=0.01, **scene):
     ``ratio`` times denser than its host (the host has lattice density 1)."""
     host = tf.Fluid("host", RHO / ratio, NU)
     size = (n * DX,) * dim
-    return tf.Scene(size=size, fluids=[tf.Fluid("drop", RHO, NU), host], fill="host",
-                    pairs={("drop", "host"): tf.Immiscible(sigma_si(sigma_lu, RHO / ratio))},
-                    regions=[tf.Region("drop", tf.Sphere((n * DX / 2,) * dim, radius * DX))],
-                    boundary={a: "periodic" for a in "xyz"[:dim]}, **scene)
+    return tf.Scene(
+        size=size,
+        fluids=[tf.Fluid("drop", RHO, NU), host],
+        fill="host",
+        pairs={("drop", "host"): tf.Immiscible(sigma_si(sigma_lu, RHO / ratio))},
+        regions=[tf.Region("drop", tf.Sphere((n * DX / 2,) * dim, radius * DX))],
+        boundary={a: "periodic" for a in "xyz"[:dim]},
+        **scene,
+    )
 
 
 def pressure_jump(sim):
@@ -99,12 +106,23 @@ def laplace_lattice(radius, n=None, steps=8000, dim=2, ratio=1.0, collision="trt
     2σ/R (3D), σ the energy's own; details: the largest spurious speed (lattice).
     ``options`` go to the solver (``formulation``, ``refuse_unstable``)."""
     n = n or int(2.4 * radius + 24)
-    sim = tf.simulate(drop(n, radius, dim=dim, ratio=ratio), resolution=n, velocity=0.0,
-                      collision=collision, verbose=False, **options)
+    sim = tf.simulate(
+        drop(n, radius, dim=dim, ratio=ratio),
+        resolution=n,
+        velocity=0.0,
+        collision=collision,
+        verbose=False,
+        **options,
+    )
     seconds, work = _lattice_run(sim, steps)
     expected = (dim - 1) * sim.energy.surface_tension() / radius
-    return Result(abs(pressure_jump(sim) / expected - 1), seconds, work, sim,
-                  {"spurious": max_speed(sim), "sigma": sim.energy.surface_tension()})
+    return Result(
+        abs(pressure_jump(sim) / expected - 1),
+        seconds,
+        work,
+        sim,
+        {"spurious": max_speed(sim), "sigma": sim.energy.surface_tension()},
+    )
 
 
 def layered_poiseuille(n=64, collision="trt", viscosity_ratio=10.0):
@@ -115,17 +133,23 @@ def layered_poiseuille(n=64, collision="trt", viscosity_ratio=10.0):
     dx, g = 64 * DX / n, 1e-3
     h = n // 2 * dx
     syrup, water = tf.Fluid("syrup", RHO, viscosity_ratio * NU), tf.Fluid("water", RHO, NU)
-    scene = tf.Scene(size=(2 * dx, n * dx), fluids=[syrup, water], fill="water",
-                     pairs={("syrup", "water"): tf.Immiscible(sigma_si(0.001, RHO))},
-                     regions=[tf.Region("syrup", tf.Box((-1.0, -1.0), (1.0, h)))],
-                     boundary={"x": "periodic"}, gravity=(g, 0.0))
+    scene = tf.Scene(
+        size=(2 * dx, n * dx),
+        fluids=[syrup, water],
+        fill="water",
+        pairs={("syrup", "water"): tf.Immiscible(sigma_si(0.001, RHO))},
+        regions=[tf.Region("syrup", tf.Box((-1.0, -1.0), (1.0, h)))],
+        boundary={"x": "periodic"},
+        gravity=(g, 0.0),
+    )
     sim = tf.simulate(scene, resolution=2, collision=collision, verbose=False)
     seconds, work = _lattice_run(sim, sim.units.steps(1.5 * h * h / NU))
     y = (np.arange(n) + 0.5) * dx - h
     m1, m2 = RHO * viscosity_ratio * NU, RHO * NU
     mk = np.where(y < 0, m1, m2)
-    expected = RHO * g * h * h / (2 * mk) * (-(y / h) ** 2 + (m1 - m2) / (m1 + m2) * y / h
-                                             + 2 * mk / (m1 + m2))
+    expected = (
+        RHO * g * h * h / (2 * mk) * (-((y / h) ** 2) + (m1 - m2) / (m1 + m2) * y / h + 2 * mk / (m1 + m2))
+    )
     u = sim.fields()["velocity"][0, :, 0]
     return Result(float(np.linalg.norm(u - expected) / np.linalg.norm(expected)), seconds, work, sim)
 
@@ -138,9 +162,11 @@ def diffused_layer(x, a, b, diffusivity, t, length, width):
     ½[erf((x-a)/2√(Dτ)) - erf((x-b)/2√(Dτ))] summed over the periodic images, the
     age τ = t + width²/(4πD) counting the initial tanh profile of ``width`` (m) as
     an erf profile of that age."""
-    spread = 2 * math.sqrt(diffusivity * (t + width ** 2 / (4 * math.pi * diffusivity)))
-    return sum(0.5 * (_erf((x - a + m * length) / spread) - _erf((x - b + m * length) / spread))
-               for m in (-2, -1, 0, 1, 2))
+    spread = 2 * math.sqrt(diffusivity * (t + width**2 / (4 * math.pi * diffusivity)))
+    return sum(
+        0.5 * (_erf((x - a + m * length) / spread) - _erf((x - b + m * length) / spread))
+        for m in (-2, -1, 0, 1, 2)
+    )
 
 
 def fickian_layer(n=128, width=4.0):
@@ -153,17 +179,22 @@ def fickian_layer(n=128, width=4.0):
     length = n * dx
     a_, b_ = length / 4, 3 * length / 4
     ink, water = tf.Fluid("ink", RHO, NU), tf.Fluid("water", RHO, NU)
-    scene = tf.Scene(size=(length, 2 * dx), fluids=[ink, water], fill="water",
-                     pairs={("ink", "water"): tf.Miscible(diffusivity=diffusivity)},
-                     regions=[tf.Region("ink", tf.Box((a_, -1.0), (b_, 1.0)))],
-                     boundary={"x": "periodic", "y": "periodic"})
+    scene = tf.Scene(
+        size=(length, 2 * dx),
+        fluids=[ink, water],
+        fill="water",
+        pairs={("ink", "water"): tf.Miscible(diffusivity=diffusivity)},
+        regions=[tf.Region("ink", tf.Box((a_, -1.0), (b_, 1.0)))],
+        boundary={"x": "periodic", "y": "periodic"},
+    )
     sim = tf.simulate(scene, resolution=n, interface_width=width, verbose=False)
     seconds, work = _lattice_run(sim, sim.units.steps(4000 * DT))
     x = (np.arange(n) + 0.5) * dx
     expected = diffused_layer(x, a_, b_, diffusivity, sim.time, length, width * dx)
     c = sim.lattice_fields()["concentration"]["ink"][:, 0]
-    return Result(float(np.abs(c - expected).max()), seconds, work, sim,
-                  {"total_error": float(c.sum() - n / 2)})
+    return Result(
+        float(np.abs(c - expected).max()), seconds, work, sim, {"total_error": float(c.sum() - n / 2)}
+    )
 
 
 def contact_angle(theta=60.0, n=128, floor="wall"):
@@ -177,11 +208,16 @@ def contact_angle(theta=60.0, n=128, floor="wall"):
     base = 0 if floor == "wall" else round(4 * n / 128)
     drop_, host = tf.Fluid("drop", RHO, NU), tf.Fluid("host", RHO, NU)
     obstacles = [tf.Box((-1.0, -1.0), (1.0, base * dx))] if base else []
-    scene = tf.Scene(size=(w * dx, h * dx), fluids=[drop_, host], fill="host",
-                     pairs={("drop", "host"): tf.Immiscible(sigma_si(0.01, RHO))},
-                     regions=[tf.Region("drop", tf.Circle((w / 2 * dx, base * dx), r * dx))],
-                     boundary={"x": "periodic"}, obstacles=obstacles,
-                     contact_angles={"drop": theta})
+    scene = tf.Scene(
+        size=(w * dx, h * dx),
+        fluids=[drop_, host],
+        fill="host",
+        pairs={("drop", "host"): tf.Immiscible(sigma_si(0.01, RHO))},
+        regions=[tf.Region("drop", tf.Circle((w / 2 * dx, base * dx), r * dx))],
+        boundary={"x": "periodic"},
+        obstacles=obstacles,
+        contact_angles={"drop": theta},
+    )
     sim = tf.simulate(scene, resolution=w, velocity=0.0, verbose=False)
     seconds, work = _lattice_run(sim, sim.units.steps(20_000 * DT))
     measured, _ = cap_contact_angle(sim.lattice_fields()["concentration"]["drop"], floor=base)
@@ -207,21 +243,29 @@ def square_drop(across=40, formulation="sp08", duration=2.0, **options):
     σ/R = 5.908 Pa; details: the fastest speed in that half (m/s). ``options`` go
     to the solver (``support``, ``kernel``)."""
     drop_, host = tf.Fluid("drop", 1.0, 0.05), tf.Fluid("host", 1.0, 0.05)
-    scene = tf.Scene(size=(1.0, 1.0), fluids=[drop_, host], fill="host",
-                     pairs={("drop", "host"): tf.Immiscible(1.0)},
-                     regions=[tf.Region("drop", tf.Box((0.35, 0.35), (0.65, 0.65)))],
-                     boundary={"x": "periodic", "y": "periodic"})
-    sim = tf.simulate(scene, method="sph", spacing=1 / across, formulation=formulation,
-                      verbose=False, **options)
+    scene = tf.Scene(
+        size=(1.0, 1.0),
+        fluids=[drop_, host],
+        fill="host",
+        pairs={("drop", "host"): tf.Immiscible(1.0)},
+        regions=[tf.Region("drop", tf.Box((0.35, 0.35), (0.65, 0.65)))],
+        boundary={"x": "periodic", "y": "periodic"},
+    )
+    sim = tf.simulate(
+        scene, method="sph", spacing=1 / across, formulation=formulation, verbose=False, **options
+    )
     radius = 0.3 / math.sqrt(math.pi)
     jumps, fastest = [], [0.0]
 
     def measure(f):
         r = np.linalg.norm(f["position"] - 0.5, axis=1)
         if sim.time > duration / 2:
-            jumps.append(f["pressure"][(f["fluid"] == 0) & (r < radius / 2)].mean()
-                         - f["pressure"][(f["fluid"] == 1) & (r > radius + 0.15)].mean())
+            jumps.append(
+                f["pressure"][(f["fluid"] == 0) & (r < radius / 2)].mean()
+                - f["pressure"][(f["fluid"] == 1) & (r > radius + 0.15)].mean()
+            )
             fastest[0] = max(fastest[0], float(np.linalg.norm(f["velocity"], axis=1).max()))
+
     seconds, work = _sph_run(sim, duration, 0.05, measure)
     return Result(abs(np.mean(jumps) * radius - 1), seconds, work, sim, {"fastest": fastest[0]})
 
@@ -237,14 +281,20 @@ def oscillating_drop(across=40, formulation="sp08", periods=2.0, **options):
     def shape(p):
         d = p[..., :2] - 0.5
         return np.linalg.norm(d, axis=-1) - radius * (1 + eps * np.cos(2 * np.arctan2(d[..., 1], d[..., 0])))
+
     drop_, host = tf.Fluid("drop", 1.0, 0.005), tf.Fluid("host", 1.0, 0.005)
-    scene = tf.Scene(size=(1.0, 1.0), fluids=[drop_, host], fill="host",
-                     pairs={("drop", "host"): tf.Immiscible(1.0)},
-                     regions=[tf.Region("drop", tf.SDF(shape))],
-                     boundary={"x": "periodic", "y": "periodic"})
-    sim = tf.simulate(scene, method="sph", spacing=1 / across, formulation=formulation, verbose=False,
-                      **options)
-    period = 2 * np.pi / np.sqrt(6 / (2 * radius ** 3))
+    scene = tf.Scene(
+        size=(1.0, 1.0),
+        fluids=[drop_, host],
+        fill="host",
+        pairs={("drop", "host"): tf.Immiscible(1.0)},
+        regions=[tf.Region("drop", tf.SDF(shape))],
+        boundary={"x": "periodic", "y": "periodic"},
+    )
+    sim = tf.simulate(
+        scene, method="sph", spacing=1 / across, formulation=formulation, verbose=False, **options
+    )
+    period = 2 * np.pi / np.sqrt(6 / (2 * radius**3))
     times, moment = [], []
 
     def measure(f):
@@ -252,16 +302,22 @@ def oscillating_drop(across=40, formulation="sp08", periods=2.0, **options):
         x = x - x.mean(0)
         times.append(sim.time)
         moment.append((x[:, 0] ** 2).mean() - (x[:, 1] ** 2).mean())
+
     seconds, work = _sph_run(sim, periods * period, period / 40, measure)
     t, m = np.array(times), np.array(moment)
     k = np.nonzero(np.diff(np.sign(m)) != 0)[0]
     crossings = t[k] - m[k] * (t[k + 1] - t[k]) / (m[k + 1] - m[k])
     measured = crossings[2] - crossings[0] if len(crossings) >= 3 else float("nan")
-    return Result(abs(measured / period - 1), seconds, work, sim,
-                  {"period": measured, "expected": period, "crossings": len(crossings)})
+    return Result(
+        abs(measured / period - 1),
+        seconds,
+        work,
+        sim,
+        {"period": measured, "expected": period, "crossings": len(crossings)},
+    )
 
 
-TANK_HEIGHT = 0.1           # m
+TANK_HEIGHT = 0.1  # m
 
 
 def tank_scene(ratio, dim=2, width=1.0):
@@ -270,11 +326,15 @@ def tank_scene(ratio, dim=2, width=1.0):
     size = TANK_HEIGHT
     top, bottom = tf.Fluid("top", 1000.0 / ratio, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
     across = (size * width,) * (dim - 1)
-    return tf.Scene(size=across[:1] + (size,) + across[1:], fluids=[top, bottom], fill="top",
-                    pairs={("top", "bottom"): tf.Miscible(0.0)},
-                    regions=[tf.Region("bottom", tf.Box((-1,) * dim, (1, size / 2) + (1,) * (dim - 2)))],
-                    boundary={"x": "periodic", "z": "periodic"} if dim == 3 else {"x": "periodic"},
-                    gravity=(0, -9.81) + (0,) * (dim - 2))
+    return tf.Scene(
+        size=across[:1] + (size,) + across[1:],
+        fluids=[top, bottom],
+        fill="top",
+        pairs={("top", "bottom"): tf.Miscible(0.0)},
+        regions=[tf.Region("bottom", tf.Box((-1,) * dim, (1, size / 2) + (1,) * (dim - 2)))],
+        boundary={"x": "periodic", "z": "periodic"} if dim == 3 else {"x": "periodic"},
+        gravity=(0, -9.81) + (0,) * (dim - 2),
+    )
 
 
 def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **options):
@@ -294,8 +354,9 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **opti
     are None and ``inside`` False. ``options`` go to the solver."""
     size, g = TANK_HEIGHT, 9.81
     scene = tank_scene(ratio, dim, width)
-    sim = tf.simulate(scene, method="sph", spacing=size / n, formulation=formulation,
-                      damping=20.0, verbose=False, **options)
+    sim = tf.simulate(
+        scene, method="sph", spacing=size / n, formulation=formulation, damping=20.0, verbose=False, **options
+    )
     fastest, pressures, clock = 0.0, [], Stopwatch()
     try:
         while sim.time < duration:
@@ -308,26 +369,49 @@ def tank(ratio, formulation="sp08", n=20, duration=1.0, dim=2, width=1.0, **opti
             if sim.time > 0.9 * duration and sim.steps_done % 50 == 0:
                 pressures.append(sim.fields()["pressure"])
     except tf.SimulationDiverged as e:
-        return Result(None, 0.0, 0, sim,
-                      {"scatter": None, "gap": None, "fastest": None, "inside": False, "failure": str(e)})
+        return Result(
+            None,
+            0.0,
+            0,
+            sim,
+            {"scatter": None, "gap": None, "fastest": None, "inside": False, "failure": str(e)},
+        )
     seconds, work = clock.result(sim)
     f = sim.fields()
     inside = not sim.leaked(f["position"].astype(np.float64)).any()
     y, p, kind = f["position"][:, 1], np.mean(pressures, axis=0), f["fluid"]
-    exact = np.where(y > size / 2, 1000 / ratio * g * (size - y),
-                     1000 / ratio * g * size / 2 + 1000 * g * (size / 2 - y))
+    exact = np.where(
+        y > size / 2, 1000 / ratio * g * (size - y), 1000 / ratio * g * size / 2 + 1000 * g * (size / 2 - y)
+    )
     deviation = (p - exact - (p - exact).mean()) / (1000 * g * size)
     rows = np.floor(y / sim.spacing).astype(int)
     profile = np.array([deviation[rows == r].mean() for r in np.unique(rows)])
     across = np.delete(f["position"], 1, axis=1)
     columns = round(n * width)
-    column = np.ravel_multi_index(np.floor(across / sim.spacing).astype(int).T % columns,
-                                  (columns,) * (dim - 1))
-    gap = np.mean([y[(kind == 0) & (column == c)].min() - y[(kind == 1) & (column == c)].max()
-                   for c in range(columns ** (dim - 1))]) / sim.spacing
-    return Result(float(np.sqrt((profile ** 2).mean())), seconds, work, sim,
-                  {"scatter": float(np.sqrt((deviation ** 2).mean())), "gap": float(gap),
-                   "fastest": fastest, "inside": inside})
+    column = np.ravel_multi_index(
+        np.floor(across / sim.spacing).astype(int).T % columns, (columns,) * (dim - 1)
+    )
+    gap = (
+        np.mean(
+            [
+                y[(kind == 0) & (column == c)].min() - y[(kind == 1) & (column == c)].max()
+                for c in range(columns ** (dim - 1))
+            ]
+        )
+        / sim.spacing
+    )
+    return Result(
+        float(np.sqrt((profile**2).mean())),
+        seconds,
+        work,
+        sim,
+        {
+            "scatter": float(np.sqrt((deviation**2).mean())),
+            "gap": float(gap),
+            "fastest": fastest,
+            "inside": inside,
+        },
+    )
 
 
 def drop_split(method="lbm", resolution=128, duration=None, **options):
@@ -343,7 +427,7 @@ def drop_split(method="lbm", resolution=128, duration=None, **options):
     start = sim.amounts()
     split, drops, clock = None, 1, Stopwatch()
     for _ in sim.chunks(duration or run["duration"], 18):
-        drops = count_drops(fluid_fractions(sim, sim.fields())[0][0])     # the drop is fluid 0
+        drops = count_drops(fluid_fractions(sim, sim.fields())[0][0])  # the drop is fluid 0
         if drops >= 2 and split is None:
             split = sim.time
         clock.lap(sim)

@@ -1,4 +1,5 @@
 """The demo and the command line, run as a user runs them."""
+
 import subprocess
 import sys
 from pathlib import Path
@@ -13,20 +14,36 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def run(*args, timeout=300):
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT,
-                          timeout=timeout)
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT, timeout=timeout)
 
 
 def test_obstacle_flow_demo_2d_and_3d(tmp_path, arch):
     for dim, res in ((2, 480), (3, 192)):
         out = tmp_path / f"d{dim}"
-        r = run("demos/obstacle_flow.py", "--dim", str(dim), "--resolution", str(res),
-                "--steps", "40", "--snapshots", "2", "--arch", arch, "--out", str(out))
+        r = run(
+            "demos/obstacle_flow.py",
+            "--dim",
+            str(dim),
+            "--resolution",
+            str(res),
+            "--steps",
+            "40",
+            "--snapshots",
+            "2",
+            "--arch",
+            arch,
+            "--out",
+            str(out),
+        )
         assert r.returncode == 0, r.stderr[-3000:]
         assert "MLUPS" in r.stdout and "modelling: single-phase flow" in r.stdout
         pngs = sorted(out.glob("*.png"))
-        assert [p.name for p in pngs] == ["speed_000020.png", "speed_000040.png",
-                                          "vorticity_000020.png", "vorticity_000040.png"]
+        assert [p.name for p in pngs] == [
+            "speed_000020.png",
+            "speed_000040.png",
+            "vorticity_000020.png",
+            "vorticity_000040.png",
+        ]
         img = ti.tools.imread(str(pngs[1]))
         assert img.shape[:2] == (2 * res, res // 2) and img.std() > 5
 
@@ -42,8 +59,21 @@ def test_info_lists_backends():
 def test_drop_split_smoke_2d_and_3d(tmp_path, arch):
     for dim, res in ((2, 64), (3, 48)):
         out = tmp_path / f"s{dim}"
-        r = run("demos/drop_split.py", "--dim", str(dim), "--resolution", str(res), "--steps", "6",
-                "--snapshots", "2", "--arch", arch, "--out", str(out))
+        r = run(
+            "demos/drop_split.py",
+            "--dim",
+            str(dim),
+            "--resolution",
+            str(res),
+            "--steps",
+            "6",
+            "--snapshots",
+            "2",
+            "--arch",
+            arch,
+            "--out",
+            str(out),
+        )
         assert r.returncode == 0, r.stderr[-3000:]
         assert "density ratio 10" in r.stdout and "MLUPS" in r.stdout
         assert "exact totals equal" in r.stdout
@@ -54,8 +84,23 @@ def test_drop_split_smoke_2d_and_3d(tmp_path, arch):
 def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
     for dim, res in ((2, 32), (3, 16)):
         out = tmp_path / f"p{dim}"
-        r = run("demos/drop_split.py", "--method", "sph", "--dim", str(dim), "--resolution", str(res),
-                "--steps", "20", "--snapshots", "2", "--arch", arch, "--out", str(out))
+        r = run(
+            "demos/drop_split.py",
+            "--method",
+            "sph",
+            "--dim",
+            str(dim),
+            "--resolution",
+            str(res),
+            "--steps",
+            "20",
+            "--snapshots",
+            "2",
+            "--arch",
+            arch,
+            "--out",
+            str(out),
+        )
         assert r.returncode == 0, r.stderr[-3000:]
         assert "SP08 density contrast" in r.stdout and "M particle-steps/s" in r.stdout
         assert "drops 1" in r.stdout and "exact totals equal" in r.stdout
@@ -71,8 +116,23 @@ def mixing_demo_runs(demo, tmp_path, arch, resolutions):
     last snapshot)."""
     for method, dim, res in resolutions:
         out = tmp_path / f"{method}{dim}"
-        r = run(f"demos/{demo}.py", "--method", method, "--dim", str(dim), "--resolution", str(res),
-                "--steps", "10", "--snapshots", "2", "--arch", arch, "--out", str(out))
+        r = run(
+            f"demos/{demo}.py",
+            "--method",
+            method,
+            "--dim",
+            str(dim),
+            "--resolution",
+            str(res),
+            "--steps",
+            "10",
+            "--snapshots",
+            "2",
+            "--arch",
+            arch,
+            "--out",
+            str(out),
+        )
         assert r.returncode == 0, r.stderr[-3000:]
         assert "exact totals equal" in r.stdout
         pngs = sorted(out.glob(f"{demo}_*.png"))
@@ -85,8 +145,9 @@ def test_separation_smoke_both_methods_2d_and_3d(tmp_path, arch):
     """``demos/separation.py``: a few steps of each method in 2D and 3D print each
     fluid's mean height, the shares in their layers and exact amounts, and write
     the snapshots."""
-    for _method, stdout, png in mixing_demo_runs("separation", tmp_path, arch, (
-            ("lbm", 2, 32), ("lbm", 3, 24), ("sph", 2, 24), ("sph", 3, 24))):
+    for _method, stdout, png in mixing_demo_runs(
+        "separation", tmp_path, arch, (("lbm", 2, 32), ("lbm", 3, 24), ("sph", 2, 24), ("sph", 3, 24))
+    ):
         assert "mean height oil" in stdout and "in their layers: oil" in stdout, stdout
         assert ti.tools.imread(str(png)).std() > 5
 
@@ -95,8 +156,9 @@ def test_puddle_smoke_both_methods_2d_and_3d(tmp_path, arch):
     """``demos/puddle.py``: a few steps of each method in 2D and 3D print the base
     and contact angle lines and exact amounts, and write the snapshots; particles
     say that they have no wetting model."""
-    for method, stdout, _ in mixing_demo_runs("puddle", tmp_path, arch, (
-            ("lbm", 2, 64), ("lbm", 3, 64), ("sph", 2, 40), ("sph", 3, 20))):
+    for method, stdout, _ in mixing_demo_runs(
+        "puddle", tmp_path, arch, (("lbm", 2, 64), ("lbm", 3, 64), ("sph", 2, 40), ("sph", 3, 20))
+    ):
         assert "contact angle" in stdout and "(scene 50°)" in stdout, stdout
         assert ("; not in SPH: wetting" in stdout) == (method == "sph")
 
@@ -105,8 +167,9 @@ def test_ink_smoke_both_methods_2d_and_3d(tmp_path, arch):
     """``demos/ink.py``: a few steps of each method in 2D and 3D print the ink's
     spread, the diffusivity line, one oil drop and exact amounts, and write the
     snapshots; particles say that they have no Fickian mixing model."""
-    for method, stdout, _ in mixing_demo_runs("ink", tmp_path, arch, (
-            ("lbm", 2, 64), ("lbm", 3, 64), ("sph", 2, 40), ("sph", 3, 20))):
+    for method, stdout, _ in mixing_demo_runs(
+        "ink", tmp_path, arch, (("lbm", 2, 64), ("lbm", 3, 64), ("sph", 2, 40), ("sph", 3, 20))
+    ):
         assert "ink σ_y" in stdout and "oil drops at the end 1" in stdout, stdout
         assert ("; not in SPH: Fickian mixing" in stdout) == (method == "sph")
 
@@ -138,6 +201,7 @@ def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
 def test_throughput_benchmark_harness(tmp_path):
     """The benchmark's quick mode runs and reports each row against the roofline."""
     import json
+
     out = tmp_path / "t.json"
     r = run("benchmarks/throughput.py", "--quick", "--reps", "1", "--json", str(out))
     assert r.returncode == 0, r.stderr[-3000:]
@@ -156,9 +220,24 @@ def test_run_a_scene_file_on_the_lattice_and_with_particles(tmp_path, arch):
     asked for, writes a snapshot and an export every ``--every`` steps (the export read
     back: the lattice's cells, or every particle), and reports the amounts unchanged."""
     import meshio
-    lbm = run("-m", "taichi_fluids.cli", "run", "drop_split", "--resolution", "32",
-              "--duration", "0.002", "--every", "40", "--animate", "--arch", arch,
-              "--out", str(tmp_path / "lbm"))
+
+    lbm = run(
+        "-m",
+        "taichi_fluids.cli",
+        "run",
+        "drop_split",
+        "--resolution",
+        "32",
+        "--duration",
+        "0.002",
+        "--every",
+        "40",
+        "--animate",
+        "--arch",
+        arch,
+        "--out",
+        str(tmp_path / "lbm"),
+    )
     assert lbm.returncode == 0, lbm.stderr[-3000:]
     assert "lbm on " in lbm.stdout and "amounts unchanged" in lbm.stdout
     steps = int(lbm.stdout.split(" steps to t = ")[0].split()[-1])
@@ -167,9 +246,24 @@ def test_run_a_scene_file_on_the_lattice_and_with_particles(tmp_path, arch):
     assert f"animation of {len(vtus)} frames: {tmp_path / 'lbm' / 'animation.gif'}" in lbm.stdout
     cells = meshio.read(vtus[-1]).cell_data
     assert len(cells["c_drop"][0]) == 32 * 48 and 0 < cells["c_drop"][0].sum() < 32 * 48
-    sph = run("-m", "taichi_fluids.cli", "run", "drop_split", "--method", "sph",
-              "--spacing", "0.001", "--duration", "0.001", "--every", "200", "--arch", arch,
-              "--out", str(tmp_path / "sph"))
+    sph = run(
+        "-m",
+        "taichi_fluids.cli",
+        "run",
+        "drop_split",
+        "--method",
+        "sph",
+        "--spacing",
+        "0.001",
+        "--duration",
+        "0.001",
+        "--every",
+        "200",
+        "--arch",
+        arch,
+        "--out",
+        str(tmp_path / "sph"),
+    )
     assert sph.returncode == 0, sph.stderr[-3000:]
     assert "sph on " in sph.stdout and "amounts unchanged" in sph.stdout
     points = meshio.read(sorted((tmp_path / "sph").glob("fields_*.vtu"))[-1]).point_data
@@ -179,15 +273,21 @@ def test_run_a_scene_file_on_the_lattice_and_with_particles(tmp_path, arch):
 def test_run_names_what_a_scene_file_lacks(tmp_path):
     missing = run("-m", "taichi_fluids.cli", "run", "obstacle_flow", "--method", "sph")
     assert missing.returncode == 1
-    assert "run.sph: no resolution; add sph = { resolution = ... } to [run] or pass --resolution" in missing.stderr
+    assert (
+        "run.sph: no resolution; add sph = { resolution = ... } to [run] or pass --resolution"
+        in missing.stderr
+    )
     bad = tmp_path / "bad.toml"
     bad.write_text('size = [1.0, 1.0]\n[[fluids]]\nname = "water"\nviscosity = -1.0\n')
     r = run("-m", "taichi_fluids.cli", "run", str(bad))
-    assert r.returncode == 1 and f"{bad}: fluids[0]: Fluid 'water': viscosity=-1.0 must be positive" in r.stderr
+    assert (
+        r.returncode == 1 and f"{bad}: fluids[0]: Fluid 'water': viscosity=-1.0 must be positive" in r.stderr
+    )
 
 
 def _final_state(out):
     from taichi_fluids import checkpoint
+
     state, _ = checkpoint.load(out / "checkpoint.npz")
     return state
 
@@ -196,14 +296,32 @@ def test_run_a_3d_scene_file_draws_views_from_the_camera_asked_for(tmp_path, arc
     """A 3D scene file: a 3D view beside each mid-plane snapshot, joined into the
     animation; --camera moves the view; bad or 2D-only camera options are refused."""
     scene = tmp_path / "drop3d.toml"
-    scene.write_text(tf.scenefile.text("drop_split")
-                     .replace("size = [0.016, 0.024]", "size = [0.016, 0.024, 0.008]")
-                     .replace("gravity = [0.0, -9.81]", "gravity = [0.0, -9.81, 0.0]")
-                     .replace("center = [0.008, 0.02]", "center = [0.008, 0.02, 0.004]"))
+    scene.write_text(
+        tf.scenefile.text("drop_split")
+        .replace("size = [0.016, 0.024]", "size = [0.016, 0.024, 0.008]")
+        .replace("gravity = [0.0, -9.81]", "gravity = [0.0, -9.81, 0.0]")
+        .replace("center = [0.008, 0.02]", "center = [0.008, 0.02, 0.004]")
+    )
     views = {}
     for name, camera in (("framed", ()), ("above", ("--camera", "0.008,0.1,0.004"))):
-        r = run("-m", "taichi_fluids.cli", "run", str(scene), "--resolution", "32", "--duration", "0.0004",
-                "--every", "5", "--animate", "--arch", arch, "--out", str(tmp_path / name), *camera)
+        r = run(
+            "-m",
+            "taichi_fluids.cli",
+            "run",
+            str(scene),
+            "--resolution",
+            "32",
+            "--duration",
+            "0.0004",
+            "--every",
+            "5",
+            "--animate",
+            "--arch",
+            arch,
+            "--out",
+            str(tmp_path / name),
+            *camera,
+        )
         assert r.returncode == 0, r.stderr[-3000:]
         frames = sorted((tmp_path / name).glob("view_*.png"))
         assert len(frames) == len(list((tmp_path / name).glob("fluids_*.png"))) >= 2
@@ -244,10 +362,16 @@ def test_stopped_run_checkpoints_and_resumes(tmp_path, arch):
     uninterrupted run to that time does; a checkpoint of other settings is refused."""
     import signal
     import time
+
     common = ("--resolution", "32", "--every", "20", "--arch", arch)
     out = tmp_path / "stopped"
-    proc = subprocess.Popen([sys.executable, *_cli_run(*common, "--duration", "100", "--out", str(out))],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, *_cli_run(*common, "--duration", "100", "--out", str(out))],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     while proc.poll() is None and not list(out.glob("fluids_*.png")):
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)

@@ -1,4 +1,5 @@
 """meshio export: every file read back with meshio, its arrays against the solver's."""
+
 import meshio
 import numpy as np
 import pytest
@@ -9,8 +10,11 @@ from taichi_fluids.studies.validation import DX, drop
 
 
 def _lattice(dim):
-    sim = tf.simulate(drop(16 if dim == 2 else 8, 4 if dim == 2 else 2.5, dim=dim, ratio=10.0),
-                      resolution=16 if dim == 2 else 8, verbose=False)
+    sim = tf.simulate(
+        drop(16 if dim == 2 else 8, 4 if dim == 2 else 2.5, dim=dim, ratio=10.0),
+        resolution=16 if dim == 2 else 8,
+        verbose=False,
+    )
     sim.step(20)
     return sim
 
@@ -41,9 +45,14 @@ def test_lattice_cells_round_trip(tmp_path, dim):
 def test_particles_round_trip(tmp_path):
     """VTU point cloud of SPH particles: positions (z = 0 in 2D), fluid, density,
     pressure and velocity read back equal."""
-    scene = tf.Scene(size=(0.02, 0.02), fluids=[tf.Fluid("drop", 1000.0, 1e-5), tf.Fluid("light", 100.0, 1e-5)],
-                     fill="light", pairs={("drop", "light"): tf.Immiscible(0.072)},
-                     regions=[tf.Region("drop", tf.Circle((0.01, 0.01), 0.004))], gravity=(0.0, -9.81))
+    scene = tf.Scene(
+        size=(0.02, 0.02),
+        fluids=[tf.Fluid("drop", 1000.0, 1e-5), tf.Fluid("light", 100.0, 1e-5)],
+        fill="light",
+        pairs={("drop", "light"): tf.Immiscible(0.072)},
+        regions=[tf.Region("drop", tf.Circle((0.01, 0.01), 0.004))],
+        gravity=(0.0, -9.81),
+    )
     sim = tf.simulate(scene, method="sph", spacing=0.001, verbose=False)
     sim.step(30)
     path = export.write(tmp_path / "particles.vtu", export.particle_mesh(sim))

@@ -1,4 +1,5 @@
 """Snapshots: both writers give a non-blank PNG of the expected size."""
+
 import numpy as np
 import pytest
 import taichi as ti
@@ -9,7 +10,7 @@ from taichi_fluids import render
 
 
 def read(path):
-    img = ti.tools.imread(str(path))      # indexed [x, y, channel], y up
+    img = ti.tools.imread(str(path))  # indexed [x, y, channel], y up
     return img[..., :3].astype(float)
 
 
@@ -21,7 +22,7 @@ def field():
 def check_image(path, shape):
     img = read(path)
     assert img.shape[:2] == shape
-    assert img.std() > 20                                   # not blank
+    assert img.std() > 20  # not blank
     # low values (y = 0, bottom row) map to viridis' dark purple, obstacles to grey
     assert np.allclose(img[10, 0], [68, 1, 84], atol=3)
     assert np.allclose(img[-1, 20], [89, 89, 89], atol=3)
@@ -29,8 +30,7 @@ def check_image(path, shape):
 
 def test_builtin_writer(tmp_path):
     values, mask = field()
-    used = render.snapshot(values, tmp_path / "a.png", vmin=0, vmax=1, mask=mask, scale=3,
-                           backend="builtin")
+    used = render.snapshot(values, tmp_path / "a.png", vmin=0, vmax=1, mask=mask, scale=3, backend="builtin")
     assert used == "builtin"
     check_image(tmp_path / "a.png", (360, 120))
 
@@ -40,8 +40,10 @@ def test_ggui_writer(tmp_path):
     if reason:
         pytest.skip(f"GGUI needs a Vulkan device (install mesa-vulkan-drivers): {reason}")
     values, mask = field()
-    assert render.snapshot(values, tmp_path / "b.png", vmin=0, vmax=1, mask=mask, scale=3,
-                           backend="ggui") == "ggui"
+    assert (
+        render.snapshot(values, tmp_path / "b.png", vmin=0, vmax=1, mask=mask, scale=3, backend="ggui")
+        == "ggui"
+    )
     check_image(tmp_path / "b.png", (360, 120))
 
 
@@ -50,11 +52,13 @@ def test_ggui_leaves_no_imgui_ini_behind(tmp_path):
     the working directory and nothing else: ImGui's imgui.ini goes elsewhere."""
     if render.ggui_unavailable():
         pytest.skip(f"GGUI needs a Vulkan device (install mesa-vulkan-drivers): {render.ggui_unavailable()}")
-    code = ("import numpy as np, taichi_fluids as tf\n"
-            "from taichi_fluids import render\n"
-            "tf.init('cpu')\n"
-            "print(render.write_png(np.random.rand(30, 20, 3), 'a.png'))\n"
-            "print(render.write_png(np.random.rand(40, 20, 3), 'b.png'))\n")
+    code = (
+        "import numpy as np, taichi_fluids as tf\n"
+        "from taichi_fluids import render\n"
+        "tf.init('cpu')\n"
+        "print(render.write_png(np.random.rand(30, 20, 3), 'a.png'))\n"
+        "print(render.write_png(np.random.rand(40, 20, 3), 'b.png'))\n"
+    )
     r = run_python(code, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stdout.split()[-2:] == ["ggui", "ggui"]
@@ -67,9 +71,11 @@ def test_without_vulkan_falls_back_and_says_why_once(tmp_path):
         "from taichi_fluids import render\n"
         "tf.init('cpu')\n"
         f"print(render.snapshot(np.random.rand(30, 20), r'{tmp_path}/c.png'))\n"
-        f"print(render.snapshot(np.random.rand(30, 20), r'{tmp_path}/d.png'))\n")
-    r = run_python(code, env={"VK_ICD_FILENAMES": "/nonexistent.json",
-                              "VK_DRIVER_FILES": "/nonexistent.json"})
+        f"print(render.snapshot(np.random.rand(30, 20), r'{tmp_path}/d.png'))\n"
+    )
+    r = run_python(
+        code, env={"VK_ICD_FILENAMES": "/nonexistent.json", "VK_DRIVER_FILES": "/nonexistent.json"}
+    )
     assert r.returncode == 0, r.stderr
     lines = r.stdout.strip().splitlines()
     assert lines[-2:] == ["builtin", "builtin"]
@@ -79,16 +85,20 @@ def test_without_vulkan_falls_back_and_says_why_once(tmp_path):
 
 
 def test_solver_snapshot_3d_mid_plane(tmp_path):
-    scene = tf.Scene(size=(1e-3, 0.5e-3, 0.5e-3), fluids=[WATER], boundary={"x": "periodic"},
-                     obstacles=[tf.Sphere((0.5e-3, 0.25e-3, 0.25e-3), 0.1e-3)],
-                     velocity=lambda p: 0 * p + [1e-3, 0, 0])
+    scene = tf.Scene(
+        size=(1e-3, 0.5e-3, 0.5e-3),
+        fluids=[WATER],
+        boundary={"x": "periodic"},
+        obstacles=[tf.Sphere((0.5e-3, 0.25e-3, 0.25e-3), 0.1e-3)],
+        velocity=lambda p: 0 * p + [1e-3, 0, 0],
+    )
     sim = tf.simulate(scene, resolution=24, verbose=False)
     sim.step(5)
     path = render.overview(sim, tmp_path, "e", scale=4, backend="builtin")
     assert path == tmp_path / "speed_e.png"
     img = read(path)
     assert img.shape[:2] == (96, 48)
-    assert np.allclose(img[48, 24], np.array(render.SOLID_COLOR) * 255, atol=2)   # the sphere's slice
+    assert np.allclose(img[48, 24], np.array(render.SOLID_COLOR) * 255, atol=2)  # the sphere's slice
 
 
 def test_snapshots_join_into_a_gif(tmp_path):
@@ -106,11 +116,12 @@ def test_snapshots_join_into_a_gif(tmp_path):
     assert movie.shape[0] == 3 and movie.shape[1:3] == png[0].shape[:2]
     for frame, expected in zip(movie, png):
         assert np.abs(frame[..., :3].astype(float) - expected).mean() < 3
-    assert np.abs(png[0] - png[2]).mean() > 3          # the frames do differ
+    assert np.abs(png[0] - png[2]).mean() > 3  # the frames do differ
 
 
 def test_animation_without_imageio_keeps_the_frames(tmp_path, monkeypatch, capsys):
     import sys
+
     monkeypatch.setitem(sys.modules, "imageio", None)
     monkeypatch.setitem(sys.modules, "imageio.v3", None)
     assert render.animate([tmp_path / "a.png"], tmp_path / "run.gif") is None

@@ -1,5 +1,6 @@
 """Analytic flows: Poiseuille (2D, 3D), Taylor-Green decay, conservation of mass
 with walls and obstacles, free-slip walls (docs/references.md §1, LBM validation cases)."""
+
 from pathlib import Path
 
 import numpy as np
@@ -50,10 +51,11 @@ def test_taylor_green_decay_rate():
         x, y = p[..., 0], p[..., 1]
         return np.stack([U * np.cos(k * x) * np.sin(k * y), -U * np.sin(k * x) * np.cos(k * y)], -1)
 
-    scene = tf.Scene(size=(L, L), fluids=[WATER], boundary={"x": "periodic", "y": "periodic"},
-                     velocity=velocity)
+    scene = tf.Scene(
+        size=(L, L), fluids=[WATER], boundary={"x": "periodic", "y": "periodic"}, velocity=velocity
+    )
     sim = tf.simulate(scene, resolution=n, verbose=False)
-    expected = 4 * NU * k * k          # kinetic energy ∝ exp(-4νk²t)
+    expected = 4 * NU * k * k  # kinetic energy ∝ exp(-4νk²t)
     times, energies = [], []
     for _ in range(8):
         sim.advance(0.25 / expected)
@@ -75,8 +77,8 @@ def test_mass_conserved_with_walls_and_obstacles():
     m0 = sim.mass()
     sim.step(10_000)
     drift = abs(sim.mass() / m0 - 1)
-    assert sim.diagnostics()["max_speed_lattice"] > 1e-3      # the flow really moved
-    assert drift < 1e-7, drift      # f32 epsilon is 6e-8; shifted populations keep the sum exact
+    assert sim.diagnostics()["max_speed_lattice"] > 1e-3  # the flow really moved
+    assert drift < 1e-7, drift  # f32 epsilon is 6e-8; shifted populations keep the sum exact
 
 
 @pytest.mark.portable
@@ -93,15 +95,17 @@ def test_free_slip_walls_accelerate_freely():
 def test_blow_up_is_reported_and_state_kept():
     """A flow far faster than the step was planned for is caught at the next check
     with the step and the place, and the last good state comes back."""
-    scene = channel(2, 16, H, 0.5)       # strong forcing; the step is planned for 1 mm/s
+    scene = channel(2, 16, H, 0.5)  # strong forcing; the step is planned for 1 mm/s
     sim = tf.simulate(scene, resolution=2, velocity=1e-3, check_every=50, verbose=False)
-    with pytest.raises(tf.SimulationDiverged,
-                       match=r"diverged by step 150 .* at cell \(0, \d+\), x = .* state of step 100 restored"):
+    with pytest.raises(
+        tf.SimulationDiverged,
+        match=r"diverged by step 150 .* at cell \(0, \d+\), x = .* state of step 100 restored",
+    ):
         sim.step(10_000)
     assert sim.steps_done == 100
     f = sim.lattice_fields()
     assert np.isfinite(f["rho"]).all() and np.sqrt((f["u"] ** 2).sum(-1)).max() < 0.3
-    sim.step(49)                         # the restored state runs on
+    sim.step(49)  # the restored state runs on
 
 
 @pytest.mark.portable
@@ -112,24 +116,30 @@ def test_obstacle_walls_match_domain_walls():
     dx = H / cells
     width = (cells + 2 * pad) * dx
     solid = [tf.Box((-1.0, -1.0), (1.0, pad * dx)), tf.Box((-1.0, width - pad * dx), (1.0, 1.0))]
-    scene = tf.Scene(size=(2 * dx, width), fluids=[WATER], gravity=(G, 0.0),
-                     boundary={"x": "periodic", "y": "periodic"}, obstacles=solid)
-    sim = tf.simulate(scene, resolution=2, collision="trt", velocity=G * H * H / (8 * NU),
-                      verbose=False)
+    scene = tf.Scene(
+        size=(2 * dx, width),
+        fluids=[WATER],
+        gravity=(G, 0.0),
+        boundary={"x": "periodic", "y": "periodic"},
+        obstacles=solid,
+    )
+    sim = tf.simulate(scene, resolution=2, collision="trt", velocity=G * H * H / (8 * NU), verbose=False)
     sim.advance(1.5 * H * H / NU)
-    u = sim.fields()["velocity"][0, pad:pad + cells, 0]
+    u = sim.fields()["velocity"][0, pad : pad + cells, 0]
     y = (np.arange(cells) + 0.5) * dx
     assert rel_l2(u, poiseuille(y, H, G, NU)) < 2e-4
-    assert np.abs(sim.fields()["velocity"][0, :pad]).max() == 0.0      # solid cells read zero
+    assert np.abs(sim.fields()["velocity"][0, :pad]).max() == 0.0  # solid cells read zero
 
 
 def test_f64_is_exact_to_round_off():
     """In f64 the TRT channel matches the parabola to 10⁻¹⁰ (f32 gives 10⁻⁶)."""
-    here = Path(__file__).resolve().parent            # this module, and the tests' helpers above it
-    code = (f"import sys; sys.path[:0] = [{str(here)!r}, {str(here.parent)!r}]; import taichi_fluids as tf\n"
-            "tf.init('cpu', 'f64')\n"
-            "import test_flows\n"
-            "print('ERR', test_flows.poiseuille_error(2, 16, 'trt', diffusion_times=3.5))\n")
+    here = Path(__file__).resolve().parent  # this module, and the tests' helpers above it
+    code = (
+        f"import sys; sys.path[:0] = [{str(here)!r}, {str(here.parent)!r}]; import taichi_fluids as tf\n"
+        "tf.init('cpu', 'f64')\n"
+        "import test_flows\n"
+        "print('ERR', test_flows.poiseuille_error(2, 16, 'trt', diffusion_times=3.5))\n"
+    )
     r = run_python(code)
     assert r.returncode == 0, r.stderr[-2000:]
     err = float(r.stdout.split("ERR")[-1])

@@ -1,4 +1,5 @@
 """Lattice identities (docs/references.md §1) and the equilibrium's moments on the device."""
+
 import numpy as np
 import pytest
 import taichi as ti
@@ -22,14 +23,15 @@ def test_identities(lat):
     # fourth moment isotropy, needed for the viscous stress: Σ w c_a c_b c_c c_d = c_s⁴ (δδ + δδ + δδ)
     m4 = np.einsum("i,ia,ib,ic,id->abcd", w, c, c, c, c)
     d = np.eye(lat.dim)
-    iso = CS2 ** 2 * (np.einsum("ab,cd->abcd", d, d) + np.einsum("ac,bd->abcd", d, d)
-                      + np.einsum("ad,bc->abcd", d, d))
+    iso = CS2**2 * (
+        np.einsum("ab,cd->abcd", d, d) + np.einsum("ac,bd->abcd", d, d) + np.einsum("ad,bc->abcd", d, d)
+    )
     assert np.abs(m4 - iso).max() < 1e-15
     assert all(np.array_equal(c[lat.opp[i]], -c[i]) for i in range(lat.q))
     for axis in range(lat.dim):
         for i in range(lat.q):
             m = c[lat.mirror[axis][i]]
-            assert m[axis] == -c[i][axis] and np.delete(m, axis) .tolist() == np.delete(c[i], axis).tolist()
+            assert m[axis] == -c[i][axis] and np.delete(m, axis).tolist() == np.delete(c[i], axis).tolist()
 
 
 @pytest.mark.portable
@@ -48,12 +50,12 @@ def test_scalar_lattice_identities(lat):
 @pytest.mark.parametrize("lat", LATTICES, ids=lambda lat: lat.name)
 def test_equilibrium_moments_on_device(lat):
     """Σ f^eq = ρ, Σ f^eq c = ρu, Σ f^eq cc = ρ(c_s² I + uu), computed by a kernel."""
-    rho, u = 1.03, np.array([0.05, -0.03, 0.02][:lat.dim])
+    rho, u = 1.03, np.array([0.05, -0.03, 0.02][: lat.dim])
     out = ti.field(ti.f32, shape=lat.q)
 
     @ti.kernel
     def fill(drho: ti.f32, ux: ti.f32, uy: ti.f32, uz: ti.f32):
-        v = ti.Vector([ux, uy, uz][:lat.dim])
+        v = ti.Vector([ux, uy, uz][: lat.dim])
         even, odd = equilibrium(lat, drho, 1 + drho, v)
         for i in ti.static(range(lat.q)):
             out[i] = even[i] + odd[i] + lat.w[i]

@@ -6,6 +6,7 @@ Populations are shifted, h = f - w. The default float is f32: moments of O(1) va
 are compared to 1e-6 (a few ulp times Q ≤ 19 terms; the stencils, on φ up to ~20, to
 4e-6); streaming moves integer labels, which f32 holds exactly.
 """
+
 from functools import cache
 
 import numpy as np
@@ -21,8 +22,9 @@ from taichi_fluids.lbm.stencils import gradient, laplacian
 
 TOL = 1e-6
 LATTICES = pytest.mark.parametrize("lat", [D2Q9, D3Q19], ids=lambda lat: lat.name)
-COLLISIONS = pytest.mark.parametrize("collision", [BGK(), TRT(), TRT(magic=0.25)],
-                                     ids=["BGK", "TRT-3/16", "TRT-1/4"])
+COLLISIONS = pytest.mark.parametrize(
+    "collision", [BGK(), TRT(), TRT(magic=0.25)], ids=["BGK", "TRT-3/16", "TRT-1/4"]
+)
 TAUS = (0.6, 1.0, 1.8)
 
 
@@ -98,13 +100,14 @@ def _one_cell(lat, collision=None):
 
 @pytest.mark.portable
 @LATTICES
-@pytest.mark.parametrize("rho, u", [(1.0, (0.0, 0.0, 0.0)), (0.97, (0.08, -0.05, 0.03)),
-                                    (1.05, (-0.1, 0.02, -0.07))])
+@pytest.mark.parametrize(
+    "rho, u", [(1.0, (0.0, 0.0, 0.0)), (0.97, (0.08, -0.05, 0.03)), (1.05, (-0.1, 0.02, -0.07))]
+)
 def test_equilibrium_even_odd_parts(lat, rho, u):
     """f^eq - w = E + O with E_opp(i) = E_i and O_opp(i) = -O_i, where the even part holds the even
     moments, Σ E = ρ - 1 and Σ E c c = (ρ - 1) c_s² I + ρ u u (as Σ w c c = c_s² I), and the odd
     part only the momentum, Σ O c = ρ u (test_lattice checks the sums at one state)."""
-    u = np.array(u[:lat.dim])
+    u = np.array(u[: lat.dim])
     r = _one_cell(lat)(u=u, drho=rho - 1)
     for part in ("eq_even", "eq_odd"):
         sign = 1 if part == "eq_even" else -1
@@ -138,7 +141,7 @@ def test_collision_relaxation(lat, collision):
 def test_guo_source_moments(lat):
     """S_i = w_i [(e_i - u)/c_s² + (e_i·u) e_i/c_s⁴]·F: the even part S⁺ has Σ S⁺ = 0, Σ S⁺ c = 0,
     Σ S⁺ c c = u F + F u; the odd part S⁻ has Σ S⁻ = 0, Σ S⁻ c = F, Σ S⁻ c c = 0."""
-    u, force = np.array([0.07, -0.04, 0.05][:lat.dim]), np.array([0.3, 0.5, -0.2][:lat.dim])
+    u, force = np.array([0.07, -0.04, 0.05][: lat.dim]), np.array([0.3, 0.5, -0.2][: lat.dim])
     r = _one_cell(lat)(u=u, vec=force)
     m0, m1, m2 = moments(lat, r["s_even"])
     assert abs(m0) < TOL and np.abs(m1).max() < TOL
@@ -152,7 +155,7 @@ def test_guo_source_moments(lat):
 def test_contrast_source_moments(lat):
     """s_i = w_i (e_i·∇ρ)(e_i·u)/c_s²: Σ s = u·∇ρ, Σ s c = 0, Σ s c c = c_s² (u ∇ρ + ∇ρ u + u·∇ρ I),
     from the fourth-moment isotropy Σ w c_a c_b c_c c_d = c_s⁴ (δδ + δδ + δδ)."""
-    u, grad_rho = np.array([0.07, -0.04, 0.05][:lat.dim]), np.array([0.3, 0.5, -0.2][:lat.dim])
+    u, grad_rho = np.array([0.07, -0.04, 0.05][: lat.dim]), np.array([0.3, 0.5, -0.2][: lat.dim])
     m0, m1, m2 = moments(lat, _one_cell(lat)(u=u, vec=grad_rho)["contrast"])
     ug = u @ grad_rho
     assert abs(m0 - ug) < TOL and np.abs(m1).max() < TOL
@@ -167,7 +170,7 @@ def test_forced_collision_momentum(lat, collision):
     """With Guo's source, an equilibrium cell h = f^eq(ρ, u) - w relaxed at that u gains momentum
     (1 - ω⁻/2) F, i.e. (1 - 1/(2τ)) F for BGK, and keeps Σh; with u = (Σ h c + F/2)/ρ, as the solvers
     form it, any cell gains exactly F."""
-    force = np.array([2e-3, -1e-3, 1.5e-3][:lat.dim])
+    force = np.array([2e-3, -1e-3, 1.5e-3][: lat.dim])
     cell = _one_cell(lat, collision)
     for tau in TAUS:
         h_eq = cell(h=random_cell(lat, seed=2))["eq"]
@@ -203,14 +206,19 @@ def pulled_from(lat, shape, sides, solid, x, i):
 STREAMING = [
     (D2Q9, (4, 3), (("periodic", "periodic"), ("wall", "free_slip")), ()),
     (D2Q9, (5, 4), (("free_slip", "wall"), ("free_slip", "free_slip")), ((2, 1),)),
-    (D3Q19, (3, 4, 3), (("wall", "free_slip"), ("periodic", "periodic"), ("free_slip", "free_slip")),
-     ((1, 2, 1),)),
+    (
+        D3Q19,
+        (3, 4, 3),
+        (("wall", "free_slip"), ("periodic", "periodic"), ("free_slip", "free_slip")),
+        ((1, 2, 1),),
+    ),
 ]
 
 
 @pytest.mark.portable
-@pytest.mark.parametrize("lat, shape, sides, obstacles", STREAMING,
-                         ids=["D2Q9", "D2Q9-obstacle", "D3Q19-obstacle"])
+@pytest.mark.parametrize(
+    "lat, shape, sides, obstacles", STREAMING, ids=["D2Q9", "D2Q9-obstacle", "D3Q19-obstacle"]
+)
 def test_pull_streaming(lat, shape, sides, obstacles):
     """f_i(x) ← f*_i(x - c_i), wrapped across periodic sides; across a wall, or from an obstacle
     cell, f*_opp(i)(x) (half-way bounce-back); across a free-slip side, f*_j(s) with s = x - c_i
@@ -243,7 +251,7 @@ def test_pull_streaming(lat, shape, sides, obstacles):
             assert (lat.c[j], np.unravel_index(s, shape)) == (c, cell), (x, lat.c[i], rule)
             rules.add(rule)
     named = {kind for axis in sides for kind in axis} | ({"obstacle"} if obstacles else set())
-    assert rules == {"interior"} | named        # each case exercises every side kind it names
+    assert rules == {"interior"} | named  # each case exercises every side kind it names
 
 
 @pytest.mark.portable

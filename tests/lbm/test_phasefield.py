@@ -1,5 +1,6 @@
 """Two fluids on the lattice: the Cahn-Hilliard phase field against analytic
 results (docs/references.md §1, LBM validation cases)."""
+
 import math
 
 import numpy as np
@@ -26,8 +27,9 @@ from taichi_fluids.studies.validation import (
 
 
 @pytest.mark.portable
-@pytest.mark.parametrize("radius, n, tolerance", [(10, 48, 0.10), (15, 60, 0.05), (20, 72, 0.05),
-                                                  (30, 96, 0.05)])
+@pytest.mark.parametrize(
+    "radius, n, tolerance", [(10, 48, 0.10), (15, 60, 0.05), (20, 72, 0.05), (30, 96, 0.05)]
+)
 def test_laplace_law_2d(radius, n, tolerance):
     r = laplace_lattice(radius, n, steps=8000)
     assert r.sigma == pytest.approx(0.01)
@@ -48,8 +50,10 @@ def test_laplace_law_3d_large_radii(radius, n, steps, arch):
     R = 30 (96³, 6000 steps, −0.7 %) takes five minutes on two CPU cores and runs on
     GPU backends."""
     if arch == "cpu" and radius == 30:
-        pytest.skip("a 3D drop of radius 30 takes five minutes on the CPU; run with --arch "
-                    "cuda (benchmarks/gpu_check.sh)")
+        pytest.skip(
+            "a 3D drop of radius 30 takes five minutes on the CPU; run with --arch "
+            "cuda (benchmarks/gpu_check.sh)"
+        )
     r = laplace_lattice(radius, n, steps=steps, dim=3)
     assert r.error < 0.05 and r.spurious < 1e-4, (r.error, r.spurious)
 
@@ -80,10 +84,14 @@ def test_simple_density_formulation_is_the_measured_baseline():
     start = heavy.sim.mass()
     heavy.sim.step(200)
     assert heavy.sim.mass() == pytest.approx(start, rel=1e-5)
-    with pytest.raises(tf.UnstableParameters, match=r"density formulation .* blows up above density "
-                                                     r"ratio 100 \(here 1000\): use formulation='pressure'"):
-        tf.simulate(drop(32, 8, ratio=1000.0), resolution=32, velocity=0.0, formulation="density",
-                    verbose=False)
+    with pytest.raises(
+        tf.UnstableParameters,
+        match=r"density formulation .* blows up above density "
+        r"ratio 100 \(here 1000\): use formulation='pressure'",
+    ):
+        tf.simulate(
+            drop(32, 8, ratio=1000.0), resolution=32, velocity=0.0, formulation="density", verbose=False
+        )
     with pytest.raises(ValueError, match=r"formulation='mass' is unknown"):
         tf.simulate(drop(32, 8), resolution=32, formulation="mass", verbose=False)
 
@@ -92,26 +100,35 @@ def test_amount_of_each_fluid_is_exact_with_walls_and_obstacles():
     """The fixed-point populations make each fluid's amount an integer invariant."""
     n = 48
     scene = tf.Scene(
-        size=(n * DX, n * DX), fluids=[tf.Fluid("oil", 800.0, 2 * NU), tf.Fluid("water", RHO, NU)],
-        fill="water", pairs={("oil", "water"): tf.Immiscible(sigma_si(0.005, RHO))},
+        size=(n * DX, n * DX),
+        fluids=[tf.Fluid("oil", 800.0, 2 * NU), tf.Fluid("water", RHO, NU)],
+        fill="water",
+        pairs={("oil", "water"): tf.Immiscible(sigma_si(0.005, RHO))},
         regions=[tf.Region("oil", tf.Circle((24 * DX, 34 * DX), 8 * DX))],
         obstacles=[tf.Wedge(tip=(24 * DX, 20 * DX), height=10 * DX, half_angle=25)],
-        boundary={"x": "periodic"}, gravity=(0.0, -2.0))
+        boundary={"x": "periodic"},
+        gravity=(0.0, -2.0),
+    )
     sim = tf.simulate(scene, resolution=n, verbose=False)
     before = sim.amounts()
     sim.step(20_000)
     after = sim.amounts()
     assert exact(after) == exact(before)
     assert abs(after["oil"].mass / before["oil"].mass - 1) < 1e-8
-    assert max_speed(sim) > 1e-4                     # the oil really moved
+    assert max_speed(sim) > 1e-4  # the oil really moved
 
 
 def test_absent_fluid_stays_absent():
     n = 32
-    scene = tf.Scene(size=(n * DX, n * DX), fluids=[tf.Fluid("ink", RHO, NU), tf.Fluid("water", RHO, NU)],
-                     fill="water", pairs={("ink", "water"): tf.Immiscible(sigma_si(0.01, RHO))},
-                     boundary={"x": "periodic"}, gravity=(0.01, 0.0),
-                     obstacles=[tf.Circle((16 * DX, 16 * DX), 4 * DX)])
+    scene = tf.Scene(
+        size=(n * DX, n * DX),
+        fluids=[tf.Fluid("ink", RHO, NU), tf.Fluid("water", RHO, NU)],
+        fill="water",
+        pairs={("ink", "water"): tf.Immiscible(sigma_si(0.01, RHO))},
+        boundary={"x": "periodic"},
+        gravity=(0.01, 0.0),
+        obstacles=[tf.Circle((16 * DX, 16 * DX), 4 * DX)],
+    )
     sim = tf.simulate(scene, resolution=n, verbose=False)
     sim.step(2000)
     assert np.abs(sim.lattice_fields()["concentration"]["ink"]).max() == 0.0
@@ -122,9 +139,13 @@ def _mode(n, amplitude=0.1, **pair):
     """c = ½ + A cos(kx) along a periodic strip of ``n`` cells."""
     k = 2 * math.pi / (n * DX)
     a, b = tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU)
-    return tf.Scene(size=(n * DX, 2 * DX), fluids=[a, b], fill="b",
-                    pairs={("a", "b"): tf.Miscible(**pair)},
-                    boundary={"x": "periodic", "y": "periodic"}), k
+    return tf.Scene(
+        size=(n * DX, 2 * DX),
+        fluids=[a, b],
+        fill="b",
+        pairs={("a", "b"): tf.Miscible(**pair)},
+        boundary={"x": "periodic", "y": "periodic"},
+    ), k
 
 
 @pytest.mark.portable
@@ -134,7 +155,7 @@ def test_seed_model_mode_decays_at_m_kappa_k4():
     n, mobility, kappa = 32, 0.02, 1.0
     scene, _ = _mode(n)
     sim = tf.simulate(scene, resolution=n, mobility=mobility, kappa=kappa, verbose=False)
-    x = (np.arange(n) + 0.5)
+    x = np.arange(n) + 0.5
     k = 2 * np.pi / n
     start = 0.5 + 0.1 * np.cos(k * x)[:, None] * np.ones((1, 2))
     sim.set_concentration(start)
@@ -145,8 +166,8 @@ def test_seed_model_mode_decays_at_m_kappa_k4():
         sim.step(1000)
     rate = -np.polyfit(np.arange(5) * 1000, np.log(amplitude), 1)[0]
     kh2 = 2 - 2 * np.cos(k)
-    discrete = -np.log(1 - mobility * kappa * kh2 ** 2)
-    assert abs(rate / (mobility * kappa * k ** 4) - 1) < 0.03
+    discrete = -np.log(1 - mobility * kappa * kh2**2)
+    assert abs(rate / (mobility * kappa * k**4) - 1) < 0.03
     assert abs(rate / discrete - 1) < 0.01
 
 
@@ -163,11 +184,18 @@ def test_fickian_mixing_layer_follows_erf():
 def ink_water_oil(size, regions, diffusivity, oil_density=800.0, **scene):
     """Ink mixing with water (D), oil immiscible with both (σ = 0.01 lattice)."""
     s = sigma_si(0.01, RHO)
-    return tf.Scene(size=size, fluids=[tf.Fluid("ink", RHO, NU), tf.Fluid("oil", oil_density, NU),
-                                       tf.Fluid("water", RHO, NU)], fill="water",
-                    pairs={("ink", "water"): tf.Miscible(diffusivity),
-                           ("ink", "oil"): tf.Immiscible(s), ("oil", "water"): tf.Immiscible(s)},
-                    regions=regions, **scene)
+    return tf.Scene(
+        size=size,
+        fluids=[tf.Fluid("ink", RHO, NU), tf.Fluid("oil", oil_density, NU), tf.Fluid("water", RHO, NU)],
+        fill="water",
+        pairs={
+            ("ink", "water"): tf.Miscible(diffusivity),
+            ("ink", "oil"): tf.Immiscible(s),
+            ("oil", "water"): tf.Immiscible(s),
+        },
+        regions=regions,
+        **scene,
+    )
 
 
 @pytest.mark.portable
@@ -179,9 +207,15 @@ def test_ink_follows_erf_in_water_under_oil():
     n, width = 128, 4.0
     diffusivity = 0.05 * DX * DX / DT
     a_, b_ = 32 * DX, 96 * DX
-    scene = ink_water_oil((n * DX, 48 * DX), [tf.Region("ink", tf.Box((a_, -1.0), (b_, 30 * DX))),
-                                              tf.Region("oil", tf.Box((-1.0, 30 * DX), (1.0, 1.0)))],
-                          diffusivity, boundary={"x": "periodic"})
+    scene = ink_water_oil(
+        (n * DX, 48 * DX),
+        [
+            tf.Region("ink", tf.Box((a_, -1.0), (b_, 30 * DX))),
+            tf.Region("oil", tf.Box((-1.0, 30 * DX), (1.0, 1.0))),
+        ],
+        diffusivity,
+        boundary={"x": "periodic"},
+    )
     sim = tf.simulate(scene, resolution=n, interface_width=width, velocity=0.0, verbose=False)
     assert "phases [oil | ink + water]" in sim.describe()
     totals = exact(sim.amounts())
@@ -199,10 +233,13 @@ def test_oil_drop_in_inky_water_keeps_laplace_and_composition():
     stays within 5 % of σ/R, the ink's share of the water stays uniform (10⁻³), the
     ink stays out of the drop (below 1 % inside) and the amounts are exact."""
     n, radius = 64, 12
-    scene = ink_water_oil((n * DX, n * DX), [tf.Region("oil", tf.Circle((n * DX / 2,) * 2,
-                                                                         radius * DX))],
-                          0.05 * DX * DX / DT, oil_density=RHO,
-                          boundary={"x": "periodic", "y": "periodic"})
+    scene = ink_water_oil(
+        (n * DX, n * DX),
+        [tf.Region("oil", tf.Circle((n * DX / 2,) * 2, radius * DX))],
+        0.05 * DX * DX / DT,
+        oil_density=RHO,
+        boundary={"x": "periodic", "y": "periodic"},
+    )
     sim = tf.simulate(scene, resolution=n, velocity=0.0, verbose=False)
     oil = sim.lattice_fields()["concentration"]["oil"]
     sim.set_concentration(np.stack([0.5 * (1 - oil), oil], -1))
@@ -225,19 +262,26 @@ def test_three_miscible_fluids_mix_by_fick():
     n = 128
     diffusivity = 0.05 * DX * DX / DT
     fluids = [tf.Fluid(name, RHO, NU) for name in ("red", "blue", "water")]
-    scene = tf.Scene(size=(n * DX, 2 * DX), fluids=fluids, fill="water",
-                     pairs={p: tf.Miscible(diffusivity) for p in
-                            [("red", "blue"), ("red", "water"), ("blue", "water")]},
-                     regions=[tf.Region("red", tf.Box((32 * DX, -1.0), (64 * DX, 1.0))),
-                              tf.Region("blue", tf.Box((64 * DX, -1.0), (96 * DX, 1.0)))],
-                     boundary={"x": "periodic", "y": "periodic"})
+    scene = tf.Scene(
+        size=(n * DX, 2 * DX),
+        fluids=fluids,
+        fill="water",
+        pairs={p: tf.Miscible(diffusivity) for p in [("red", "blue"), ("red", "water"), ("blue", "water")]},
+        regions=[
+            tf.Region("red", tf.Box((32 * DX, -1.0), (64 * DX, 1.0))),
+            tf.Region("blue", tf.Box((64 * DX, -1.0), (96 * DX, 1.0))),
+        ],
+        boundary={"x": "periodic", "y": "periodic"},
+    )
     sim = tf.simulate(scene, resolution=n, interface_width=4.0, velocity=0.0, verbose=False)
     assert "surface tension" in sim.plan.describe().split("skipped: ")[1]
     totals = exact(sim.amounts())
     sim.step(2000)
     x = (np.arange(n) + 0.5) * DX
-    expected = {name: diffused_layer(x, a, b, diffusivity, sim.time, n * DX, 4 * DX)
-                for name, a, b in (("red", 32 * DX, 64 * DX), ("blue", 64 * DX, 96 * DX))}
+    expected = {
+        name: diffused_layer(x, a, b, diffusivity, sim.time, n * DX, 4 * DX)
+        for name, a, b in (("red", 32 * DX, 64 * DX), ("blue", 64 * DX, 96 * DX))
+    }
     c = sim.lattice_fields()["concentration"]
     for name, profile in expected.items():
         assert np.abs(c[name][:, 0] - profile).max() < 0.02, name
@@ -257,16 +301,21 @@ def falling_drop(ratio, nu_light):
     """A water drop of radius 10 cells at 75 cells' height in a closed 48×96 box of a
     light host, gravity 0.01 m/s², and the height of its centre of mass (m)."""
     water, light = tf.Fluid("water", RHO, NU), tf.Fluid("light", RHO / ratio, nu_light)
-    scene = tf.Scene(size=(48 * DX, 96 * DX), fluids=[water, light], fill="light",
-                     pairs={("water", "light"): tf.Immiscible(sigma_si(0.002, RHO / ratio))},
-                     regions=[tf.Region("water", tf.Circle((24 * DX, 75 * DX), 10 * DX))],
-                     gravity=(0.0, -0.01))
+    scene = tf.Scene(
+        size=(48 * DX, 96 * DX),
+        fluids=[water, light],
+        fill="light",
+        pairs={("water", "light"): tf.Immiscible(sigma_si(0.002, RHO / ratio))},
+        regions=[tf.Region("water", tf.Circle((24 * DX, 75 * DX), 10 * DX))],
+        gravity=(0.0, -0.01),
+    )
     sim = tf.simulate(scene, resolution=48, collision="trt", verbose=False)
     y = (np.arange(96) + 0.5) * DX
 
     def centre():
         c = sim.lattice_fields()["concentration"]["water"]
         return (c * y).sum() / c.sum()
+
     return sim, centre
 
 
@@ -279,7 +328,7 @@ def test_heavy_drop_falls_at_the_buoyant_rate(ratio, nu_light):
     start = centre()
     sim.step(2000)
     fallen = start - centre()
-    expected = (ratio - 1) / (ratio + 1) * 0.01 * sim.time ** 2 / 2
+    expected = (ratio - 1) / (ratio + 1) * 0.01 * sim.time**2 / 2
     assert 0.85 < fallen / expected < 1.02, fallen / expected
     c = sim.lattice_fields()["concentration"]["water"]
     assert c.min() > -0.05 and c.max() < 1.05
@@ -303,12 +352,13 @@ def test_drop_at_ratio_1000_falls_to_the_floor_whole():
     c = f["concentration"]["water"]
     assert np.isfinite(f["p"]).all() and max_speed(sim) < 0.01
     assert count_drops(c) == 1
-    assert np.argwhere(c > 0.5)[:, 1].min() <= 1           # resting on the floor
+    assert np.argwhere(c > 0.5)[:, 1].min() <= 1  # resting on the floor
     assert exact(sim.amounts()) == totals
 
 
-@pytest.mark.parametrize("theta, floor", [(60.0, "wall"), (90.0, "wall"), (120.0, "wall"),
-                                          (60.0, "obstacle")])
+@pytest.mark.parametrize(
+    "theta, floor", [(60.0, "wall"), (90.0, "wall"), (120.0, "wall"), (60.0, "obstacle")]
+)
 def test_contact_angle_on_a_flat_floor(theta, floor):
     """A half-disc drop relaxes to a cap meeting the floor at θ (within 5°), on a
     wall of the domain and on a solid box standing in for it."""
@@ -322,16 +372,25 @@ def test_contact_angles_with_three_fluids(ink):
     """Three fluids on a floor, angles against the host: drop a at 60° and drop b at
     120° (within 5°); with b mixing into the host instead, a's 60° is unchanged."""
     from taichi_fluids.analysis import cap_contact_angle
+
     w, h, r = 160, 48, 16
     s = sigma_si(0.01, RHO)
     fluids = [tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU), tf.Fluid("host", RHO, NU)]
-    pairs = {("a", "b"): tf.Immiscible(s), ("a", "host"): tf.Immiscible(s),
-             ("b", "host"): tf.Miscible(0.02 * DX * DX / DT) if ink else tf.Immiscible(s)}
+    pairs = {
+        ("a", "b"): tf.Immiscible(s),
+        ("a", "host"): tf.Immiscible(s),
+        ("b", "host"): tf.Miscible(0.02 * DX * DX / DT) if ink else tf.Immiscible(s),
+    }
     b = tf.Box((100 * DX, 30 * DX), (140 * DX, 44 * DX)) if ink else tf.Circle((120 * DX, 0.0), r * DX)
-    scene = tf.Scene(size=(w * DX, h * DX), fluids=fluids, fill="host", pairs=pairs,
-                     regions=[tf.Region("a", tf.Circle((40 * DX, 0.0), r * DX)), tf.Region("b", b)],
-                     boundary={"x": "periodic"},
-                     contact_angles={"a": 60.0} if ink else {"a": 60.0, "b": 120.0})
+    scene = tf.Scene(
+        size=(w * DX, h * DX),
+        fluids=fluids,
+        fill="host",
+        pairs=pairs,
+        regions=[tf.Region("a", tf.Circle((40 * DX, 0.0), r * DX)), tf.Region("b", b)],
+        boundary={"x": "periodic"},
+        contact_angles={"a": 60.0} if ink else {"a": 60.0, "b": 120.0},
+    )
     sim = tf.simulate(scene, resolution=w, velocity=0.0, verbose=False)
     totals = exact(sim.amounts())
     sim.step(20_000)
@@ -350,13 +409,22 @@ def _lens_scene(sigma_lens, width=128, height=64, radius=16, lens=True):
     disc = tf.Circle((width / 2 * DX, height / 2 * DX), radius * DX)
     regions = [tf.Region("bottom", layer)]
     if lens:
-        regions = [tf.Region("bottom", tf.SDF(lambda p: np.maximum(layer.sdf(p), -disc.sdf(p)))),
-                   tf.Region("lens", disc)]
-    return tf.Scene(size=(width * DX, height * DX), fluids=fluids, fill="top",
-                    pairs={("top", "bottom"): tf.Immiscible(sigma),
-                           ("top", "lens"): tf.Immiscible(sigma_lens * sigma),
-                           ("bottom", "lens"): tf.Immiscible(sigma_lens * sigma)},
-                    regions=regions, boundary={"x": "periodic"})
+        regions = [
+            tf.Region("bottom", tf.SDF(lambda p: np.maximum(layer.sdf(p), -disc.sdf(p)))),
+            tf.Region("lens", disc),
+        ]
+    return tf.Scene(
+        size=(width * DX, height * DX),
+        fluids=fluids,
+        fill="top",
+        pairs={
+            ("top", "bottom"): tf.Immiscible(sigma),
+            ("top", "lens"): tf.Immiscible(sigma_lens * sigma),
+            ("bottom", "lens"): tf.Immiscible(sigma_lens * sigma),
+        },
+        regions=regions,
+        boundary={"x": "periodic"},
+    )
 
 
 @pytest.mark.parametrize("sigma_lens", [1.0, 0.7])
@@ -364,6 +432,7 @@ def test_three_fluid_lens_reaches_the_neumann_angles(sigma_lens):
     """σ_12² = σ_13² + σ_23² + 2σ_13σ_23 cos θ_3 and its two twins: 120° each for equal
     tensions; 88.8° in the lens and 135.6° either side at σ_lens = 0.7 σ."""
     from taichi_fluids.analysis import lens_angles
+
     sim = tf.simulate(_lens_scene(sigma_lens), resolution=128, velocity=0.0, verbose=False)
     start = sim.amounts()
     sim.step(20_000)
@@ -376,8 +445,7 @@ def test_three_fluid_lens_reaches_the_neumann_angles(sigma_lens):
 
 
 def test_absent_third_fluid_stays_absent():
-    sim = tf.simulate(_lens_scene(1.0, lens=False), resolution=128, verbose=False,
-                      velocity=0.0)
+    sim = tf.simulate(_lens_scene(1.0, lens=False), resolution=128, verbose=False, velocity=0.0)
     sim.step(2000)
     c = sim.lattice_fields()["concentration"]
     assert np.abs(c["lens"]).max() < 1e-6
@@ -390,16 +458,30 @@ def test_four_fluids_conserve_each_amount():
     n = 48
     spread = {"oil": 0.006, "water": 0.01, "heavy": 0.008, "gas": 0.012}
     names = list(spread)
-    fluids = [tf.Fluid("oil", 800.0, NU), tf.Fluid("water", RHO, NU),
-              tf.Fluid("heavy", 1500.0, NU), tf.Fluid("gas", 200.0, NU)]
-    pairs = {(a, b): tf.Immiscible(sigma_si((spread[a] + spread[b]) / 2, 200.0))
-             for i, a in enumerate(names) for b in names[i + 1:]}
-    scene = tf.Scene(size=(n * DX, n * DX), fluids=fluids, fill="gas", pairs=pairs,
-                     regions=[tf.Region("oil", tf.Circle((12 * DX, 30 * DX), 7 * DX)),
-                              tf.Region("water", tf.Circle((36 * DX, 30 * DX), 7 * DX)),
-                              tf.Region("heavy", tf.Box((0.0, 0.0), (n * DX, 8 * DX)))],
-                     obstacles=[tf.Wedge(tip=(24 * DX, 20 * DX), height=8 * DX, half_angle=25)],
-                     gravity=(0.0, -0.5))
+    fluids = [
+        tf.Fluid("oil", 800.0, NU),
+        tf.Fluid("water", RHO, NU),
+        tf.Fluid("heavy", 1500.0, NU),
+        tf.Fluid("gas", 200.0, NU),
+    ]
+    pairs = {
+        (a, b): tf.Immiscible(sigma_si((spread[a] + spread[b]) / 2, 200.0))
+        for i, a in enumerate(names)
+        for b in names[i + 1 :]
+    }
+    scene = tf.Scene(
+        size=(n * DX, n * DX),
+        fluids=fluids,
+        fill="gas",
+        pairs=pairs,
+        regions=[
+            tf.Region("oil", tf.Circle((12 * DX, 30 * DX), 7 * DX)),
+            tf.Region("water", tf.Circle((36 * DX, 30 * DX), 7 * DX)),
+            tf.Region("heavy", tf.Box((0.0, 0.0), (n * DX, 8 * DX))),
+        ],
+        obstacles=[tf.Wedge(tip=(24 * DX, 20 * DX), height=8 * DX, half_angle=25)],
+        gravity=(0.0, -0.5),
+    )
     sim = tf.simulate(scene, resolution=n, verbose=False)
     assert "4 fluids" in sim.describe()
     start = sim.amounts()
@@ -416,9 +498,16 @@ def test_only_what_the_scene_needs_is_built():
     without gravity, walls or wetting skip those terms and say so."""
     from taichi_fluids.lbm.phase_solver import PhaseFieldSolver
     from taichi_fluids.lbm.solver import LBMSolver
-    one = tf.simulate(tf.Scene(size=(16 * DX, 16 * DX), fluids=[tf.Fluid("water", RHO, NU)],
-                               boundary={"x": "periodic", "y": "periodic"}),
-                      resolution=16, verbose=False)
+
+    one = tf.simulate(
+        tf.Scene(
+            size=(16 * DX, 16 * DX),
+            fluids=[tf.Fluid("water", RHO, NU)],
+            boundary={"x": "periodic", "y": "periodic"},
+        ),
+        resolution=16,
+        verbose=False,
+    )
     assert type(one) is LBMSolver and not hasattr(one, "g") and not hasattr(one, "c")
     two = tf.simulate(drop(32, 8), resolution=32, velocity=0.0, verbose=False)
     assert type(two) is PhaseFieldSolver and not isinstance(two, LBMSolver) and len(two.g) == 1
@@ -429,8 +518,11 @@ def test_only_what_the_scene_needs_is_built():
 
 
 def test_refusals_name_the_limit():
-    with pytest.raises(ValueError, match=r"mobility=1 makes the Cahn-Hilliard step unstable .* "
-                                         r"use a mobility below 0\.\d+"):
+    with pytest.raises(
+        ValueError,
+        match=r"mobility=1 makes the Cahn-Hilliard step unstable .* "
+        r"use a mobility below 0\.\d+",
+    ):
         tf.simulate(drop(32, 8), resolution=32, mobility=1.0, verbose=False)
     with pytest.raises(ValueError, match="interface_width=1.0 cells is too thin"):
         tf.simulate(drop(32, 8), resolution=32, interface_width=1.0, verbose=False)
@@ -438,33 +530,55 @@ def test_refusals_name_the_limit():
     box = dict(size=(32 * DX, 32 * DX), fluids=three, boundary={"x": "periodic", "y": "periodic"})
     s = sigma_si(0.01, RHO)
     refused = {
-        r"'a' and 'c' are immiscible but both mix with \['b'\]":
-            {("a", "b"): tf.Miscible(1e-9), ("b", "c"): tf.Miscible(1e-9), ("a", "c"): tf.Immiscible(s)},
-        r"\['b', 'c'\] mix, so they meet \['a'\] with one surface tension":
-            {("a", "b"): tf.Immiscible(s), ("a", "c"): tf.Immiscible(2 * s), ("b", "c"): tf.Miscible(0.0)},
-        r"have different diffusivities":
-            {("a", "b"): tf.Miscible(1e-9), ("b", "c"): tf.Miscible(2e-9), ("a", "c"): tf.Miscible(1e-9)},
-        r"beyond 0.125 \(half the explicit step's limit\): use a smaller time step":
-            {("a", "b"): tf.Immiscible(s), ("a", "c"): tf.Immiscible(s),
-             ("b", "c"): tf.Miscible(0.2 * DX * DX / DT)},
+        r"'a' and 'c' are immiscible but both mix with \['b'\]": {
+            ("a", "b"): tf.Miscible(1e-9),
+            ("b", "c"): tf.Miscible(1e-9),
+            ("a", "c"): tf.Immiscible(s),
+        },
+        r"\['b', 'c'\] mix, so they meet \['a'\] with one surface tension": {
+            ("a", "b"): tf.Immiscible(s),
+            ("a", "c"): tf.Immiscible(2 * s),
+            ("b", "c"): tf.Miscible(0.0),
+        },
+        r"have different diffusivities": {
+            ("a", "b"): tf.Miscible(1e-9),
+            ("b", "c"): tf.Miscible(2e-9),
+            ("a", "c"): tf.Miscible(1e-9),
+        },
+        r"beyond 0.125 \(half the explicit step's limit\): use a smaller time step": {
+            ("a", "b"): tf.Immiscible(s),
+            ("a", "c"): tf.Immiscible(s),
+            ("b", "c"): tf.Miscible(0.2 * DX * DX / DT),
+        },
     }
     for message, pairs in refused.items():
         with pytest.raises(ValueError, match=message):
             tf.simulate(tf.Scene(pairs=pairs, **box), resolution=32, velocity=0.0, verbose=False)
     walls = dict(box, boundary={"x": "periodic"})
     immiscible = {("a", "b"): tf.Immiscible(s), ("a", "c"): tf.Immiscible(s), ("b", "c"): tf.Immiscible(s)}
-    for angles, message in (({"a": 60.0}, "measured against the fill 'a'; leave out \\['a'\\]"),
-                            ({"b": 10.0, "c": 170.0}, "no equilibrium angle")):
+    for angles, message in (
+        ({"a": 60.0}, "measured against the fill 'a'; leave out \\['a'\\]"),
+        ({"b": 10.0, "c": 170.0}, "no equilibrium angle"),
+    ):
         with pytest.raises(ValueError, match=message):
-            tf.simulate(tf.Scene(pairs=immiscible, fill="a", contact_angles=angles, **walls),
-                        resolution=32, velocity=0.0, verbose=False)
-    spreading = tf.Scene(pairs={("a", "b"): tf.Immiscible(3 * s), ("a", "c"): tf.Immiscible(s),
-                                ("b", "c"): tf.Immiscible(s)}, **box)
+            tf.simulate(
+                tf.Scene(pairs=immiscible, fill="a", contact_angles=angles, **walls),
+                resolution=32,
+                velocity=0.0,
+                verbose=False,
+            )
+    spreading = tf.Scene(
+        pairs={("a", "b"): tf.Immiscible(3 * s), ("a", "c"): tf.Immiscible(s), ("b", "c"): tf.Immiscible(s)},
+        **box,
+    )
     with pytest.raises(ValueError, match="would spread between the others"):
         tf.simulate(spreading, resolution=32, velocity=0.0, verbose=False)
     four = three + [tf.Fluid("d", RHO, NU)]
-    uneven = {(x, y): tf.Immiscible(s * (2 if (x, y) == ("c", "d") else 1)) for x, y in
-              [("a", "b"), ("a", "c"), ("a", "d"), ("b", "c"), ("b", "d"), ("c", "d")]}
+    uneven = {
+        (x, y): tf.Immiscible(s * (2 if (x, y) == ("c", "d") else 1))
+        for x, y in [("a", "b"), ("a", "c"), ("a", "d"), ("b", "c"), ("b", "d"), ("c", "d")]
+    }
     with pytest.raises(ValueError, match=r"cannot be written as σ_ij = \(Σ_i \+ Σ_j\)/2"):
-        tf.simulate(tf.Scene(pairs=uneven, **dict(box, fluids=four)), resolution=32,
-                    velocity=0.0, verbose=False)
+        tf.simulate(
+            tf.Scene(pairs=uneven, **dict(box, fluids=four)), resolution=32, velocity=0.0, verbose=False
+        )

@@ -1,4 +1,5 @@
 """Physical-to-lattice units: the choice of Δt and the refusal of unstable requests."""
+
 import math
 
 import pytest
@@ -10,15 +11,19 @@ from taichi_fluids.lbm import units
 
 def jet(speed=1.0, size=1e-2):
     """A fluid moving at ``speed`` m/s in a periodic box."""
-    return tf.Scene(size=(size, size), fluids=[WATER], boundary={"x": "periodic", "y": "periodic"},
-                    velocity=lambda p: 0 * p + [speed, 0.0])
+    return tf.Scene(
+        size=(size, size),
+        fluids=[WATER],
+        boundary={"x": "periodic", "y": "periodic"},
+        velocity=lambda p: 0 * p + [speed, 0.0],
+    )
 
 
 def test_default_choice_is_tau_one_when_the_flow_is_slow():
     u = units.choose(channel(2, 32), 2)
     assert u.tau == pytest.approx(1.0)
     assert u.dx == pytest.approx(1e-3 / 32)
-    assert u.dt == pytest.approx(u.dx ** 2 / (6 * WATER.viscosity))
+    assert u.dt == pytest.approx(u.dx**2 / (6 * WATER.viscosity))
     assert u.mach < units.MACH_TARGET
 
 
@@ -35,7 +40,7 @@ def test_refuses_mach_above_limit_with_the_resolution_that_works():
     msg = str(e.value)
     assert "lattice Mach number 0.577 exceeds 0.1" in msg
     assert "raise the resolution" in msg and "about 578 cells along x" in msg
-    ok = units.choose(jet(1.0), 578)          # the advice holds
+    ok = units.choose(jet(1.0), 578)  # the advice holds
     assert ok.mach <= units.MACH_MAX and ok.tau >= units.TAU_MIN["bgk"]
 
 
@@ -62,8 +67,9 @@ def test_refuses_strong_hydrostatic_compression():
 
 
 def test_unbounded_periodic_forcing_needs_a_velocity():
-    scene = tf.Scene(size=(1e-3, 1e-3), fluids=[WATER], gravity=(1.0, 0.0),
-                     boundary={"x": "periodic", "y": "periodic"})
+    scene = tf.Scene(
+        size=(1e-3, 1e-3), fluids=[WATER], gravity=(1.0, 0.0), boundary={"x": "periodic", "y": "periodic"}
+    )
     with pytest.raises(tf.UnstableParameters, match="pass velocity="):
         units.choose(scene, 16)
     assert units.choose(scene, 16, velocity=1e-3).mach < 0.1

@@ -1,5 +1,6 @@
 """SPH: kernels, the neighbour grid, and the two-layer tank across density ratios
 (docs/references.md §2), for the density-contrast formulation and the standard baselines."""
+
 import itertools
 import re
 
@@ -17,8 +18,9 @@ from taichi_fluids.studies.validation import oscillating_drop, square_drop, tank
 
 
 @ti.kernel
-def _kernel_values(k: ti.template(), x: ti.types.ndarray(), w: ti.types.ndarray(),
-                   g: ti.types.ndarray(), dim: ti.template()):
+def _kernel_values(
+    k: ti.template(), x: ti.types.ndarray(), w: ti.types.ndarray(), g: ti.types.ndarray(), dim: ti.template()
+):
     for i in range(x.shape[0]):
         v = ti.Vector([x[i, d] for d in ti.static(range(dim))])
         if ti.static(hasattr(k, "w")):
@@ -47,13 +49,17 @@ def test_kernels_normalise_and_reproduce_gradients(dim):
     points = np.stack(np.meshgrid(*[axis] * dim, indexing="ij"), -1).reshape(-1, dim)
     for kernel in (CubicSpline(dim, 1.0), WendlandC2(dim, 1.0), Poly6(dim, 1.0)):
         w, _ = _evaluate(kernel, points.astype(np.float32))
-        assert abs(w.sum() / n ** dim - 1) < 1e-4, type(kernel).__name__
+        assert abs(w.sum() / n**dim - 1) < 1e-4, type(kernel).__name__
         assert np.allclose(kernel.values(np.linalg.norm(points, axis=1)), w, rtol=1e-5, atol=1e-6)
     lattice = 0.5 * np.array(list(itertools.product(range(-3, 4), repeat=dim)), np.float32)
-    for kernel, tolerance in ((CubicSpline(dim, 1.0), 0.025), (WendlandC2(dim, 1.0), 0.08),
-                              (Spiky(dim, 1.0), 0.12)):
-        volume = 1 / _evaluate(CubicSpline(dim, 1.0) if kernel.__class__ is Spiky else kernel,
-                               lattice)[0].sum()
+    for kernel, tolerance in (
+        (CubicSpline(dim, 1.0), 0.025),
+        (WendlandC2(dim, 1.0), 0.08),
+        (Spiky(dim, 1.0), 0.12),
+    ):
+        volume = (
+            1 / _evaluate(CubicSpline(dim, 1.0) if kernel.__class__ is Spiky else kernel, lattice)[0].sum()
+        )
         _, grad = _evaluate(kernel, -lattice)
         assert np.abs(grad.sum(0)).max() < 1e-5
         moment = volume * np.einsum("ka,kb->ab", lattice, grad)
@@ -102,13 +108,13 @@ def test_neighbour_grid_matches_brute_force(dim):
     xf = field.to_numpy().astype(np.float64)
     r = xf[:, None, :] - xf[None, :, :]
     r[..., 0] -= hi[0] * np.round(r[..., 0] / hi[0])
-    near = (r ** 2).sum(-1) < h * h
+    near = (r**2).sum(-1) < h * h
     index = np.arange(n)
-    expected = np.stack([near.sum(1), near @ index, near @ index ** 2], 1)
+    expected = np.stack([near.sum(1), near @ index, near @ index**2], 1)
     assert (got == expected).all()
     order, start, count = grid.order.to_numpy(), grid.start.to_numpy(), grid.count.to_numpy()
     assert count.sum() == n and sorted(order[:n]) == list(range(n))
-    assert all((np.diff(order[s:s + c]) > 0).all() for s, c in zip(start, count))
+    assert all((np.diff(order[s : s + c]) > 0).all() for s, c in zip(start, count))
 
 
 def test_two_layer_tank_is_hydrostatic():
@@ -140,8 +146,9 @@ def test_density_contrast_holds_the_tank_at_every_ratio(ratio):
         assert abs(t.gap - 1) < 0.7 and t.fastest < 0.05, (t.gap, t.fastest)
 
 
-@pytest.mark.parametrize("formulation, ratio", [("mon92", 2.0), ("mon92", 10.0),
-                                                ("mcg03", 2.0), ("mcg03", 10.0)])
+@pytest.mark.parametrize(
+    "formulation, ratio", [("mon92", 2.0), ("mon92", 10.0), ("mcg03", 2.0), ("mcg03", 10.0)]
+)
 def test_standard_formulations_open_a_gap_or_blow_up(formulation, ratio):
     """Standard density summation smears the density across the interface: with the
     Mon92 forces a gap of 20 % of the spacing opens at ratio 2 (1.28 spacings, where
@@ -174,8 +181,10 @@ def test_three_dimensional_tank(formulation):
         assert t.gap > 1.15, t.gap
 
 
-@pytest.mark.parametrize("across, tolerance, options", [
-    (40, 0.10, {}), (60, 0.05, {}), (40, 0.02, {"kernel": "wendland", "support": 2.5})])
+@pytest.mark.parametrize(
+    "across, tolerance, options",
+    [(40, 0.10, {}), (60, 0.05, {}), (40, 0.02, {"kernel": "wendland", "support": 2.5})],
+)
 def test_square_drop_relaxes_to_the_laplace_jump(across, tolerance, options):
     """A square drop (side 0.3 in a periodic unit box, σ = 1 N/m, ρ = 1, ν = 0.05)
     relaxes to a circle (``validation.square_drop``): the pressure jump averaged over
@@ -192,8 +201,9 @@ def test_kernel_choice_is_checked():
     scene = tf.Scene(size=(1.0, 1.0), fluids=[tf.Fluid("water", 1.0, 0.05)])
     for formulation, kernel in (("sp08", "gauss"), ("mcg03", "wendland")):
         with pytest.raises(ValueError, match=f"kernel='{kernel}' is not available for '{formulation}'"):
-            tf.simulate(scene, method="sph", spacing=0.1, formulation=formulation, kernel=kernel,
-                        verbose=False)
+            tf.simulate(
+                scene, method="sph", spacing=0.1, formulation=formulation, kernel=kernel, verbose=False
+            )
     with pytest.raises(ValueError, match=r"support=2 spacings is too narrow .* pass support=2.5"):
         tf.simulate(scene, method="sph", spacing=0.1, kernel="wendland", verbose=False)
 
@@ -205,12 +215,21 @@ def test_three_fluids_give_each_pair_its_tension():
     pressure jump is its own pair's σ/R within 10 % (b: +2.5 %, c: +3.8 %)."""
     fluids = [tf.Fluid(name, 1.0, 0.05) for name in "abc"]
     radius = 0.15
-    scene = tf.Scene(size=(1.0, 0.5), fluids=fluids, fill="a",
-                     pairs={("a", "b"): tf.Immiscible(1.0), ("a", "c"): tf.Immiscible(0.5),
-                            ("b", "c"): tf.Immiscible(1.0)},
-                     regions=[tf.Region("b", tf.Circle((0.25, 0.25), radius)),
-                              tf.Region("c", tf.Circle((0.75, 0.25), radius))],
-                     boundary={"x": "periodic", "y": "periodic"})
+    scene = tf.Scene(
+        size=(1.0, 0.5),
+        fluids=fluids,
+        fill="a",
+        pairs={
+            ("a", "b"): tf.Immiscible(1.0),
+            ("a", "c"): tf.Immiscible(0.5),
+            ("b", "c"): tf.Immiscible(1.0),
+        },
+        regions=[
+            tf.Region("b", tf.Circle((0.25, 0.25), radius)),
+            tf.Region("c", tf.Circle((0.75, 0.25), radius)),
+        ],
+        boundary={"x": "periodic", "y": "periodic"},
+    )
     sim = tf.simulate(scene, method="sph", spacing=1 / 40, verbose=False)
     assert sim.spread == pytest.approx((0.5, 1.5, 0.5))
     start = sim.amounts()
@@ -238,10 +257,14 @@ def test_spherical_drop_holds_the_laplace_jump_3d():
     0.3 m/s (0.15), and the particle count and masses are exact."""
     radius = 0.25
     drop, host = tf.Fluid("drop", 1.0, 0.05), tf.Fluid("host", 1.0, 0.05)
-    scene = tf.Scene(size=(1.0, 1.0, 1.0), fluids=[drop, host], fill="host",
-                     pairs={("drop", "host"): tf.Immiscible(1.0)},
-                     regions=[tf.Region("drop", tf.Sphere((0.5, 0.5, 0.5), radius))],
-                     boundary={"x": "periodic", "y": "periodic", "z": "periodic"})
+    scene = tf.Scene(
+        size=(1.0, 1.0, 1.0),
+        fluids=[drop, host],
+        fill="host",
+        pairs={("drop", "host"): tf.Immiscible(1.0)},
+        regions=[tf.Region("drop", tf.Sphere((0.5, 0.5, 0.5), radius))],
+        boundary={"x": "periodic", "y": "periodic", "z": "periodic"},
+    )
     sim = tf.simulate(scene, method="sph", spacing=1 / 20, verbose=False)
     start = sim.amounts()
     jumps, fastest = [], 0.0
@@ -250,8 +273,10 @@ def test_spherical_drop_holds_the_laplace_jump_3d():
         f = sim.fields()
         r = np.linalg.norm(f["position"] - 0.5, axis=1)
         if sim.time > 0.75:
-            jumps.append(f["pressure"][(f["fluid"] == 0) & (r < radius / 2)].mean()
-                         - f["pressure"][(f["fluid"] == 1) & (r > radius + 0.15)].mean())
+            jumps.append(
+                f["pressure"][(f["fluid"] == 0) & (r < radius / 2)].mean()
+                - f["pressure"][(f["fluid"] == 1) & (r > radius + 0.15)].mean()
+            )
             fastest = max(fastest, float(np.linalg.norm(f["velocity"], axis=1).max()))
     assert abs(np.mean(jumps) * radius / 2 - 1) < 0.10, np.mean(jumps) * radius / 2
     assert fastest < 0.3 and sim.amounts() == start, fastest
@@ -304,12 +329,24 @@ def test_blow_up_is_reported_and_the_last_good_state_kept():
     particle and where, and the solver holds the last good state, 20 steps earlier,
     which stepping again from reproduces up to the failure."""
     top, bottom = tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)
-    scene = tf.Scene(size=(0.1, 0.1), fluids=[top, bottom], fill="top",
-                     pairs={("top", "bottom"): tf.Miscible(0.0)},
-                     regions=[tf.Region("bottom", tf.Box((-1, -1), (1, 0.05)))],
-                     boundary={"x": "periodic"}, gravity=(0, -9.81))
-    sim = tf.simulate(scene, method="sph", spacing=0.005, formulation="mcg03", check_every=20,
-                      verbose=False, refuse_unstable=False)
+    scene = tf.Scene(
+        size=(0.1, 0.1),
+        fluids=[top, bottom],
+        fill="top",
+        pairs={("top", "bottom"): tf.Miscible(0.0)},
+        regions=[tf.Region("bottom", tf.Box((-1, -1), (1, 0.05)))],
+        boundary={"x": "periodic"},
+        gravity=(0, -9.81),
+    )
+    sim = tf.simulate(
+        scene,
+        method="sph",
+        spacing=0.005,
+        formulation="mcg03",
+        check_every=20,
+        verbose=False,
+        refuse_unstable=False,
+    )
     with pytest.raises(tf.SimulationDiverged, match=r"diverged by step \d+ .*particle \d+ .* at x = ") as e:
         sim.step(20000)
     failed = int(re.search(r"by step (\d+)", str(e.value)).group(1))

@@ -1,6 +1,7 @@
 """The speed-against-error report in its quick mode: every case and option runs
 once, the JSON, the markdown table and the plots are written, and the quick
 sizes still measure what they should."""
+
 import json
 import subprocess
 import sys
@@ -15,8 +16,13 @@ ROOT = Path(__file__).resolve().parents[2]
 
 @pytest.mark.slow
 def test_quick_report_runs_every_case_and_option(tmp_path):
-    r = subprocess.run([sys.executable, "benchmarks/speed_vs_error.py", "--quick", "--out", str(tmp_path)],
-                       capture_output=True, text=True, cwd=ROOT, timeout=900)
+    r = subprocess.run(
+        [sys.executable, "benchmarks/speed_vs_error.py", "--quick", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=900,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     [path] = tmp_path.glob("speed_vs_error_*.json")
     report = json.loads(path.read_text())
@@ -39,16 +45,35 @@ def test_quick_report_runs_every_case_and_option(tmp_path):
     table = (tmp_path / "speed_vs_error.md").read_text()
     for case in CASES:
         assert case.title in table
-    plotted = {p.name for p in tmp_path.glob("speed_vs_error_*.png")}       # matplotlib: the test extra
+    plotted = {p.name for p in tmp_path.glob("speed_vs_error_*.png")}  # matplotlib: the test extra
     assert plotted == {f"speed_vs_error_{c.name}.png" for c in CASES if c.name != "drop_split"}
 
 
 def test_bench_command_takes_the_same_options(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "taichi_fluids.cli", "bench", "--quick", "--only",
-                        "fickian_mixing", "--out", str(tmp_path)], capture_output=True, text=True,
-                       cwd=ROOT, timeout=300)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "taichi_fluids.cli",
+            "bench",
+            "--quick",
+            "--only",
+            "fickian_mixing",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     assert "fickian_mixing" in r.stdout and "results in" in r.stdout
-    bad = subprocess.run([sys.executable, "-m", "taichi_fluids.cli", "bench", "--only", "nope"],
-                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    bad = subprocess.run(
+        [sys.executable, "-m", "taichi_fluids.cli", "bench", "--only", "nope"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert bad.returncode == 2 and "unknown cases ['nope']" in bad.stderr

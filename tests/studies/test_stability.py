@@ -2,6 +2,7 @@
 and the up-front refusals: an input is refused exactly where its run blows up.
 The committed maps are checked whole; a sample of inputs on both sides of each
 boundary is run again here."""
+
 import json
 from pathlib import Path
 
@@ -29,7 +30,8 @@ def test_committed_maps_refuse_exactly_what_blows_up():
     a mapped point fails here."""
     maps = json.loads(MAPS.read_text())
     assert len(maps["lbm"]) == len(stability.TAU_EXCESS) * len(stability.RATIOS) * len(
-        stability.SIGMAS) * len(stability.COLLISIONS) * len(stability.LATTICE_FORMULATIONS)
+        stability.SIGMAS
+    ) * len(stability.COLLISIONS) * len(stability.LATTICE_FORMULATIONS)
     assert len(maps["fall"]) == len(stability.FALL_RATIOS) * len(stability.FALL_RESOLUTIONS)
     assert len(maps["sph"]) == len(stability.RATIOS) * len(stability.DT_FACTORS) * len(stability.FORMULATIONS)
     refused = {}
@@ -38,45 +40,70 @@ def test_committed_maps_refuse_exactly_what_blows_up():
         refused_stable = [p["inputs"] for p, r in zip(points, refused[name]) if r and p["stable"]]
         assert not refused_stable, (name, refused_stable)
         key = {"lbm": "formulation", "fall": "resolution", "sph": "formulation"}[name]
-        holes = {(p["inputs"]["ratio"], p["inputs"][key]) if name == "fall" else
-                 (p["inputs"][key], p["inputs"]["ratio"]) for p, r in zip(points, refused[name])
-                 if not r and not p["stable"]}
+        holes = {
+            (p["inputs"]["ratio"], p["inputs"][key])
+            if name == "fall"
+            else (p["inputs"][key], p["inputs"]["ratio"])
+            for p, r in zip(points, refused[name])
+            if not r and not p["stable"]
+        }
         assert holes <= {"lbm": set(), "fall": UNPREDICTED_FALLS, "sph": UNPREDICTED}[name], (name, holes)
-    assert sum(refused["lbm"]) >= 40   # the map reaches past the bounds
+    assert sum(refused["lbm"]) >= 40  # the map reaches past the bounds
     assert sum(refused["sph"]) >= 20
     assert {(p["inputs"]["ratio"], p["inputs"]["resolution"]) for p in maps["fall"] if p["stable"]} >= {
-        (10.0, 32), (100.0, 48), (100.0, 128)}
+        (10.0, 32),
+        (100.0, 48),
+        (100.0, 128),
+    }
 
 
 def test_the_recomputed_refusals_are_the_recorded_ones():
     """The refusals recorded when the maps ran are the current code's: a changed
     refusal means the maps are run again (benchmarks/stability.py)."""
     maps = json.loads(MAPS.read_text())
-    changed = [(name, p["inputs"]) for name, points in maps.items() for p in points
-               if (stability.refusal(name, p["inputs"]) is not None) != (p["refused"] is not None)]
+    changed = [
+        (name, p["inputs"])
+        for name, points in maps.items()
+        for p in points
+        if (stability.refusal(name, p["inputs"]) is not None) != (p["refused"] is not None)
+    ]
     assert not changed, changed
 
 
-@pytest.mark.parametrize("tau_excess, ratio, sigma, collision, formulation, refused", [
-    (0.003, 10.0, 0.01, "bgk", "pressure", True), (0.01, 10.0, 0.01, "bgk", "pressure", False),
-    (0.03, 100.0, 0.01, "bgk", "pressure", True), (0.1, 100.0, 0.01, "bgk", "pressure", False),
-    (0.001, 1.0, 0.01, "trt", "pressure", True), (0.003, 1.0, 0.01, "trt", "pressure", False),  # σ/(ρ̄ν) 30 / 10
-    (0.1, 1.0, 0.1, "trt", "pressure", True), (0.3, 1.0, 0.1, "trt", "pressure", False),        # σ/ρ̄ = 0.1
-    (0.001, 1000.0, 0.01, "trt", "pressure", False),              # TRT at ratio 1000, τ - ½ = 10⁻³
-    (0.03, 10.0, 0.01, "trt", "density", True), (0.1, 10.0, 0.01, "trt", "density", False),
-    (0.1, 100.0, 0.01, "trt", "density", True), (0.3, 100.0, 0.01, "trt", "density", False),
-    (0.3, 1000.0, 0.01, "trt", "density", True),                  # the density formulation's limits
-])
+@pytest.mark.parametrize(
+    "tau_excess, ratio, sigma, collision, formulation, refused",
+    [
+        (0.003, 10.0, 0.01, "bgk", "pressure", True),
+        (0.01, 10.0, 0.01, "bgk", "pressure", False),
+        (0.03, 100.0, 0.01, "bgk", "pressure", True),
+        (0.1, 100.0, 0.01, "bgk", "pressure", False),
+        (0.001, 1.0, 0.01, "trt", "pressure", True),
+        (0.003, 1.0, 0.01, "trt", "pressure", False),  # σ/(ρ̄ν) 30 / 10
+        (0.1, 1.0, 0.1, "trt", "pressure", True),
+        (0.3, 1.0, 0.1, "trt", "pressure", False),  # σ/ρ̄ = 0.1
+        (0.001, 1000.0, 0.01, "trt", "pressure", False),  # TRT at ratio 1000, τ - ½ = 10⁻³
+        (0.03, 10.0, 0.01, "trt", "density", True),
+        (0.1, 10.0, 0.01, "trt", "density", False),
+        (0.1, 100.0, 0.01, "trt", "density", True),
+        (0.3, 100.0, 0.01, "trt", "density", False),
+        (0.3, 1000.0, 0.01, "trt", "density", True),  # the density formulation's limits
+    ],
+)
 def test_lattice_refusals_match_the_runs(tau_excess, ratio, sigma, collision, formulation, refused):
     p = stability.lattice_point(tau_excess, ratio, sigma, collision, formulation)
     assert (p.refused is not None) == refused, p.refused
     assert p.stable != refused, p.reason
 
 
-@pytest.mark.parametrize("ratio, dt_factor, formulation, refused", [
-    (10.0, 1.0, "mcg03", True), (100.0, 1.0, "mon92", True), (10.0, 1.0, "sp08", False),
-    (1.0, 4.0, "sp08", False),
-])
+@pytest.mark.parametrize(
+    "ratio, dt_factor, formulation, refused",
+    [
+        (10.0, 1.0, "mcg03", True),
+        (100.0, 1.0, "mon92", True),
+        (10.0, 1.0, "sp08", False),
+        (1.0, 4.0, "sp08", False),
+    ],
+)
 def test_particle_refusals_match_the_runs(ratio, dt_factor, formulation, refused):
     p = stability.particle_point(ratio, dt_factor, formulation)
     assert (p.refused is not None) == refused, p.refused
