@@ -17,25 +17,23 @@ def run(*args, timeout=300):
     return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT, timeout=timeout)
 
 
+def demo(script, dim, resolution, steps, arch, out, *options):
+    """``demos/<script>.py`` with ``options`` for ``steps`` steps and two snapshots into
+    ``out``; the run must succeed."""
+    r = run(
+        f"demos/{script}.py",
+        *options,
+        *("--dim", str(dim), "--resolution", str(resolution), "--steps", str(steps)),
+        *("--snapshots", "2", "--arch", arch, "--out", str(out)),
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    return r
+
+
 def test_obstacle_flow_demo_2d_and_3d(tmp_path, arch):
     for dim, res in ((2, 480), (3, 192)):
         out = tmp_path / f"d{dim}"
-        r = run(
-            "demos/obstacle_flow.py",
-            "--dim",
-            str(dim),
-            "--resolution",
-            str(res),
-            "--steps",
-            "40",
-            "--snapshots",
-            "2",
-            "--arch",
-            arch,
-            "--out",
-            str(out),
-        )
-        assert r.returncode == 0, r.stderr[-3000:]
+        r = demo("obstacle_flow", dim, res, 40, arch, out)
         assert "MLUPS" in r.stdout and "modelling: single-phase flow" in r.stdout
         pngs = sorted(out.glob("*.png"))
         assert [p.name for p in pngs] == [
@@ -59,22 +57,7 @@ def test_info_lists_backends():
 def test_drop_split_smoke_2d_and_3d(tmp_path, arch):
     for dim, res in ((2, 64), (3, 48)):
         out = tmp_path / f"s{dim}"
-        r = run(
-            "demos/drop_split.py",
-            "--dim",
-            str(dim),
-            "--resolution",
-            str(res),
-            "--steps",
-            "6",
-            "--snapshots",
-            "2",
-            "--arch",
-            arch,
-            "--out",
-            str(out),
-        )
-        assert r.returncode == 0, r.stderr[-3000:]
+        r = demo("drop_split", dim, res, 6, arch, out)
         assert "density ratio 10" in r.stdout and "MLUPS" in r.stdout
         assert "exact totals equal" in r.stdout
         assert len(list(out.glob("drop_*.png"))) == 2
@@ -84,24 +67,7 @@ def test_drop_split_smoke_2d_and_3d(tmp_path, arch):
 def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
     for dim, res in ((2, 32), (3, 16)):
         out = tmp_path / f"p{dim}"
-        r = run(
-            "demos/drop_split.py",
-            "--method",
-            "sph",
-            "--dim",
-            str(dim),
-            "--resolution",
-            str(res),
-            "--steps",
-            "20",
-            "--snapshots",
-            "2",
-            "--arch",
-            arch,
-            "--out",
-            str(out),
-        )
-        assert r.returncode == 0, r.stderr[-3000:]
+        r = demo("drop_split", dim, res, 20, arch, out, "--method", "sph")
         assert "SP08 density contrast" in r.stdout and "M particle-steps/s" in r.stdout
         assert "drops 1" in r.stdout and "exact totals equal" in r.stdout
         assert "(acoustic limit)" in r.stdout
@@ -110,32 +76,15 @@ def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
         assert len(list(out.glob("view_*.png"))) == (2 if dim == 3 else 0)
 
 
-def mixing_demo_runs(demo, tmp_path, arch, resolutions):
-    """Ten steps of ``demos/<demo>.py`` for each (method, dim): each run must succeed,
+def mixing_demo_runs(script, tmp_path, arch, resolutions):
+    """Ten steps of ``demos/<script>.py`` for each (method, dim): each run must succeed,
     say its amounts are exact and write two snapshots; yields (method, stdout, the
     last snapshot)."""
     for method, dim, res in resolutions:
         out = tmp_path / f"{method}{dim}"
-        r = run(
-            f"demos/{demo}.py",
-            "--method",
-            method,
-            "--dim",
-            str(dim),
-            "--resolution",
-            str(res),
-            "--steps",
-            "10",
-            "--snapshots",
-            "2",
-            "--arch",
-            arch,
-            "--out",
-            str(out),
-        )
-        assert r.returncode == 0, r.stderr[-3000:]
+        r = demo(script, dim, res, 10, arch, out, "--method", method)
         assert "exact totals equal" in r.stdout
-        pngs = sorted(out.glob(f"{demo}_*.png"))
+        pngs = sorted(out.glob(f"{script}_*.png"))
         assert len(pngs) == 2
         assert len(list(out.glob("view_*.png"))) == (2 if dim == 3 else 0)
         yield method, r.stdout, pngs[-1]
