@@ -13,19 +13,42 @@ from itertools import combinations
 
 import taichi as ti
 
+from .. import runtime
 from ..scene import BOUNDARY_KINDS as KINDS
 
 PERIODIC, WALL = KINDS.index("periodic"), KINDS.index("wall")
 
 
+def row_wise(dim):
+    """Whether a lattice of ``dim`` dimensions can be stored and swept row by row to
+    advantage: 2D on the CPU, where that vectorises (D2Q9 BGK 512², f32: 1.9x the
+    cell-major sweep). 3D on the CPU stays cell-major (LLVM does not vectorise the
+    D3Q19 row, and 19 row streams per cell thrash the cache: 0.6x); GPUs read
+    direction-major fields one cell per thread."""
+    return runtime.arch() == "cpu" and dim == 2
+
+
+def cells_field(dtype, shape, n=None, rows=False):
+    """A field over the cells (a vector of ``n`` per cell, or a scalar); with ``rows``
+    each row along the last axis is a block of its own (``Boundaries.cells``)."""
+    f = ti.field(dtype) if n is None else ti.Vector.field(n, dtype)
+    if rows:
+        d = len(shape)
+        ti.root.dense(ti.axes(*range(d - 1)), tuple(shape[:-1])).dense(ti.axes(d - 1), shape[-1]).place(f)
+    else:
+        ti.root.dense(ti.axes(*range(len(shape))), tuple(shape)).place(f)
+    return f
+
+
 @ti.data_oriented
 class Boundaries:
-    def __init__(self, lat, sides, shape, solid=None):
+    def __init__(self, lat, sides, shape, solid=None, rows=False):
         self.lat = lat
         self.sides = sides  # per axis: (kind at the low side, kind at the high side)
         self.shape = tuple(shape)
         self.solid = solid  # u8 field, 1 in obstacle cells; None without obstacles
         self.has_solid = solid is not None
+        self.rows = rows  # fields stored and swept row by row (``cells``)
 
     def _inflow_kind(self, i, d):
         """Kind of the side that direction i's source crosses on axis d."""
@@ -47,71 +70,113 @@ class Boundaries:
         return out
 
     @ti.func
-    def pull(self, src: ti.template(), x, i: ti.template()):
+    def cells(self, body: ti.template(), args: ti.template()):
+        """Call ``body(args, x, interior)`` once for every cell x, ``interior`` True
+        where no side is within one cell (no side checks needed). Where the fields
+        are stored row-wise (``rows``): one parallel iteration per row along the
+        last axis, whose inner cells run as a serial loop that LLVM vectorises (their
+        addresses are affine in the loop index; the row's first and last cells, peeled
+        off, go through the checked path). Elsewhere: one iteration per cell."""
+        n = ti.static(self.shape)
+        if ti.static(not self.rows):
+            for x in ti.grouped(ti.ndrange(*n)):
+                body(args, x, False)
+        else:
+            for x0 in range(n[0]):
+                self._rows(body, args, n, x0)
+
+    @ti.func
+    def _rows(self, body: ti.template(), args: ti.template(), n: ti.template(), x0):
+        if ti.static(len(n) == 2):
+            self._row(body, args, n, ti.Vector([x0]), x0 == 0 or x0 == n[0] - 1)
+        else:
+            for x1 in range(n[1]):
+                edge = x0 == 0 or x0 == n[0] - 1 or x1 == 0 or x1 == n[1] - 1
+                self._row(body, args, n, ti.Vector([x0, x1]), edge)
+
+    @ti.func
+    def _row(self, body: ti.template(), args: ti.template(), n: ti.template(), r, edge):
+        d = ti.static(len(n) - 1)
+        if edge or ti.static(n[d] < 3):
+            for y in range(n[d]):
+                body(args, ti.Vector([r[j] for j in ti.static(range(d))] + [y]), False)
+        else:
+            body(args, ti.Vector([r[j] for j in ti.static(range(d))] + [0]), False)
+            for y in range(1, n[d] - 1):
+                body(args, ti.Vector([r[j] for j in ti.static(range(d))] + [y]), True)
+            body(args, ti.Vector([r[j] for j in ti.static(range(d))] + [n[d] - 1]), False)
+
+    @ti.func
+    def pull(self, src: ti.template(), x, i: ti.template(), interior: ti.template()):
+        """f*_i arriving at x; ``interior``: x is at least a cell away from every side."""
         n = ti.static(self.shape)
         s = x - ti.Vector(self.lat.c[i])
-        bounce = False
-        flip = 0
-        for d in ti.static(range(self.lat.dim)):
-            if ti.static(self.lat.c[i][d] != 0):
-                out = s[d] < 0 if ti.static(self.lat.c[i][d] > 0) else s[d] >= n[d]
-                kind = ti.static(KINDS.index(self._inflow_kind(i, d)))
-                if out:
-                    if ti.static(kind == PERIODIC):
-                        s[d] += n[d] if ti.static(self.lat.c[i][d] > 0) else -n[d]
-                    elif ti.static(kind == WALL):
-                        bounce = True
-                    else:
-                        s[d] = x[d]
-                        flip |= 1 << d
-        if ti.static(self.has_solid):
-            if not bounce:
-                bounce = self.solid[s] != 0
         value = ti.cast(0, src.dtype)
-        if bounce:
-            value = src[self.lat.opp[i], x]
-        elif flip == 0:
+        if ti.static(interior):
             value = src[i, s]
+            if ti.static(self.has_solid):
+                value = ti.select(self.solid[s] != 0, src[self.lat.opp[i], x], value)
         else:
-            for mask, j in ti.static(self._reflections(i)):
-                if flip == mask:
-                    value = src[j, s]
+            bounce = False
+            flip = 0
+            for d in ti.static(range(self.lat.dim)):
+                if ti.static(self.lat.c[i][d] != 0):
+                    out = s[d] < 0 if ti.static(self.lat.c[i][d] > 0) else s[d] >= n[d]
+                    kind = ti.static(KINDS.index(self._inflow_kind(i, d)))
+                    if out:
+                        if ti.static(kind == PERIODIC):
+                            s[d] += n[d] if ti.static(self.lat.c[i][d] > 0) else -n[d]
+                        elif ti.static(kind == WALL):
+                            bounce = True
+                        else:
+                            s[d] = x[d]
+                            flip |= 1 << d
+            if ti.static(self.has_solid):
+                if not bounce:
+                    bounce = self.solid[s] != 0
+            if bounce:
+                value = src[self.lat.opp[i], x]
+            elif flip == 0:
+                value = src[i, s]
+            else:
+                for mask, j in ti.static(self._reflections(i)):
+                    if flip == mask:
+                        value = src[j, s]
         return value
 
     @ti.func
-    def neighbour(self, phi: ti.template(), x, i: ti.template()):
+    def neighbour(self, phi: ti.template(), x, i: ti.template(), interior: ti.template()):
         """φ at x + c_i wrapped across periodic sides, and whether that is a fluid
-        cell; beyond a wall or in a solid, the cell's own value (zero normal gradient)."""
+        cell; beyond a wall or in a solid, the cell's own value (zero normal gradient).
+        ``interior``: x is at least a cell away from every side."""
         n = ti.static(self.shape)
         s = x + ti.Vector(self.lat.c[i])
         inside = True
-        for d in ti.static(range(self.lat.dim)):
-            if ti.static(self.lat.c[i][d] != 0):
-                out = s[d] >= n[d] if ti.static(self.lat.c[i][d] > 0) else s[d] < 0
-                if out:
-                    if ti.static(self.sides[d][1 if self.lat.c[i][d] > 0 else 0] == "periodic"):
-                        s[d] -= n[d] if ti.static(self.lat.c[i][d] > 0) else -n[d]
-                    else:
-                        inside = False
+        if ti.static(not interior):
+            for d in ti.static(range(self.lat.dim)):
+                if ti.static(self.lat.c[i][d] != 0):
+                    out = s[d] >= n[d] if ti.static(self.lat.c[i][d] > 0) else s[d] < 0
+                    if out:
+                        if ti.static(self.sides[d][1 if self.lat.c[i][d] > 0 else 0] == "periodic"):
+                            s[d] -= n[d] if ti.static(self.lat.c[i][d] > 0) else -n[d]
+                        else:
+                            inside = False
+                            s[d] = x[d]
         if ti.static(self.has_solid):
-            if inside:
-                inside = self.solid[s] == 0
-        value = phi[x]
-        if inside:
-            value = phi[s]
-        return value, inside
+            inside = inside and self.solid[s] == 0
+        return ti.select(inside, phi[s], phi[x]), inside
 
 
 @ti.data_oriented
 class Neighbours:
-    """``field`` seen through ``boundaries.neighbour``: the ``near(x, i)`` the stencils
-    of ``phasefield`` read."""
+    """``field`` seen through ``boundary.neighbour``: the ``near(x, i, interior)`` the
+    stencils of ``phasefield`` read."""
 
     def __init__(self, field, boundaries):
         self.field = field
         self.boundaries = boundaries
 
     @ti.func
-    def near(self, x, i: ti.template()):
-        value, inside = self.boundaries.neighbour(self.field, x, i)
+    def near(self, x, i: ti.template(), interior: ti.template()):
+        value, inside = self.boundaries.neighbour(self.field, x, i, interior)
         return value

@@ -8,7 +8,7 @@ import taichi as ti
 
 from .. import runtime
 from ..simulation import Amount
-from .boundary import Boundaries, Neighbours
+from .boundary import Boundaries, Neighbours, cells_field
 from .collision import equilibrium
 from .concentration import FIXED_POINT, TAU_G, ch_equilibrium
 from .energies import energy_for
@@ -37,10 +37,15 @@ class PhaseFieldSolver(LatticeSolver):
     some of them mix, ``GroupedEnergy`` (phases of mixing fluids).
     ``formulation`` is 'pressure' (the default) or 'density' (``formulations``).
     TRT is the default collision here: BGK lets the spurious currents of a static
-    drop at density ratio 1000 grow. ``interface_width`` W is in cells;
+    drop at density ratio 1000 grow. Its kernels sweep cell by cell
+    (``SWEEP_ROWS``): a row-wise sweep compiles the fused step once per kind of
+    cell (rows at a side, the two peeled ends, the inner cells), which took minutes
+    for each variant of a scene. ``interface_width`` W is in cells;
     ``mobility`` (default: half the explicit step's stability limit) and
     ``kappa`` (the gradient energy of a miscible pair) in lattice units.
     """
+
+    SWEEP_ROWS = False
 
     def __init__(
         self,
@@ -72,21 +77,24 @@ class PhaseFieldSolver(LatticeSolver):
         self.gamma = tuple(m / (self.scalar.cs2 * (TAU_G - 0.5)) for m in self.energy.mobilities)
         self.rho_k = tuple(rho / un.rho0 for rho in self.plan.density)
         self.nu_k = tuple(un.viscosity(nu) for nu in self.plan.viscosity)
-        self.g = [[populations_field(ti.i32, self.scalar.q, self.shape) for _ in range(2)] for _ in range(k)]
-        self.c = ti.Vector.field(k, runtime.real(), shape=self.shape)
-        self.mu = ti.Vector.field(self.energy.n_potentials, runtime.real(), shape=self.shape)
+        self.g = [
+            [populations_field(ti.i32, self.scalar.q, self.shape, self.rows) for _ in range(2)]
+            for _ in range(k)
+        ]
+        self.c = cells_field(runtime.real(), self.shape, k, self.rows)
+        self.mu = cells_field(runtime.real(), self.shape, self.energy.n_potentials, self.rows)
         self.drifting = any(self.energy.drifts)
         if self.drifting:
             self.mu_near = Neighbours(self.mu, self.boundaries)
         self.face_fluxes = any(self.energy.fickian)
         if self.face_fluxes:
-            self.y = ti.Vector.field(k, runtime.real(), shape=self.shape)
-            self.share = ti.Vector.field(k, runtime.real(), shape=self.shape)
-        self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid)
+            self.y = cells_field(runtime.real(), self.shape, k, self.rows)
+            self.share = cells_field(runtime.real(), self.shape, k, self.rows)
+        self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid, self.rows)
         if self.plan.wetting:
             self.cosines = wall_cosines(self.plan, self.energy.phase_groups)
             self.wetted = len(self.energy.phase_groups) - 1  # evolved phase variables
-            self.wall_normal = ti.Vector.field(scene.dim, runtime.real(), shape=self.shape)
+            self.wall_normal = cells_field(runtime.real(), self.shape, scene.dim, self.rows)
             self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
         u = self._initial_velocity()
         self._init_kernel(self.f[self.current], np.zeros(self.shape, self.dtype), u)
@@ -108,9 +116,9 @@ class PhaseFieldSolver(LatticeSolver):
         return np.where(norm > 0, grad / np.maximum(norm, 1e-30), 0.0)
 
     @ti.func
-    def near(self, x, i: ti.template()):
+    def near(self, x, i: ti.template(), interior: ti.template()):
         """The evolved c at x + e_i for the stencils: across a solid, the wetting ghost."""
-        v, inside = self.boundaries.neighbour(self.c, x, i)
+        v, inside = self.boundaries.neighbour(self.c, x, i, interior)
         if ti.static(self.plan.wetting):
             if not inside:
                 e_dot_n = ti.Vector(self.lattice.c[i]).cast(self.c.dtype).dot(self.wall_normal[x])
@@ -209,38 +217,48 @@ class PhaseFieldSolver(LatticeSolver):
         dst[0, x] = total - moving
 
     @ti.func
-    def _fick(self, x, k: ti.template()):
+    def _fick(self, x, k: ti.template(), interior: ti.template()):
         """Integer amount of fluid k that Fick's law brings into x from its axis
         neighbours in one step (``GroupedEnergy.face_flux``); each face's flux is the
         exact negative of its neighbour's, so the amount stays an integer invariant."""
         inflow = 0
         for i in ti.static(range(1, self.scalar.q)):
-            y, inside = self.scalar_boundaries.neighbour(self.y, x, i)
-            share, _ = self.scalar_boundaries.neighbour(self.share, x, i)
+            y, inside = self.scalar_boundaries.neighbour(self.y, x, i, interior)
+            share, _ = self.scalar_boundaries.neighbour(self.share, x, i, interior)
             if inside:
                 flux = self.energy.face_flux(self.y[x], self.share[x], y, share, k)
                 inflow += ti.cast(flux * FIXED_POINT, ti.i32)
         return inflow
 
     @ti.func
-    def _ch_pull(self, src: ti.template(), x):
+    def _ch_pull(self, src: ti.template(), x, interior: ti.template()):
         """The integer populations of a concentration lattice arriving at x."""
-        return ti.Vector([self.scalar_boundaries.pull(src, x, i) for i in ti.static(range(self.scalar.q))])
+        return ti.Vector(
+            [self.scalar_boundaries.pull(src, x, i, interior) for i in ti.static(range(self.scalar.q))]
+        )
+
+    @ti.func
+    def _concentration_cell(self, cur: ti.template(), x, interior: ti.template()):
+        if self._is_fluid(x):
+            for k in ti.static(range(self.n_evolved)):
+                self.c[x][k] = self._ch_pull(self.g[k][cur], x, interior).sum() / FIXED_POINT
 
     @ti.kernel
     def _concentration_kernel(self, cur: ti.template()):
-        for x in ti.grouped(ti.ndrange(*self.shape)):
-            if self._is_fluid(x):
-                for k in ti.static(range(self.n_evolved)):
-                    self.c[x][k] = self._ch_pull(self.g[k][cur], x).sum() / FIXED_POINT
+        self.boundaries.cells(self._concentration_cell, cur)
+
+    @ti.func
+    def _potential_cell(self, unused: ti.template(), x, interior: ti.template()):
+        if self._is_fluid(x):
+            self.mu[x] = self.energy.chemical(
+                self.c[x], laplacian(self.lattice, self, x, self.c[x], interior)
+            )
+            if ti.static(self.face_fluxes):
+                self.y[x], self.share[x] = self.energy.composition(self.c[x])
 
     @ti.kernel
     def _potential_kernel(self):
-        for x in ti.grouped(ti.ndrange(*self.shape)):
-            if self._is_fluid(x):
-                self.mu[x] = self.energy.chemical(self.c[x], laplacian(self.lattice, self, x, self.c[x]))
-                if ti.static(self.face_fluxes):
-                    self.y[x], self.share[x] = self.energy.composition(self.c[x])
+        self.boundaries.cells(self._potential_cell, ())
 
     @ti.func
     def _mixture(self, c):
@@ -257,22 +275,22 @@ class PhaseFieldSolver(LatticeSolver):
         return rho / norm, norm / fluidity
 
     @ti.func
-    def _flow(self, src: ti.template(), x):
+    def _flow(self, src: ti.template(), x, interior: ti.template()):
         """Arriving h, their sum δ = Σh, the density ρ the momentum uses (the
         formulation's), u, force density F, τ, ∇ρ(c) and the lattice pressure p
         (relative to the rest state) at x."""
-        h, delta, j = self._pull(src, x)
+        h, delta, j = self._pull(src, x, interior)
         rho_c, nu = self._mixture(self.energy.fluids(self.c[x]))
         rho = self.formulation.density(delta, rho_c)
         tau = nu / CS2 + 0.5
-        grad_c = gradient(self.lattice, self, x)
+        grad_c = gradient(self.lattice, self, x, interior)
         force = self.energy.capillary(self.mu[x], grad_c)
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
         grad_rho = ti.Vector([0.0] * self.lattice.dim)
         if ti.static(self.plan.density_contrast):
             for i in ti.static(range(1, self.lattice.q)):
-                rho_i, _ = self._mixture(self.energy.fluids(self.near(x, i)))
+                rho_i, _ = self._mixture(self.energy.fluids(self.near(x, i, interior)))
                 for d in ti.static(range(self.lattice.dim)):
                     if ti.static(self.lattice.c[i][d] != 0):
                         grad_rho[d] += self.lattice.w[i] * self.lattice.c[i][d] * rho_i
@@ -282,29 +300,32 @@ class PhaseFieldSolver(LatticeSolver):
         p = self.formulation.pressure(delta, rho, rho_c, u, grad_rho)
         return h, delta, rho, u, force, tau, grad_rho, p
 
+    @ti.func
+    def _phase_cell(self, cur: ti.template(), x, interior: ti.template()):
+        fsrc, fdst = ti.static(self.f[cur], self.f[1 - cur])
+        if self._is_fluid(x):
+            h, delta, rho, u, force, tau, grad_rho, p = self._flow(fsrc, x, interior)
+            s_even, s_odd = guo_source(self.lattice, u, force)
+            s_even = self.formulation.source(self.lattice, s_even, u, grad_rho)
+            eq_even, eq_odd = equilibrium(self.lattice, self.formulation.zeroth(delta, p), rho, u)
+            h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
+            for i in ti.static(range(self.lattice.q)):
+                fdst[i, x] = h[i]
+            grad_mu = ti.Matrix.zero(float, self.energy.n_potentials, self.lattice.dim)
+            if ti.static(self.drifting):
+                grad_mu = gradient(self.lattice, self.mu_near, x, interior)
+            for k in ti.static(range(self.n_evolved)):
+                total = self._ch_pull(self.g[k][cur], x, interior).sum()
+                if ti.static(self.energy.fickian[k]):
+                    total += self._fick(x, k, interior)
+                uk = u
+                if ti.static(self.energy.drifts[k]):
+                    uk += self.energy.drift(self.c[x], grad_mu, k)
+                self._ch_write(self.g[k][1 - cur], x, total, k, self.c[x], self.mu[x], uk)
+
     @ti.kernel
     def _phase_step_kernel(self, cur: ti.template()):
-        fsrc, fdst = ti.static(self.f[cur], self.f[1 - cur])
-        for x in ti.grouped(ti.ndrange(*self.shape)):
-            if self._is_fluid(x):
-                h, delta, rho, u, force, tau, grad_rho, p = self._flow(fsrc, x)
-                s_even, s_odd = guo_source(self.lattice, u, force)
-                s_even = self.formulation.source(self.lattice, s_even, u, grad_rho)
-                eq_even, eq_odd = equilibrium(self.lattice, self.formulation.zeroth(delta, p), rho, u)
-                h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
-                for i in ti.static(range(self.lattice.q)):
-                    fdst[i, x] = h[i]
-                grad_mu = ti.Matrix.zero(float, self.energy.n_potentials, self.lattice.dim)
-                if ti.static(self.drifting):
-                    grad_mu = gradient(self.lattice, self.mu_near, x)
-                for k in ti.static(range(self.n_evolved)):
-                    total = self._ch_pull(self.g[k][cur], x).sum()
-                    if ti.static(self.energy.fickian[k]):
-                        total += self._fick(x, k)
-                    uk = u
-                    if ti.static(self.energy.drifts[k]):
-                        uk += self.energy.drift(self.c[x], grad_mu, k)
-                    self._ch_write(self.g[k][1 - cur], x, total, k, self.c[x], self.mu[x], uk)
+        self.boundaries.cells(self._phase_cell, cur)
 
     @ti.kernel
     def _phase_moments_kernel(
@@ -313,7 +334,7 @@ class PhaseFieldSolver(LatticeSolver):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             r, v, pr = 1.0, ti.Vector([0.0] * self.lattice.dim), 0.0
             if self._is_fluid(x):
-                h, delta, r, v, force, tau, grad_rho, pr = self._flow(src, x)
+                h, delta, r, v, force, tau, grad_rho, pr = self._flow(src, x, False)
             rho[x] = r
             p[x] = pr
             for d in ti.static(range(self.lattice.dim)):

@@ -20,7 +20,7 @@ import taichi as ti
 from .. import physics, runtime
 from ..simulation import Amount, Simulation
 from . import units as lbm_units
-from .boundary import Boundaries
+from .boundary import Boundaries, cells_field, row_wise
 from .collision import COLLISIONS, equilibrium
 from .forcing import guo_source
 from .lattice import CS2, for_dim
@@ -28,15 +28,22 @@ from .lattice import CS2, for_dim
 SPEED_LIMIT = 0.3  # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
 
 
-def populations_field(dtype, q, shape):
-    """A field indexed [i, x, y(, z)]: cell-major on the CPU (the Q values of a cell
-    share cache lines), direction-major on GPUs (neighbouring threads read
-    neighbouring addresses)."""
-    if runtime.arch() != "cpu":
-        return ti.field(dtype, shape=(q,) + tuple(shape))
+def populations_field(dtype, q, shape, rows=False):
+    """A field indexed [i, x, y(, z)] in the layout its backend runs fastest:
+    row-wise with ``rows`` (``boundary.row_wise``; each row along the last axis a block of
+    its own, so that the row loops of ``Boundaries.cells`` address it with 64-bit
+    offsets from the row's start, which LLVM vectorises; a flat field's 32-bit
+    linear index defeats that), direction-major on GPUs (neighbouring threads
+    read neighbouring addresses), cell-major otherwise (the Q values of a cell
+    share cache lines)."""
     f = ti.field(dtype)
     d = len(shape)
-    ti.root.dense(ti.axes(*range(1, d + 1)), tuple(shape)).dense(ti.axes(0), q).place(f)
+    if rows:
+        ti.root.dense(ti.axes(*range(d)), (q,) + tuple(shape[:-1])).dense(ti.axes(d), shape[-1]).place(f)
+    elif runtime.arch() != "cpu":
+        ti.root.dense(ti.axes(*range(d + 1)), (q,) + tuple(shape)).place(f)
+    else:
+        ti.root.dense(ti.axes(*range(1, d + 1)), tuple(shape)).dense(ti.axes(0), q).place(f)
     return f
 
 
@@ -58,6 +65,7 @@ class LatticeSolver(Simulation):
 
     RATE_UNIT = "MLUPS"  # of points (cells) × steps per second, in millions
     POINTS = "cells"
+    SWEEP_ROWS = True  # store and sweep the fields row by row where ``row_wise``
 
     def __init__(
         self,
@@ -90,12 +98,13 @@ class LatticeSolver(Simulation):
         runtime.require()
         real = runtime.real()
         self.dtype = np.float32 if real == ti.f32 else np.float64
-        self.f = [populations_field(real, lat.q, self.shape) for _ in range(2)]
+        self.rows = self.SWEEP_ROWS and row_wise(scene.dim)
+        self.f = [populations_field(real, lat.q, self.shape, self.rows) for _ in range(2)]
         self.solid = None
         if self.plan.obstacles:
-            self.solid = ti.field(ti.u8, shape=self.shape)
+            self.solid = cells_field(ti.u8, self.shape, rows=self.rows)
             self.solid.from_numpy(self._obstacle_mask().astype(np.uint8))
-        self.boundaries = Boundaries(lat, self.plan.sides, self.shape, self.solid)
+        self.boundaries = Boundaries(lat, self.plan.sides, self.shape, self.solid, self.rows)
         self.current = 0
 
     def _ready(self, verbose):
@@ -146,9 +155,9 @@ class LatticeSolver(Simulation):
 
     # ------------------------------------------------------------------ step
     @ti.func
-    def _pull(self, src: ti.template(), x):
+    def _pull(self, src: ti.template(), x, interior: ti.template()):
         """Populations arriving at cell x, their sum Σh and first moment Σ h c."""
-        h = ti.Vector([self.boundaries.pull(src, x, i) for i in ti.static(range(self.lattice.q))])
+        h = ti.Vector([self.boundaries.pull(src, x, i, interior) for i in ti.static(range(self.lattice.q))])
         j = ti.Vector([0.0] * self.lattice.dim)
         for i in ti.static(range(self.lattice.q)):
             for d in ti.static(range(self.lattice.dim)):
@@ -253,31 +262,35 @@ class LBMSolver(LatticeSolver):
         self._ready(verbose)
 
     @ti.func
-    def _arrive(self, src: ti.template(), x):
+    def _arrive(self, src: ti.template(), x, interior: ti.template()):
         """Populations arriving at cell x, with ρ - 1, ρ, u (Guo: u = (Σ f c + F/2)/ρ)
         and the body force density F."""
-        h, drho, j = self._pull(src, x)
+        h, drho, j = self._pull(src, x, interior)
         rho = 1 + drho
         force = ti.Vector([0.0] * self.lattice.dim)
         if ti.static(self.plan.gravity):
             force = rho * ti.Vector(self.gravity)
         return h, drho, rho, (j + force / 2) / rho, force
 
+    @ti.func
+    def _step_cell(self, buffers: ti.template(), x, interior: ti.template()):
+        """One cell's step from buffer ``src`` to ``dst``; a solid cell keeps its
+        populations (computed and discarded, so that the loop has no branch)."""
+        src, dst = ti.static(buffers)
+        h, drho, rho, u, force = self._arrive(src, x, interior)
+        s_even = ti.Vector([0.0] * self.lattice.q)
+        s_odd = ti.Vector([0.0] * self.lattice.q)
+        if ti.static(self.plan.gravity):
+            s_even, s_odd = guo_source(self.lattice, u, force)
+        eq_even, eq_odd = equilibrium(self.lattice, drho, rho, u)
+        h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, ti.static(self.units.tau))
+        fluid = self._is_fluid(x)
+        for i in ti.static(range(self.lattice.q)):
+            dst[i, x] = ti.select(fluid, h[i], src[i, x]) if ti.static(self.plan.obstacles) else h[i]
+
     @ti.kernel
     def _step_kernel(self, src: ti.template(), dst: ti.template()):
-        for x in ti.grouped(ti.ndrange(*self.shape)):
-            if self._is_fluid(x):
-                h, drho, rho, u, force = self._arrive(src, x)
-                s_even = ti.Vector([0.0] * self.lattice.q)
-                s_odd = ti.Vector([0.0] * self.lattice.q)
-                if ti.static(self.plan.gravity):
-                    s_even, s_odd = guo_source(self.lattice, u, force)
-                eq_even, eq_odd = equilibrium(self.lattice, drho, rho, u)
-                h = self.collision.collide(
-                    self.lattice, h, eq_even, eq_odd, s_even, s_odd, ti.static(self.units.tau)
-                )
-                for i in ti.static(range(self.lattice.q)):
-                    dst[i, x] = h[i]
+        self.boundaries.cells(self._step_cell, (src, dst))
 
     def _step_once(self):
         self._step_kernel(self.f[self.current], self.f[1 - self.current])
@@ -289,7 +302,7 @@ class LBMSolver(LatticeSolver):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             r, v = 1.0, ti.Vector([0.0] * self.lattice.dim)
             if self._is_fluid(x):
-                h, drho, r, v, force = self._arrive(src, x)
+                h, drho, r, v, force = self._arrive(src, x, False)
             rho[x] = r
             for d in ti.static(range(self.lattice.dim)):
                 u[x, d] = v[d]

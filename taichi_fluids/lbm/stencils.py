@@ -3,9 +3,10 @@
 ∇²φ ≈ (2/c_s²) Σ w_i [φ(x+e_i) - φ(x)], and the largest eigenvalues of the
 Laplacians the explicit Cahn-Hilliard step applies (its stability bound).
 
-A stencil reads its neighbours through ``field.near(x, i)``, so the caller
-decides what lies beyond a wall or inside a solid (``boundary.Neighbours``, or
-the wetting ghosts of ``phase_solver``).
+A stencil reads its neighbours through ``field.near(x, i, interior)``, so the
+caller decides what lies beyond a wall or inside a solid (``boundary.Neighbours``,
+or the wetting ghosts of ``phase_solver``); ``interior`` (compile time) says that
+x is at least a cell away from every side.
 """
 
 import taichi as ti
@@ -29,13 +30,13 @@ def laplacian_eigenvalues(flow_lattice, scalar_lattice):
 
 
 @ti.func
-def gradient(lat: ti.template(), field: ti.template(), x):
-    """(1/c_s²) Σ w_i e_i φ(x + e_i) for a vector φ (``field.near(x, i)`` gives
-    φ(x + e_i)): the matrix whose row k is ∇φ_k."""
-    v0 = field.near(x, 0)
+def gradient(lat: ti.template(), field: ti.template(), x, interior: ti.template()):
+    """(1/c_s²) Σ w_i e_i φ(x + e_i) for a vector φ (``field.near(x, i, interior)``
+    gives φ(x + e_i)): the matrix whose row k is ∇φ_k."""
+    v0 = field.near(x, 0, interior)
     cols = [v0 * 0 for _ in ti.static(range(lat.dim))]
     for i in ti.static(range(1, lat.q)):
-        v = field.near(x, i)
+        v = field.near(x, i, interior)
         for d in ti.static(range(lat.dim)):
             if ti.static(lat.c[i][d] != 0):
                 cols[d] += lat.w[i] * lat.c[i][d] * v
@@ -43,9 +44,9 @@ def gradient(lat: ti.template(), field: ti.template(), x):
 
 
 @ti.func
-def laplacian(lat: ti.template(), field: ti.template(), x, centre):
+def laplacian(lat: ti.template(), field: ti.template(), x, centre, interior: ti.template()):
     """(2/c_s²) Σ w_i [φ(x + e_i) - φ(x)]."""
     s = centre * 0
     for i in ti.static(range(1, lat.q)):
-        s += lat.w[i] * (field.near(x, i) - centre)
+        s += lat.w[i] * (field.near(x, i, interior) - centre)
     return 2 * s / lat.cs2
