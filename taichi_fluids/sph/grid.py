@@ -1,12 +1,18 @@
-"""Uniform-grid neighbour search rebuilt each step by a counting sort.
+"""Uniform-grid neighbour search rebuilt each step by a counting sort, and a
+neighbour list that the step's passes share.
 
 Cells at least the support radius h wide, so a particle's neighbours lie in the
 3^dim cells around its own. Each rebuild counts particles per cell (integer
 atomics), turns the counts into cell starts with a blocked exclusive prefix sum
 (portable: no backend scan primitive), scatters particle indices into cell order
 and sorts each cell's few indices, so the order (and every sum over neighbours)
-is the same from run to run. Periodic axes wrap cells and distances (minimum
-image); they need at least three cells.
+is the same from run to run. Then one scan of the 3^dim cells lists each
+particle's neighbours within h, in that order, up to ``listed`` of them; every
+pass of the step reads the list instead of scanning again (in 3D the cells hold
+about nine candidates for each neighbour). A particle with more neighbours than
+the list holds is scanned again in each pass, in the same order, so the sums do
+not depend on the list's length. Periodic axes wrap cells and distances
+(minimum image); they need at least three cells.
 """
 
 import math
@@ -18,9 +24,10 @@ BLOCK = 256
 
 @ti.data_oriented
 class NeighbourGrid:
-    """``lo``, ``hi``: the box the particles stay in; ``periodic``: per axis."""
+    """``lo``, ``hi``: the box the particles stay in; ``periodic``: per axis;
+    ``capacity``: particles; ``listed``: neighbours listed per particle."""
 
-    def __init__(self, lo, hi, h, periodic, capacity):
+    def __init__(self, lo, hi, h, periodic, capacity, listed):
         self.dim = len(lo)
         self.h = float(h)
         self.lo = tuple(float(a) for a in lo)
@@ -46,6 +53,10 @@ class NeighbourGrid:
         self.block_total = ti.field(ti.i32, self.n_blocks)
         self.cell = ti.field(ti.i32, capacity)
         self.order = ti.field(ti.i32, capacity)
+        self.listed = int(listed)
+        self.neighbours = ti.field(ti.i32, (capacity, self.listed))
+        self.n_neighbours = ti.field(ti.i32, capacity)
+        self.listing = Listing(self)
 
     # ------------------------------------------------------------ rebuild
     def build(self, x, n):
@@ -58,7 +69,8 @@ class NeighbourGrid:
 
     @ti.func
     def rebuild(self, x: ti.template(), n):
-        """``build`` inside a caller's kernel: its loops run one after another."""
+        """``build`` inside a caller's kernel: its loops run one after another; the
+        neighbour list of the first ``n`` particles last."""
         for c in self.count:
             self.count[c] = 0
             self.cursor[c] = 0
@@ -93,6 +105,11 @@ class NeighbourGrid:
                     self.order[m + 1] = self.order[m]
                     m -= 1
                 self.order[m + 1] = v
+        for i in range(n):
+            self.n_neighbours[i] = self.listed + 1  # gather scans the cells ...
+            m = 0
+            self.gather(x, i, self.listing, m)  # ... and the listing term writes the list
+            self.n_neighbours[i] = m
 
     @ti.func
     def cell_index(self, p):
@@ -158,18 +175,41 @@ class NeighbourGrid:
     def gather(self, x: ti.template(), i, terms: ti.template(), acc: ti.template()):
         """terms.pair(i, j, x_ij, r_ij, acc) for every particle j within h of particle i
         (i itself included), x_ij = x_i - x_j by the minimum image: the one neighbour
-        loop, whose pair terms add into ``acc`` (a local, passed by reference)."""
+        loop, whose pair terms add into ``acc`` (a local, passed by reference). It
+        reads i's neighbour list, or scans the cells again where the list is full."""
         h2 = self.h * self.h
+        listed = self.n_neighbours[i] <= self.listed
         base = self.cell_index(x[i])
-        for o in range(self.n_offsets):
-            lo, hi = self.cell_range(base, o)
+        for o in range(1 if listed else self.n_offsets):
+            lo, hi = 0, self.n_neighbours[i]
+            if not listed:
+                lo, hi = self.cell_range(base, o)
             for n in range(lo, hi):
-                j = self.order[n]
+                j = 0
+                if listed:
+                    j = self.neighbours[i, n]
+                else:
+                    j = self.order[n]
                 d = self.separation(x[i], x[j])
-                if d.norm_sqr() < h2:
+                if listed or d.norm_sqr() < h2:
                     terms.pair(i, j, d, d.norm(), acc)
 
     @property
     def n_offsets(self):
         """3^dim: the cells of a neighbourhood, for ``cell_range``."""
         return 3**self.dim
+
+
+@ti.data_oriented
+class Listing:
+    """The pair term that writes a neighbour list: j into slot m of i's list while
+    the list has room, and m counts every neighbour."""
+
+    def __init__(self, grid):
+        self.grid = grid
+
+    @ti.func
+    def pair(self, i, j, x, r, m: ti.template()):
+        if m < self.grid.listed:
+            self.grid.neighbours[i, m] = j
+        m += 1

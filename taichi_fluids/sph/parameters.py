@@ -40,6 +40,7 @@ class Parameters:
     formulation: object  # ``formulations``: SP08, MON92 or MCG03, with its kernel
     smoothing: type  # the smoothing kernel's class (the colour field's too)
     rest_sum: float  # the formulation's kernel sum over a full lattice neighbourhood
+    rest_neighbours: int  # lattice points within the support of one (itself included)
     speed: float  # m/s, the flow speed the sound speed is set from
     sound: float  # m/s, c
     signal: float  # m/s, c_eff = c · stiffening
@@ -170,6 +171,7 @@ def choose(
         formulation=form,
         smoothing=smoothing,
         rest_sum=rest_sum,
+        rest_neighbours=probe["neighbours"],
         speed=speed,
         sound=sound,
         signal=sound * stiffening(contrast),
@@ -193,7 +195,8 @@ def choose(
 
 def _lattice_sum(dim, dx, support, smoothing):
     """Kernel sums over a full lattice neighbourhood: 1/V_0 for the smoothing
-    kernel, the poly6 sum for MCG03 (each formulation's mass is ρ0 over its sum)."""
+    kernel, the poly6 sum for MCG03 (each formulation's mass is ρ0 over its sum),
+    and the count of lattice points nearer than the support."""
     h = support * dx.min()
     k = int(math.ceil(support)) + 1
     offsets = np.stack(
@@ -203,6 +206,7 @@ def _lattice_sum(dim, dx, support, smoothing):
     return {
         "smoothing": float(smoothing(dim, h).values(r).sum()),
         "poly6": float(Poly6(dim, h).values(r).sum()),
+        "neighbours": int((r < h).sum()),
     }
 
 

@@ -40,6 +40,7 @@ from .tension import InterfaceTension
 ORDERED = {ti.f32: ti.i32, ti.f64: ti.i64}  # an integer type of each float's width
 LIMITS = ("acoustic", "force", "viscous", "capillary")
 UNSUPPORTED = ("wetting", "Fickian mixing")  # scene terms this solver has no model of
+LISTED = 2  # neighbour-list slots per particle, in neighbours of the rest lattice
 
 
 @ti.data_oriented
@@ -115,7 +116,8 @@ class SPHSolver(Simulation):
         dx = par.dx
         lo = [0.0 if scene.periodic(d) else -par.layers * dx[d] for d in range(dim)]
         hi = [s if scene.periodic(d) else s + par.layers * dx[d] for d, s in enumerate(scene.size)]
-        self.grid = NeighbourGrid(lo, hi, par.h, [scene.periodic(d) for d in range(dim)], self.n)
+        periodic = [scene.periodic(d) for d in range(dim)]
+        self.grid = NeighbourGrid(lo, hi, par.h, periodic, self.n, LISTED * par.rest_neighbours)
         self.tension = InterfaceTension(ps, par, self.grid, self.plan.n_fluids, real) if par.tension else None
         self.density_sum, self.wall_sum = DensitySum(ps), WallPressure(ps, self.gravity)
         self.force_sum = Force(ps, par, self.no_slip)
@@ -312,4 +314,10 @@ class SPHSolver(Simulation):
 
     def _diagnostics(self):
         speed = np.linalg.norm(self.particles.v.to_numpy()[: self.n_fluid], axis=1)
-        return {"dt": self.dt, "limit": self.limit, "max_speed": float(speed.max())}
+        most = int(self.grid.n_neighbours.to_numpy()[: self.n].max())
+        return {
+            "dt": self.dt,
+            "limit": self.limit,
+            "max_speed": float(speed.max()),
+            "most_neighbours": most,  # more than grid.listed: that particle is scanned again
+        }

@@ -88,10 +88,13 @@ _CENSUS = _Census()
 
 @pytest.mark.portable
 @pytest.mark.parametrize("dim", [2, 3])
-def test_neighbour_grid_matches_brute_force(dim):
+@pytest.mark.parametrize("listed", [4, 96])
+def test_neighbour_grid_matches_brute_force(dim, listed):
     """Random particles, a quarter of them exactly on cell borders, one periodic axis:
-    each particle's neighbour set (count, Σ j, Σ j²) equals a brute-force search, and
-    each cell's particles are listed in index order."""
+    each particle's neighbour set (count, Σ j, Σ j²) equals a brute-force search,
+    each cell's particles are listed in index order, and the neighbour list holds
+    each particle's neighbours where they fit (about 24 each in 2D, 8 in 3D: a list of 4 leaves
+    most particles to the cell scan, one of 96 lists them all)."""
     rng = np.random.default_rng(1)
     n, h = 600 if dim == 2 else 900, 0.1
     lo, hi = np.zeros(dim), np.array([1.0, 0.8, 0.6][:dim])
@@ -99,7 +102,7 @@ def test_neighbour_grid_matches_brute_force(dim):
     on_border = rng.random(n) < 0.25
     x[on_border, 0] = np.round(x[on_border, 0] / h) * h % hi[0]
     periodic = [True] + [False] * (dim - 1)
-    grid = NeighbourGrid(lo, hi, h, periodic, n)
+    grid = NeighbourGrid(lo, hi, h, periodic, n, listed)
     field = ti.Vector.field(dim, ti.f32, n)
     field.from_numpy(x.astype(np.float32))
     grid.build(field, n)
@@ -115,6 +118,11 @@ def test_neighbour_grid_matches_brute_force(dim):
     order, start, count = grid.order.to_numpy(), grid.start.to_numpy(), grid.count.to_numpy()
     assert count.sum() == n and sorted(order[:n]) == list(range(n))
     assert all((np.diff(order[s : s + c]) > 0).all() for s, c in zip(start, count))
+    counts, lists = grid.n_neighbours.to_numpy()[:n], grid.neighbours.to_numpy()[:n]
+    assert (counts == near.sum(1)).all()
+    fits = counts <= listed
+    assert fits.all() if listed == 96 else fits.mean() < 0.5, fits.mean()
+    assert all(sorted(lists[i, : counts[i]]) == list(index[near[i]]) for i in np.flatnonzero(fits))
 
 
 def test_two_layer_tank_is_hydrostatic():
@@ -127,6 +135,9 @@ def test_two_layer_tank_is_hydrostatic():
     sim = t.sim
     assert sim.amounts() == {"top": Amount(200 * sim.mass[0], 200), "bottom": Amount(200 * sim.mass[1], 200)}
     assert sim.limit == "acoustic"
+    # the settled tank's particles, boundary ones included, fit the neighbour list
+    # (2 × 9 slots in 2D): every pass reads it, none scans the cells again
+    assert 9 < sim.diagnostics()["most_neighbours"] <= sim.grid.listed == 18
 
 
 @pytest.mark.slow
@@ -296,7 +307,10 @@ def test_oscillating_drop_period():
 def test_drop_onto_a_wedge_splits_and_leaks_nothing():
     """The demo's scene (a drop a hundred times denser than the fill falls onto a
     wedge in a walled box, σ = 0.072 N/m), 32 particles across, for the demo's 90 ms:
-    the drop reaches the wedge and ends as two drops; no fluid particle's centre gets
+    the drop reaches the wedge and ends as two drops (pieces of at least a tenth of
+    the drop's cells: the two halves hold 37-47 cells each, and a satellite of 1-5
+    cells comes and goes with round-off, on jittering the start by 10⁻⁴ spacings or
+    reordering the force sums); no fluid particle's centre gets
     behind a wall's first boundary layer or a spacing into the wedge (the guard,
     every 200 steps, would stop the run), none gets past three quarters of a spacing
     into the wedge (0.47 measured) or half a
@@ -319,7 +333,7 @@ def test_drop_onto_a_wedge_splits_and_leaks_nothing():
     assert lowest > -0.5 * sim.spacing, lowest / sim.spacing
     assert closest_drop < 1.0 * sim.spacing, closest_drop / sim.spacing
     c, _ = particle_fractions(scene, f["position"], f["fluid"], sim.spacing)
-    assert count_drops(c[0]) == 2
+    assert count_drops(c[0], min_cells=0.1 * (c[0] > 0.5).sum()) == 2
     assert sim.amounts() == start
 
 
