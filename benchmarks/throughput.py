@@ -1,8 +1,11 @@
-"""Lattice Boltzmann throughput (MLUPS) beside the memory-bandwidth roofline, and
-SPH throughput in particle-steps per second.
+"""Lattice Boltzmann throughput (MLUPS) beside the memory-bandwidth roofline, the
+host's overhead per step, and SPH throughput in particle-steps per second.
 
-The roofline is measured in the same run: a Taichi copy kernel over a large f32
-array gives the bandwidth B (bytes read + written per second), and a step that
+The roofline is measured in the same run and for each case at its own working
+set: a vectorised Taichi copy (rows of 4096 f32, as the lattice's row sweep)
+that reads and writes as many bytes as one step of the case gives the bandwidth
+B (bytes read + written per second), so a case that fits in the last-level
+cache is held to the cache's bandwidth and a larger one to DRAM's; a step that
 moves b bytes per cell can reach at most B / b cells per second. Single phase:
 the fused step reads and writes Q populations, 2·Q·4 B (D2Q9 72 B, D3Q19
 152 B). N fluids (phase field) add, for each of the N-1 evolved fluids, the
@@ -15,7 +18,10 @@ potential μ (8 B, read once more for the members' drift: 4 B) and add each
 evolved variable's composition y and phase share (written, read: 16 B each):
 260 B and 388 B. SPH: a two-layer tank (ratio 10, density contrast, gravity) of
 about 10⁴ and 10⁵ particles in 2D and 3D, every step a full sort, density,
-force and integration pass. Medians over repeated timings.
+force and integration pass. The host overhead per step is the wall time per
+step of an 8² box (single phase and two fluids), where the work on the cells is
+negligible: what Python and the kernel launches cost each step. Medians over
+repeated timings.
 
     python benchmarks/throughput.py [--arch cuda] [--json results.json] [--quick]
 """
@@ -72,27 +78,52 @@ def timed(fn, reps):
     return statistics.median(times)
 
 
+ROW = 4096  # f32 values per row of the copy
+
+
 def bandwidth(n_floats, reps):
-    """Copy bandwidth in bytes/s (read + write) over ``n_floats`` f32 values."""
-    src = ti.field(ti.f32, shape=n_floats)
-    dst = ti.field(ti.f32, shape=n_floats)
+    """Copy bandwidth in bytes/s (read + write) over about ``n_floats`` f32 values,
+    stored and copied row by row so that LLVM vectorises the copy."""
+    rows = max(1, -(-int(n_floats) // ROW))
+    src, dst = ti.field(ti.f32), ti.field(ti.f32)
+    for f in (src, dst):
+        ti.root.dense(ti.i, rows).dense(ti.j, ROW).place(f)
 
     @ti.kernel
     def copy():
-        for i in src:
-            dst[i] = src[i]
+        for r in range(rows):
+            dst[r, 0] = src[r, 0]  # touched before the loop: the row loop then vectorises
+            for k in range(1, ROW):
+                dst[r, k] = src[r, k]
 
     src.fill(1.0)
-    return 2 * 4 * n_floats / timed(copy, reps)
+    return 2 * 4 * rows * ROW / timed(copy, reps)
+
+
+def bytes_per_field(fluids, dim, mix=False):
+    """Bytes each field moves per cell and step (read + written, f32/i32)."""
+    lat, scalar = for_dim(dim), scalar_for_dim(dim)
+    evolved = fluids - 1
+    moved = {"f": lat.bytes_per_cell}
+    if evolved:
+        moved["g"] = evolved * 3 * 4 * scalar.q  # read for c and in the step, written once
+        moved["c"] = evolved * 12  # written, read by the potential and the step
+    if evolved and not mix:
+        moved["mu"] = evolved * 8  # written, read
+    if mix:
+        moved["y, share"] = evolved * 16  # written, read
+        moved["mu"] = (evolved - 1) * (8 + 4)  # one phase potential, read again for the drift
+    return moved
 
 
 def bytes_per_cell(fluids, dim, mix=False):
-    lat, scalar = for_dim(dim), scalar_for_dim(dim)
-    evolved = fluids - 1
-    if not mix:
-        return lat.bytes_per_cell + evolved * (3 * 4 * scalar.q + 12 + 8)
-    phases = fluids - 1
-    return lat.bytes_per_cell + evolved * (3 * 4 * scalar.q + 12 + 16) + (phases - 1) * (8 + 4)
+    return sum(bytes_per_field(fluids, dim, mix).values())
+
+
+def host_overhead_us(fluids, steps, reps):
+    """Wall time per step (µs) of an 8² box, where the cells' work is negligible."""
+    sim = tf.simulate(scene(fluids, 2), resolution=8, velocity=0.0, check_every=0, verbose=False)
+    return timed(lambda: sim.step(steps), reps) / steps * 1e6
 
 
 def scene(fluids, dim, mix=False):
@@ -151,22 +182,29 @@ def main(argv=None):
     if args.arch not in (None, "gpu", arch):
         sys.exit(f"throughput: --arch {args.arch} asked for, but Taichi runs on {arch}")
     cases = QUICK if args.quick else CASES
-    bw = bandwidth(2**20 if args.quick else 2**26, args.reps)
-    rows = []
+    rows, roofs = [], {}
     print(
         f"taichi_fluids {tf.__version__}, Taichi {taichi_version()}, arch {arch}, "
         f"{platform.machine()} {platform.processor() or ''}".rstrip()
     )
-    print(f"copy bandwidth {bw / 1e9:.1f} GB/s\n")
+    overhead = {f: host_overhead_us(f, 5 if args.quick else 200, args.reps) for f in (1, 2)}
     print(
-        f"{'fluids':>6} {'lattice':12} {'cells':>8} {'coll':>4} {'B/cell':>6} {'MLUPS':>8} "
-        f"{'roofline':>9} {'% roof':>7}"
+        f"host overhead per step (8² box): single phase {overhead[1]:.0f} µs, "
+        f"two fluids {overhead[2]:.0f} µs\n"
+    )
+    print(
+        f"{'fluids':>6} {'lattice':12} {'cells':>8} {'coll':>4} {'B/cell':>6} {'set MB':>7} "
+        f"{'copy GB/s':>9} {'MLUPS':>8} {'roofline':>9} {'% roof':>7}"
     )
     for fluids, dim, n, collision, mix in cases:
         name = for_dim(dim).name + ("" if fluids == 1 else "+" + scalar_for_dim(dim).name)
         steps = max(2, int(2e7 // n**dim)) if not args.quick else 5
         mlups = lbm_mlups(fluids, dim, n, collision, mix, steps, args.reps)
         b = bytes_per_cell(fluids, dim, mix)
+        working_set = b * n**dim  # bytes one step reads and writes
+        if working_set not in roofs:
+            roofs[working_set] = bandwidth(working_set // 8, args.reps)
+        bw = roofs[working_set]
         roof = bw / b / 1e6
         label = f"{fluids} mix" if mix else str(fluids)
         rows.append(
@@ -179,13 +217,16 @@ def main(argv=None):
                 precision=runtime.precision(),
                 mlups=mlups,
                 bytes_per_cell=b,
+                bytes_per_field=bytes_per_field(fluids, dim, mix),
+                working_set_mb=working_set / 1e6,
+                bandwidth_gb_s=bw / 1e9,
                 roofline_mlups=roof,
                 percent_of_roofline=100 * mlups / roof,
             )
         )
         print(
-            f"{label:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} {mlups:8.1f} "
-            f"{roof:9.1f} {100 * mlups / roof:6.1f}%"
+            f"{label:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} "
+            f"{working_set / 1e6:7.1f} {bw / 1e9:9.1f} {mlups:8.1f} {roof:9.1f} {100 * mlups / roof:6.1f}%"
         )
     print(f"\n{'SPH':>6} {'particles':>10} {'M particle-steps/s':>19}")
     sph = []
@@ -205,7 +246,7 @@ def main(argv=None):
                     python=sys.version.split()[0],
                     date=time.strftime("%Y-%m-%d"),
                     reps=args.reps,
-                    bandwidth_gb_s=bw / 1e9,
+                    host_overhead_us_per_step={"single phase": overhead[1], "two fluids": overhead[2]},
                     rows=rows,
                     sph=sph,
                 ),

@@ -155,7 +155,9 @@ def test_throughput_benchmark_harness(tmp_path):
     r = run("benchmarks/throughput.py", "--quick", "--reps", "1", "--json", str(out))
     assert r.returncode == 0, r.stderr[-3000:]
     result = json.loads(out.read_text())
-    assert result["bandwidth_gb_s"] > 0
+    assert all(row["bandwidth_gb_s"] > 0 and row["working_set_mb"] > 0 for row in result["rows"])
+    assert all(sum(row["bytes_per_field"].values()) == row["bytes_per_cell"] for row in result["rows"])
+    assert all(v > 0 for v in result["host_overhead_us_per_step"].values())
     assert [row["fluids"] for row in result["rows"]] == [1, 1, 2, 3, 3]
     assert [row["mixing"] for row in result["rows"]] == [False] * 4 + [True]
     assert [row["bytes_per_cell"] for row in result["rows"]] == [72, 152, 152, 232, 260]
