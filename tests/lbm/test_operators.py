@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import taichi as ti
 
-from taichi_fluids.lbm.boundary import Boundaries, Neighbours
+from taichi_fluids.lbm.boundary import Boundaries, Neighbours, cells_field, row_wise
 from taichi_fluids.lbm.collision import BGK, TRT, equilibrium
 from taichi_fluids.lbm.forcing import contrast_source, guo_source
 from taichi_fluids.lbm.lattice import CS2, D2Q9, D3Q19
@@ -227,19 +227,23 @@ def test_pull_streaming(lat, shape, sides, obstacles):
     mask = np.zeros(shape, np.uint8)
     for cell in obstacles:
         mask[cell] = 1
+    rows = row_wise(lat.dim)  # the row sweep where the backend has it: its inner cells unchecked
     solid = None
     if obstacles:
-        solid = ti.field(ti.u8, shape=shape)
+        solid = cells_field(ti.u8, shape, rows=rows)
         solid.from_numpy(mask)
-    src, dst = (populations_field(ti.f32, lat.q, shape) for _ in range(2))
+    src, dst = (populations_field(ti.f32, lat.q, shape, rows) for _ in range(2))
     src.from_numpy(np.arange(lat.q * cells, dtype=np.float32).reshape((lat.q,) + shape))
-    boundaries = Boundaries(lat, sides, shape, solid)
+    boundaries = Boundaries(lat, sides, shape, solid, rows)
+
+    @ti.func
+    def cell(unused: ti.template(), x, interior: ti.template()):
+        for i in ti.static(range(lat.q)):
+            dst[i, x] = boundaries.pull(src, x, i, interior)
 
     @ti.kernel
     def stream():
-        for x in ti.grouped(ti.ndrange(*shape)):
-            for i in ti.static(range(lat.q)):
-                dst[i, x] = boundaries.pull(src, x, i)
+        boundaries.cells(cell, ())
 
     stream()
     label = dst.to_numpy().astype(np.int64)
@@ -262,16 +266,21 @@ def test_stencils_on_quadratics(lat):
     (0 for linear φ, 4 for x² + y², 6 for x² + y² + z²)."""
     dim, n = lat.dim, 5
     shape = (n,) * dim
-    phi = ti.Vector.field(1, ti.f32, shape=shape)
     grad = ti.Matrix.field(1, dim, ti.f32, shape=shape)
     lap = ti.Vector.field(1, ti.f32, shape=shape)
-    near = Neighbours(phi, Boundaries(lat, (("periodic", "periodic"),) * dim, shape))
+    rows = row_wise(dim)
+    phi = cells_field(ti.f32, shape, 1, rows)
+    boundaries = Boundaries(lat, (("periodic", "periodic"),) * dim, shape, rows=rows)
+    near = Neighbours(phi, boundaries)
+
+    @ti.func
+    def cell(unused: ti.template(), x, interior: ti.template()):
+        grad[x] = gradient(lat, near, x, interior)
+        lap[x] = laplacian(lat, near, x, phi[x], interior)
 
     @ti.kernel
     def apply():
-        for x in ti.grouped(phi):
-            grad[x] = gradient(lat, near, x)
-            lap[x] = laplacian(lat, near, x, phi[x])
+        boundaries.cells(cell, ())
 
     x = np.stack(np.meshgrid(*[np.arange(n) - n // 2] * dim, indexing="ij"), axis=-1).astype(float)
     slope = np.array([0.5, -1.25, 0.75][:dim])
