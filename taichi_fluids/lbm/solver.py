@@ -273,10 +273,10 @@ class LBMSolver(LatticeSolver):
         return h, drho, rho, (j + force / 2) / rho, force
 
     @ti.func
-    def _step_cell(self, buffers: ti.template(), x, interior: ti.template()):
-        """One cell's step from buffer ``src`` to ``dst``; a solid cell keeps its
+    def _step_cell(self, cur: ti.template(), x, interior: ti.template()):
+        """One cell's step from buffer ``cur`` to the other; a solid cell keeps its
         populations (computed and discarded, so that the loop has no branch)."""
-        src, dst = ti.static(buffers)
+        src, dst = ti.static(self.f[cur], self.f[1 - cur])
         h, drho, rho, u, force = self._arrive(src, x, interior)
         s_even = ti.Vector([0.0] * self.lattice.q)
         s_odd = ti.Vector([0.0] * self.lattice.q)
@@ -289,11 +289,13 @@ class LBMSolver(LatticeSolver):
             dst[i, x] = ti.select(fluid, h[i], src[i, x]) if ti.static(self.plan.obstacles) else h[i]
 
     @ti.kernel
-    def _step_kernel(self, src: ti.template(), dst: ti.template()):
-        self.boundaries.cells(self._step_cell, (src, dst))
+    def _step_kernel(self, cur: ti.template()):
+        """One step from buffer ``cur`` (an int: a cheaper launch than fields as
+        template arguments)."""
+        self.boundaries.cells(self._step_cell, cur)
 
     def _step_once(self):
-        self._step_kernel(self.f[self.current], self.f[1 - self.current])
+        self._step_kernel(self.current)
         self.current = 1 - self.current
         return self.units.dt
 
