@@ -1,7 +1,6 @@
-"""The phase-field solver for N ≥ 2 fluids: per step, in one kernel launch, the
-concentrations from their integer lattices, the chemical potentials, then one
-fused loop for the flow lattice (``formulations``) and every concentration
-lattice (``concentration``).
+"""The phase-field solver for N ≥ 2 fluids: per step, the concentrations from their
+integer lattices, the chemical potentials, then one fused kernel for the flow
+lattice (``formulations``) and every concentration lattice (``concentration``).
 """
 
 import numpy as np
@@ -326,10 +325,6 @@ class PhaseFieldSolver(LatticeSolver):
 
     @ti.kernel
     def _phase_step_kernel(self, cur: ti.template()):
-        """One step in one launch: c from the integer lattices, μ, then the fused
-        flow and concentration update (three loops that run one after the other)."""
-        self.boundaries.cells(self._concentration_cell, cur)
-        self.boundaries.cells(self._potential_cell, ())
         self.boundaries.cells(self._phase_cell, cur)
 
     @ti.kernel
@@ -351,6 +346,7 @@ class PhaseFieldSolver(LatticeSolver):
         self._potential_kernel()
 
     def _step_once(self):
+        self._refresh()
         self._phase_step_kernel(self.current)
         self.current = 1 - self.current
         return self.units.dt
