@@ -82,29 +82,16 @@ class Boundaries:
             for x in ti.grouped(ti.ndrange(*n)):
                 body(args, x, False)
         else:
-            for x0 in range(n[0]):
-                self._rows(body, args, n, x0)
-
-    @ti.func
-    def _rows(self, body: ti.template(), args: ti.template(), n: ti.template(), x0):
-        if ti.static(len(n) == 2):
-            self._row(body, args, n, ti.Vector([x0]), x0 == 0 or x0 == n[0] - 1)
-        else:
-            for x1 in range(n[1]):
-                edge = x0 == 0 or x0 == n[0] - 1 or x1 == 0 or x1 == n[1] - 1
-                self._row(body, args, n, ti.Vector([x0, x1]), edge)
-
-    @ti.func
-    def _row(self, body: ti.template(), args: ti.template(), n: ti.template(), r, edge):
-        d = ti.static(len(n) - 1)
-        if edge or ti.static(n[d] < 3):
-            for y in range(n[d]):
-                body(args, ti.Vector([r[j] for j in ti.static(range(d))] + [y]), False)
-        else:
-            body(args, ti.Vector([r[j] for j in ti.static(range(d))] + [0]), False)
-            for y in range(1, n[d] - 1):
-                body(args, ti.Vector([r[j] for j in ti.static(range(d))] + [y]), True)
-            body(args, ti.Vector([r[j] for j in ti.static(range(d))] + [n[d] - 1]), False)
+            ti.static_assert(len(n) == 2, "the row sweep is 2D (row_wise)")
+            for x in range(n[0]):
+                if x == 0 or x == n[0] - 1 or ti.static(n[1] < 3):
+                    for y in range(n[1]):
+                        body(args, ti.Vector([x, y]), False)
+                else:
+                    body(args, ti.Vector([x, 0]), False)
+                    for y in range(1, n[1] - 1):
+                        body(args, ti.Vector([x, y]), True)
+                    body(args, ti.Vector([x, n[1] - 1]), False)
 
     @ti.func
     def pull(self, src: ti.template(), x, i: ti.template(), interior: ti.template()):
