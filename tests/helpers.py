@@ -5,6 +5,7 @@ import numpy as np
 import taichi_fluids as tf
 
 WATER = tf.Fluid("water", density=1000.0, viscosity=1.0e-6)
+HUNG = 1500  # s: a subprocess running this long has hung (a slow day's 3D compile alone takes minutes)
 
 
 def channel(dim, cells, height=1e-3, g=1e-2, length_cells=2, obstacles=(), sides="wall"):
@@ -43,7 +44,7 @@ def demo_module(name):
     return module
 
 
-def run_python(code, env=None, timeout=600, cwd=None):
+def run_python(code, env=None, timeout=HUNG, cwd=None):
     """Run ``code`` in a fresh interpreter (its own Taichi backend), in ``cwd``; return
     the result."""
     import os

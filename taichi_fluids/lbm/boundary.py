@@ -94,41 +94,42 @@ class Boundaries:
                     body(args, ti.Vector([x, n[1] - 1]), False)
 
     @ti.func
-    def pull(self, src: ti.template(), x, i: ti.template(), interior: ti.template()):
-        """f*_i arriving at x; ``interior``: x is at least a cell away from every side."""
+    def pull(self, src: ti.template(), b, x, i: ti.template(), interior: ti.template()):
+        """f*_i of buffer b of ``src`` (``populations_field``) arriving at x;
+        ``interior``: x is at least a cell away from every side."""
         n = ti.static(self.shape)
         s = x - ti.Vector(self.lat.c[i])
         value = ti.cast(0, src.dtype)
         if ti.static(interior):
-            value = src[i, s]
+            value = src[b, i, s]
             if ti.static(self.has_solid):
-                value = ti.select(self.solid[s] != 0, src[self.lat.opp[i], x], value)
+                value = ti.select(self.solid[s] != 0, src[b, self.lat.opp[i], x], value)
         else:
-            bounce = False
+            # branch-free: each side test selects an index or a flag, so the step's
+            # control flow stays one block per cell (Taichi's compile passes grow
+            # with the blocks times the stores)
+            bounce = 0
             flip = 0
             for d in ti.static(range(self.lat.dim)):
                 if ti.static(self.lat.c[i][d] != 0):
                     out = s[d] < 0 if ti.static(self.lat.c[i][d] > 0) else s[d] >= n[d]
                     kind = ti.static(KINDS.index(self._inflow_kind(i, d)))
-                    if out:
-                        if ti.static(kind == PERIODIC):
-                            s[d] += n[d] if ti.static(self.lat.c[i][d] > 0) else -n[d]
-                        elif ti.static(kind == WALL):
-                            bounce = True
+                    if ti.static(kind == PERIODIC):
+                        s[d] = ti.select(
+                            out, s[d] + (n[d] if ti.static(self.lat.c[i][d] > 0) else -n[d]), s[d]
+                        )
+                    else:
+                        s[d] = ti.select(out, x[d], s[d])  # a wall's bounce reads x: any cell inside
+                        if ti.static(kind == WALL):
+                            bounce |= ti.select(out, 1, 0)
                         else:
-                            s[d] = x[d]
-                            flip |= 1 << d
+                            flip |= ti.select(out, 1 << d, 0)
             if ti.static(self.has_solid):
-                if not bounce:
-                    bounce = self.solid[s] != 0
-            if bounce:
-                value = src[self.lat.opp[i], x]
-            elif flip == 0:
-                value = src[i, s]
-            else:
-                for mask, j in ti.static(self._reflections(i)):
-                    if flip == mask:
-                        value = src[j, s]
+                bounce |= ti.select(self.solid[s] != 0, 1, 0)
+            value = src[b, i, s]
+            for mask, j in ti.static(self._reflections(i)):
+                value = ti.select(flip == mask, src[b, j, s], value)
+            value = ti.select(bounce != 0, src[b, self.lat.opp[i], x], value)
         return value
 
     @ti.func
@@ -138,20 +139,21 @@ class Boundaries:
         ``interior``: x is at least a cell away from every side."""
         n = ti.static(self.shape)
         s = x + ti.Vector(self.lat.c[i])
-        inside = True
+        inside = 1
         if ti.static(not interior):
             for d in ti.static(range(self.lat.dim)):
                 if ti.static(self.lat.c[i][d] != 0):
                     out = s[d] >= n[d] if ti.static(self.lat.c[i][d] > 0) else s[d] < 0
-                    if out:
-                        if ti.static(self.sides[d][1 if self.lat.c[i][d] > 0 else 0] == "periodic"):
-                            s[d] -= n[d] if ti.static(self.lat.c[i][d] > 0) else -n[d]
-                        else:
-                            inside = False
-                            s[d] = x[d]
+                    if ti.static(self.sides[d][1 if self.lat.c[i][d] > 0 else 0] == "periodic"):
+                        s[d] = ti.select(
+                            out, s[d] - (n[d] if ti.static(self.lat.c[i][d] > 0) else -n[d]), s[d]
+                        )
+                    else:
+                        inside = ti.select(out, 0, inside)
+                        s[d] = ti.select(out, x[d], s[d])
         if ti.static(self.has_solid):
-            inside = inside and self.solid[s] == 0
-        return ti.select(inside, phi[s], phi[x]), inside
+            inside = ti.select(self.solid[s] != 0, 0, inside)
+        return ti.select(inside != 0, phi[s], phi[x]), inside != 0
 
 
 @ti.data_oriented

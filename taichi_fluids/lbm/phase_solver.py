@@ -15,8 +15,8 @@ from .energies import energy_for
 from .forcing import guo_source
 from .formulations import FORMULATIONS
 from .lattice import CS2, scalar_for_dim
-from .solver import LatticeSolver, populations_field
-from .stencils import gradient, laplacian
+from .solver import Buffer, LatticeSolver, populations_field
+from .stencils import gradient, gradients, laplacian
 from .wetting import wall_cosines, wetting_ghosts
 
 
@@ -77,11 +77,10 @@ class PhaseFieldSolver(LatticeSolver):
         self.gamma = tuple(m / (self.scalar.cs2 * (TAU_G - 0.5)) for m in self.energy.mobilities)
         self.rho_k = tuple(rho / un.rho0 for rho in self.plan.density)
         self.nu_k = tuple(un.viscosity(nu) for nu in self.plan.viscosity)
-        self.g = [
-            [populations_field(ti.i32, self.scalar.q, self.shape, self.rows) for _ in range(2)]
-            for _ in range(k)
-        ]
+        self.g = [populations_field(ti.i32, self.scalar.q, self.shape, self.rows) for _ in range(k)]
         self.c = cells_field(runtime.real(), self.shape, k, self.rows)
+        self.moments = cells_field(runtime.real(), self.shape, 2 + scene.dim, self.rows)  # ρ, p, u
+        self.moments.fill(ti.Vector([1.0] + [0.0] * (1 + scene.dim)))
         self.mu = cells_field(runtime.real(), self.shape, self.energy.n_potentials, self.rows)
         self.drifting = any(self.energy.drifts)
         if self.drifting:
@@ -97,7 +96,7 @@ class PhaseFieldSolver(LatticeSolver):
             self.wall_normal = cells_field(runtime.real(), self.shape, scene.dim, self.rows)
             self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
         u = self._initial_velocity()
-        self._init_kernel(self.f[self.current], np.zeros(self.shape, self.dtype), u)
+        self._init_kernel(self.f, self.current, np.zeros(self.shape, self.dtype), u)
         self._load_concentration(self._initial_concentration(), u)
         self._ready(verbose)
 
@@ -141,10 +140,10 @@ class PhaseFieldSolver(LatticeSolver):
         if self.formulation.rest_density_in_populations:
             drho = np.zeros(self.shape, self.dtype)
             self._rest_density_kernel(drho)
-            self._init_kernel(self.f[self.current], drho, np.asarray(u, self.dtype))
+            self._init_kernel(self.f, self.current, drho, np.asarray(u, self.dtype))
         self._potential_kernel()
         for k in range(self.n_evolved):
-            self._ch_init_kernel(self.g[k][self.current], u, k)
+            self._ch_init_kernel(self.g[k], self.current, u, k)
 
     def _initial_concentration(self):
         """c of the first N-1 fluids from the regions: ½(1 - tanh(2d/W)) of the signed
@@ -197,24 +196,25 @@ class PhaseFieldSolver(LatticeSolver):
                 drho[x] = rho - 1
 
     @ti.kernel
-    def _ch_init_kernel(self, dst: ti.template(), u: ti.types.ndarray(), k: ti.template()):
+    def _ch_init_kernel(self, dst: ti.template(), b: ti.i32, u: ti.types.ndarray(), k: ti.template()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
                 v = ti.Vector([u[x, d] for d in ti.static(range(self.lattice.dim))])
                 total = ti.cast(ti.round(self.c[x][k] * FIXED_POINT), ti.i32)
-                self._ch_write(dst, x, total, k, self.c[x], self.mu[x], v)
+                self._ch_write(dst, b, x, total, k, self.c[x], self.mu[x], v)
 
     @ti.func
-    def _ch_write(self, dst: ti.template(), x, total, k: ti.template(), c, mu, u):
-        """Fixed-point g^eq of fluid k at x; the rest population keeps the integer total."""
+    def _ch_write(self, dst: ti.template(), b, x, total, k: ti.template(), c, mu, u):
+        """Fixed-point g^eq of fluid k at x into buffer b; the rest population keeps the
+        integer total."""
         gm = self.gamma[k] * self.energy.potential(c, mu)[k]
         geq = ch_equilibrium(self.scalar, total / FIXED_POINT, gm, u)
         moving = 0
         for i in ti.static(range(1, self.scalar.q)):
             gi = ti.cast(ti.round(geq[i] * FIXED_POINT), ti.i32)
-            dst[i, x] = gi
+            dst[b, i, x] = gi
             moving += gi
-        dst[0, x] = total - moving
+        dst[b, 0, x] = total - moving
 
     @ti.func
     def _fick(self, x, k: ti.template(), interior: ti.template()):
@@ -231,21 +231,24 @@ class PhaseFieldSolver(LatticeSolver):
         return inflow
 
     @ti.func
-    def _ch_pull(self, src: ti.template(), x, interior: ti.template()):
-        """The integer populations of a concentration lattice arriving at x."""
+    def _ch_pull(self, k: ti.template(), b, x, interior: ti.template()):
+        """The integer populations of fluid k's buffer b arriving at x."""
         return ti.Vector(
-            [self.scalar_boundaries.pull(src, x, i, interior) for i in ti.static(range(self.scalar.q))]
+            [
+                self.scalar_boundaries.pull(self.g[k], b, x, i, interior)
+                for i in ti.static(range(self.scalar.q))
+            ]
         )
 
     @ti.func
-    def _concentration_cell(self, cur: ti.template(), x, interior: ti.template()):
+    def _concentration_cell(self, b, x, interior: ti.template()):
         if self._is_fluid(x):
             for k in ti.static(range(self.n_evolved)):
-                self.c[x][k] = self._ch_pull(self.g[k][cur], x, interior).sum() / FIXED_POINT
+                self.c[x][k] = self._ch_pull(k, b, x, interior).sum() / FIXED_POINT
 
     @ti.kernel
-    def _concentration_kernel(self, cur: ti.template()):
-        self.boundaries.cells(self._concentration_cell, cur)
+    def _concentration_kernel(self, b: ti.i32):
+        self.boundaries.cells(self._concentration_cell, b)
 
     @ti.func
     def _potential_cell(self, unused: ti.template(), x, interior: ti.template()):
@@ -275,70 +278,64 @@ class PhaseFieldSolver(LatticeSolver):
         return rho / norm, norm / fluidity
 
     @ti.func
-    def _flow(self, src: ti.template(), x, interior: ti.template()):
-        """Arriving h, their sum δ = Σh, the density ρ the momentum uses (the
+    def _density(self, c):
+        """ρ(c) of the evolved variables c."""
+        rho, _ = self._mixture(self.energy.fluids(c))
+        return rho
+
+    @ti.func
+    def _flow(self, b, x, interior: ti.template()):
+        """Arriving h (from buffer b), their sum δ = Σh, the density ρ the momentum uses (the
         formulation's), u, force density F, τ, ∇ρ(c) and the lattice pressure p
         (relative to the rest state) at x."""
-        h, delta, j = self._pull(src, x, interior)
+        h, delta, j = self._pull(b, x, interior)
         rho_c, nu = self._mixture(self.energy.fluids(self.c[x]))
         rho = self.formulation.density(delta, rho_c)
         tau = nu / CS2 + 0.5
-        grad_c = gradient(self.lattice, self, x, interior)
+        grad_c, grad_rho = gradients(
+            self.lattice, self, x, interior, self._density if ti.static(self.plan.density_contrast) else None
+        )
         force = self.energy.capillary(self.mu[x], grad_c)
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
-        grad_rho = ti.Vector([0.0] * self.lattice.dim)
-        if ti.static(self.plan.density_contrast):
-            for i in ti.static(range(1, self.lattice.q)):
-                rho_i, _ = self._mixture(self.energy.fluids(self.near(x, i, interior)))
-                for d in ti.static(range(self.lattice.dim)):
-                    if ti.static(self.lattice.c[i][d] != 0):
-                        grad_rho[d] += self.lattice.w[i] * self.lattice.c[i][d] * rho_i
-            grad_rho /= CS2
         force = self.formulation.force(force, grad_rho)
         u = (j + force / 2) / rho
         p = self.formulation.pressure(delta, rho, rho_c, u, grad_rho)
         return h, delta, rho, u, force, tau, grad_rho, p
 
     @ti.func
-    def _phase_cell(self, cur: ti.template(), x, interior: ti.template()):
-        fsrc, fdst = ti.static(self.f[cur], self.f[1 - cur])
+    def _phase_cell(self, step: ti.template(), x, interior: ti.template()):
+        """One fluid cell's step from buffer b to 1 - b (``step`` = (b, out)); with ``out``,
+        its ρ, p and u into ``moments`` too."""
+        b, out = step
         if self._is_fluid(x):
-            h, delta, rho, u, force, tau, grad_rho, p = self._flow(fsrc, x, interior)
+            h, delta, rho, u, force, tau, grad_rho, p = self._flow(b, x, interior)
+            if out:
+                self.moments[x] = ti.Vector([rho, p] + [u[d] for d in ti.static(range(self.lattice.dim))])
             s_even, s_odd = guo_source(self.lattice, u, force)
             s_even = self.formulation.source(self.lattice, s_even, u, grad_rho)
             eq_even, eq_odd = equilibrium(self.lattice, self.formulation.zeroth(delta, p), rho, u)
             h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
             for i in ti.static(range(self.lattice.q)):
-                fdst[i, x] = h[i]
+                self.f[1 - b, i, x] = h[i]
             grad_mu = ti.Matrix.zero(float, self.energy.n_potentials, self.lattice.dim)
             if ti.static(self.drifting):
                 grad_mu = gradient(self.lattice, self.mu_near, x, interior)
             for k in ti.static(range(self.n_evolved)):
-                total = self._ch_pull(self.g[k][cur], x, interior).sum()
+                total = self._ch_pull(k, b, x, interior).sum()
                 if ti.static(self.energy.fickian[k]):
                     total += self._fick(x, k, interior)
                 uk = u
                 if ti.static(self.energy.drifts[k]):
                     uk += self.energy.drift(self.c[x], grad_mu, k)
-                self._ch_write(self.g[k][1 - cur], x, total, k, self.c[x], self.mu[x], uk)
+                self._ch_write(self.g[k], 1 - b, x, total, k, self.c[x], self.mu[x], uk)
 
     @ti.kernel
-    def _phase_step_kernel(self, cur: ti.template()):
-        self.boundaries.cells(self._phase_cell, cur)
-
-    @ti.kernel
-    def _phase_moments_kernel(
-        self, src: ti.template(), rho: ti.types.ndarray(), u: ti.types.ndarray(), p: ti.types.ndarray()
-    ):
-        for x in ti.grouped(ti.ndrange(*self.shape)):
-            r, v, pr = 1.0, ti.Vector([0.0] * self.lattice.dim), 0.0
-            if self._is_fluid(x):
-                h, delta, r, v, force, tau, grad_rho, pr = self._flow(src, x, False)
-            rho[x] = r
-            p[x] = pr
-            for d in ti.static(range(self.lattice.dim)):
-                u[x, d] = v[d]
+    def _phase_step_kernel(self, b: ti.i32, out: ti.i32):
+        """One step from buffer b to 1 - b; with ``out``, the moments of buffer b too
+        (a read-out steps into the spare buffer and keeps b: one compiled step serves
+        both)."""
+        self.boundaries.cells(self._phase_cell, (b, out))
 
     def _refresh(self):
         """c and μ of the current state (read by the step and the read-outs)."""
@@ -347,20 +344,22 @@ class PhaseFieldSolver(LatticeSolver):
 
     def _step_once(self):
         self._refresh()
-        self._phase_step_kernel(self.current)
+        self._phase_step_kernel(self.current, 0)
         self.current = 1 - self.current
         return self.units.dt
 
     def _state_fields(self):
-        return {"f": self.f[self.current], **{f"g{k}": g[self.current] for k, g in enumerate(self.g)}}
+        return {
+            "f": Buffer(self.f, self.current),
+            **{f"g{k}": Buffer(g, self.current) for k, g in enumerate(self.g)},
+        }
 
     # ---------------------------------------------------------------- read-out
     def lattice_fields(self):
         self._refresh()
-        rho = np.zeros(self.shape, self.dtype)
-        u = np.zeros(self.shape + (self.lattice.dim,), self.dtype)
-        p = np.zeros(self.shape, self.dtype)
-        self._phase_moments_kernel(self.f[self.current], rho, u, p)
+        self._phase_step_kernel(self.current, 1)
+        moments = self.moments.to_numpy()
+        rho, p, u = moments[..., 0], moments[..., 1], moments[..., 2:]
         rows, shift = self.energy.transform
         c = self.c.to_numpy() @ np.array(rows, self.dtype).T + np.array(shift, self.dtype)
         names = self.plan.names
@@ -385,7 +384,7 @@ class PhaseFieldSolver(LatticeSolver):
         totals of the evolved variables (the last fluid's from the number of fluid cells
         less the others'), and that integer total (``exact``, FIXED_POINT per cell)."""
         fluid = ~self.solid_mask()
-        totals = [int(g[self.current].to_numpy().astype(np.int64)[:, fluid].sum()) for g in self.g]
+        totals = [int(Buffer(g, self.current).to_numpy().astype(np.int64)[:, fluid].sum()) for g in self.g]
         cells = int(fluid.sum()) * FIXED_POINT
         rows, shift = self.energy.transform
         exact = [

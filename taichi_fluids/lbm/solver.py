@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 import taichi as ti
+from taichi.lang.util import to_numpy_type
 
 from .. import physics, runtime
 from ..simulation import Amount, Simulation
@@ -29,22 +30,54 @@ SPEED_LIMIT = 0.3  # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about 
 
 
 def populations_field(dtype, q, shape, rows=False):
-    """A field indexed [i, x, y(, z)] in the layout its backend runs fastest:
-    row-wise with ``rows`` (``boundary.row_wise``; each row along the last axis a block of
-    its own, so that the row loops of ``Boundaries.cells`` address it with 64-bit
-    offsets from the row's start, which LLVM vectorises; a flat field's 32-bit
-    linear index defeats that), direction-major on GPUs (neighbouring threads
-    read neighbouring addresses), cell-major otherwise (the Q values of a cell
-    share cache lines)."""
+    """Two buffers of Q populations per cell, indexed [b, i, x, y(, z)]: a step reads
+    buffer b and writes buffer 1 - b, with b a kernel argument (one compiled step for
+    both directions). The layout is the one its backend runs fastest: row-wise with
+    ``rows`` (``boundary.row_wise``; each row along the last axis a block of its own,
+    so that the row loops of ``Boundaries.cells`` address it with 64-bit offsets from
+    the row's start, which LLVM vectorises; a flat field's 32-bit linear index
+    defeats that), direction-major on GPUs (neighbouring threads read neighbouring
+    addresses), cell-major otherwise (the Q values of a cell share cache lines)."""
     f = ti.field(dtype)
     d = len(shape)
     if rows:
-        ti.root.dense(ti.axes(*range(d)), (q,) + tuple(shape[:-1])).dense(ti.axes(d), shape[-1]).place(f)
+        ti.root.dense(ti.axes(*range(d + 1)), (2, q) + tuple(shape[:-1])).dense(
+            ti.axes(d + 1), shape[-1]
+        ).place(f)
     elif runtime.arch() != "cpu":
-        ti.root.dense(ti.axes(*range(d + 1)), (q,) + tuple(shape)).place(f)
+        ti.root.dense(ti.axes(*range(d + 2)), (2, q) + tuple(shape)).place(f)
     else:
-        ti.root.dense(ti.axes(*range(1, d + 1)), tuple(shape)).dense(ti.axes(0), q).place(f)
+        ti.root.dense(ti.axes(0, *range(2, d + 2)), (2,) + tuple(shape)).dense(ti.axes(1), q).place(f)
     return f
+
+
+@ti.kernel
+def _buffer_out(f: ti.template(), b: ti.i32, a: ti.types.ndarray()):
+    for x in ti.grouped(ti.ndrange(*f.shape[1:])):
+        a[x] = f[b, x]
+
+
+@ti.kernel
+def _buffer_in(f: ti.template(), b: ti.i32, a: ti.types.ndarray()):
+    for x in ti.grouped(ti.ndrange(*f.shape[1:])):
+        f[b, x] = a[x]
+
+
+class Buffer:
+    """Buffer ``b`` of a ``populations_field``, read and written as one array (Q, *cells):
+    the state ``Simulation.state`` keeps and ``restore`` sets back."""
+
+    def __init__(self, field, b):
+        self.field, self.b = field, b
+        self.shape = tuple(field.shape[1:])
+
+    def to_numpy(self):
+        a = np.empty(self.shape, to_numpy_type(self.field.dtype))
+        _buffer_out(self.field, self.b, a)
+        return a
+
+    def from_numpy(self, a):
+        _buffer_in(self.field, self.b, np.ascontiguousarray(a, to_numpy_type(self.field.dtype)))
 
 
 @ti.data_oriented
@@ -99,7 +132,7 @@ class LatticeSolver(Simulation):
         real = runtime.real()
         self.dtype = np.float32 if real == ti.f32 else np.float64
         self.rows = self.SWEEP_ROWS and row_wise(scene.dim)
-        self.f = [populations_field(real, lat.q, self.shape, self.rows) for _ in range(2)]
+        self.f = populations_field(real, lat.q, self.shape, self.rows)
         self.solid = None
         if self.plan.obstacles:
             self.solid = cells_field(ti.u8, self.shape, rows=self.rows)
@@ -144,20 +177,22 @@ class LatticeSolver(Simulation):
         return u
 
     @ti.kernel
-    def _init_kernel(self, dst: ti.template(), drho: ti.types.ndarray(), u: ti.types.ndarray()):
+    def _init_kernel(self, dst: ti.template(), b: ti.i32, drho: ti.types.ndarray(), u: ti.types.ndarray()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             v = ti.Vector([u[x, d] for d in ti.static(range(self.lattice.dim))])
             if ti.static(self.plan.gravity):
                 v -= ti.Vector(self.gravity) / 2  # so that (Σ f c + F/2)/ρ = u at t = 0
             even, odd = equilibrium(self.lattice, drho[x], 1 + drho[x], v)
             for i in ti.static(range(self.lattice.q)):
-                dst[i, x] = even[i] + odd[i]
+                dst[b, i, x] = even[i] + odd[i]
 
     # ------------------------------------------------------------------ step
     @ti.func
-    def _pull(self, src: ti.template(), x, interior: ti.template()):
-        """Populations arriving at cell x, their sum Σh and first moment Σ h c."""
-        h = ti.Vector([self.boundaries.pull(src, x, i, interior) for i in ti.static(range(self.lattice.q))])
+    def _pull(self, b, x, interior: ti.template()):
+        """Populations of buffer b arriving at cell x, their sum Σh and first moment Σ h c."""
+        h = ti.Vector(
+            [self.boundaries.pull(self.f, b, x, i, interior) for i in ti.static(range(self.lattice.q))]
+        )
         j = ti.Vector([0.0] * self.lattice.dim)
         for i in ti.static(range(self.lattice.q)):
             for d in ti.static(range(self.lattice.dim)):
@@ -209,7 +244,7 @@ class LatticeSolver(Simulation):
 
     def populations(self):
         """The stored shifted populations h = f - w, shape (Q, *cells)."""
-        return self.f[self.current].to_numpy()
+        return Buffer(self.f, self.current).to_numpy()
 
     def mass(self):
         """Total lattice mass Σ_fluid Σ_i f_i, summed in f64."""
@@ -232,7 +267,7 @@ class LatticeSolver(Simulation):
 
     # ------------------------------------------------------- blow-up guard
     def _state_fields(self):
-        return {"f": self.f[self.current]}
+        return {"f": Buffer(self.f, self.current)}
 
     def _blowup(self):
         f = self.lattice_fields()
@@ -258,14 +293,14 @@ class LBMSolver(LatticeSolver):
 
     def __init__(self, scene, resolution, collision="bgk", verbose=True, **options):
         super().__init__(scene, resolution, collision, **options)
-        self._init_kernel(self.f[self.current], np.zeros(self.shape, self.dtype), self._initial_velocity())
+        self._init_kernel(self.f, self.current, np.zeros(self.shape, self.dtype), self._initial_velocity())
         self._ready(verbose)
 
     @ti.func
-    def _arrive(self, src: ti.template(), x, interior: ti.template()):
-        """Populations arriving at cell x, with ρ - 1, ρ, u (Guo: u = (Σ f c + F/2)/ρ)
+    def _arrive(self, b, x, interior: ti.template()):
+        """Populations of buffer b arriving at cell x, with ρ - 1, ρ, u (Guo: u = (Σ f c + F/2)/ρ)
         and the body force density F."""
-        h, drho, j = self._pull(src, x, interior)
+        h, drho, j = self._pull(b, x, interior)
         rho = 1 + drho
         force = ti.Vector([0.0] * self.lattice.dim)
         if ti.static(self.plan.gravity):
@@ -273,11 +308,10 @@ class LBMSolver(LatticeSolver):
         return h, drho, rho, (j + force / 2) / rho, force
 
     @ti.func
-    def _step_cell(self, cur: ti.template(), x, interior: ti.template()):
-        """One cell's step from buffer ``cur`` to the other; a solid cell keeps its
+    def _step_cell(self, b, x, interior: ti.template()):
+        """One cell's step from buffer b to the other; a solid cell keeps its
         populations (computed and discarded, so that the loop has no branch)."""
-        src, dst = ti.static(self.f[cur], self.f[1 - cur])
-        h, drho, rho, u, force = self._arrive(src, x, interior)
+        h, drho, rho, u, force = self._arrive(b, x, interior)
         s_even = ti.Vector([0.0] * self.lattice.q)
         s_odd = ti.Vector([0.0] * self.lattice.q)
         if ti.static(self.plan.gravity):
@@ -286,13 +320,14 @@ class LBMSolver(LatticeSolver):
         h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, ti.static(self.units.tau))
         fluid = self._is_fluid(x)
         for i in ti.static(range(self.lattice.q)):
-            dst[i, x] = ti.select(fluid, h[i], src[i, x]) if ti.static(self.plan.obstacles) else h[i]
+            self.f[1 - b, i, x] = (
+                ti.select(fluid, h[i], self.f[b, i, x]) if ti.static(self.plan.obstacles) else h[i]
+            )
 
     @ti.kernel
-    def _step_kernel(self, cur: ti.template()):
-        """One step from buffer ``cur`` (an int: a cheaper launch than fields as
-        template arguments)."""
-        self.boundaries.cells(self._step_cell, cur)
+    def _step_kernel(self, b: ti.i32):
+        """One step from buffer b to 1 - b."""
+        self.boundaries.cells(self._step_cell, b)
 
     def _step_once(self):
         self._step_kernel(self.current)
@@ -300,11 +335,11 @@ class LBMSolver(LatticeSolver):
         return self.units.dt
 
     @ti.kernel
-    def _moments_kernel(self, src: ti.template(), rho: ti.types.ndarray(), u: ti.types.ndarray()):
+    def _moments_kernel(self, b: ti.i32, rho: ti.types.ndarray(), u: ti.types.ndarray()):
         for x in ti.grouped(ti.ndrange(*self.shape)):
             r, v = 1.0, ti.Vector([0.0] * self.lattice.dim)
             if self._is_fluid(x):
-                h, drho, r, v, force = self._arrive(src, x, False)
+                h, drho, r, v, force = self._arrive(b, x, False)
             rho[x] = r
             for d in ti.static(range(self.lattice.dim)):
                 u[x, d] = v[d]
@@ -312,7 +347,7 @@ class LBMSolver(LatticeSolver):
     def lattice_fields(self):
         rho = np.zeros(self.shape, self.dtype)
         u = np.zeros(self.shape + (self.lattice.dim,), self.dtype)
-        self._moments_kernel(self.f[self.current], rho, u)
+        self._moments_kernel(self.current, rho, u)
         return {"rho": rho, "u": u, "p": CS2 * (rho - 1), "solid": self.solid_mask()}
 
     def amounts(self):

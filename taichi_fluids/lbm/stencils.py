@@ -33,14 +33,28 @@ def laplacian_eigenvalues(flow_lattice, scalar_lattice):
 def gradient(lat: ti.template(), field: ti.template(), x, interior: ti.template()):
     """(1/c_s²) Σ w_i e_i φ(x + e_i) for a vector φ (``field.near(x, i, interior)``
     gives φ(x + e_i)): the matrix whose row k is ∇φ_k."""
+    grad, _ = gradients(lat, field, x, interior, None)
+    return grad
+
+
+@ti.func
+def gradients(lat: ti.template(), field: ti.template(), x, interior: ti.template(), g: ti.template()):
+    """``gradient`` of φ and, where ``g`` (a scalar function of φ) is given, the same
+    stencil's ∇g(φ): one read of each neighbour serves both."""
     v0 = field.near(x, 0, interior)
     cols = [v0 * 0 for _ in ti.static(range(lat.dim))]
+    grad_g = ti.Vector([v0[0] * 0] * lat.dim)
     for i in ti.static(range(1, lat.q)):
         v = field.near(x, i, interior)
+        gi = v[0] * 0
+        if ti.static(g):
+            gi = g(v)
         for d in ti.static(range(lat.dim)):
             if ti.static(lat.c[i][d] != 0):
                 cols[d] += lat.w[i] * lat.c[i][d] * v
-    return ti.Matrix.cols(cols) / lat.cs2
+                if ti.static(g):
+                    grad_g[d] += lat.w[i] * lat.c[i][d] * gi
+    return ti.Matrix.cols(cols) / lat.cs2, grad_g / lat.cs2
 
 
 @ti.func

@@ -7,13 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import taichi as ti
+from helpers import HUNG
 
 import taichi_fluids as tf
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def run(*args, timeout=300):
+def run(*args, timeout=HUNG):
     return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT, timeout=timeout)
 
 
@@ -138,7 +139,7 @@ def test_ink_diffuses_at_the_scene_diffusivity(tmp_path, arch):
 @pytest.mark.slow
 def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
     """The headline demo as README runs it: one drop, then two, no amount lost."""
-    r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path), timeout=900)
+    r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr[-3000:]
     history = r.stdout.split("drops over time:")[1].splitlines()[0]
     counts = [int(part.split(":")[1]) for part in history.split(",")]

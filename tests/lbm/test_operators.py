@@ -232,21 +232,22 @@ def test_pull_streaming(lat, shape, sides, obstacles):
     if obstacles:
         solid = cells_field(ti.u8, shape, rows=rows)
         solid.from_numpy(mask)
-    src, dst = (populations_field(ti.f32, lat.q, shape, rows) for _ in range(2))
-    src.from_numpy(np.arange(lat.q * cells, dtype=np.float32).reshape((lat.q,) + shape))
+    f = populations_field(ti.f32, lat.q, shape, rows)  # buffer 1 labelled, streamed into 0
+    label = np.arange(lat.q * cells, dtype=np.float32).reshape((lat.q,) + shape)
+    f.from_numpy(np.stack([np.zeros_like(label), label]))
     boundaries = Boundaries(lat, sides, shape, solid, rows)
 
     @ti.func
-    def cell(unused: ti.template(), x, interior: ti.template()):
+    def cell(b, x, interior: ti.template()):
         for i in ti.static(range(lat.q)):
-            dst[i, x] = boundaries.pull(src, x, i, interior)
+            f[1 - b, i, x] = boundaries.pull(f, b, x, i, interior)
 
     @ti.kernel
-    def stream():
-        boundaries.cells(cell, ())
+    def stream(b: ti.i32):
+        boundaries.cells(cell, b)
 
-    stream()
-    label = dst.to_numpy().astype(np.int64)
+    stream(1)
+    label = f.to_numpy()[0].astype(np.int64)
     rules = set()
     for x in zip(*np.nonzero(mask == 0)):
         for i in range(lat.q):

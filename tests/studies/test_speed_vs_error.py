@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import HUNG
 
 from taichi_fluids.studies.speed_vs_error import CASES
 
@@ -21,7 +22,7 @@ def test_quick_report_runs_every_case_and_option(tmp_path):
         capture_output=True,
         text=True,
         cwd=ROOT,
-        timeout=900,
+        timeout=HUNG,
     )
     assert r.returncode == 0, r.stderr[-3000:]
     [path] = tmp_path.glob("speed_vs_error_*.json")
@@ -65,7 +66,7 @@ def test_bench_command_takes_the_same_options(tmp_path):
         capture_output=True,
         text=True,
         cwd=ROOT,
-        timeout=300,
+        timeout=HUNG,
     )
     assert r.returncode == 0, r.stderr[-3000:]
     assert "fickian_mixing" in r.stdout and "results in" in r.stdout
@@ -74,6 +75,6 @@ def test_bench_command_takes_the_same_options(tmp_path):
         capture_output=True,
         text=True,
         cwd=ROOT,
-        timeout=300,
+        timeout=HUNG,
     )
     assert bad.returncode == 2 and "unknown cases ['nope']" in bad.stderr
