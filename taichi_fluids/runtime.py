@@ -56,8 +56,7 @@ def init(arch=None, precision="f32", quiet=True, **taichi_options):
         default_fp=PRECISIONS[precision],
         default_ip=ti.i32,
         log_level=ti.WARN if quiet else ti.INFO,
-        offline_cache=True,
-        **{**COMPILE, **taichi_options},
+        **{"offline_cache": True, **COMPILE, **taichi_options},
     )
     used = _arch_name(ti.lang.impl.current_cfg().arch)
     if arch not in ("gpu", used):
