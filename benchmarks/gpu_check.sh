@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The GPU check in one go (under 10 minutes): the test suite, the throughput
-# benchmark and the 3D phase step's compile time (the package's options against
-# Taichi's defaults) on CUDA, results in OUTDIR (default gpu_check/).
+# benchmark and the 3D phase step's compile time (with Taichi's IR passes and
+# with fewer) on CUDA, results in OUTDIR (default gpu_check/).
 # Wheels in .whl/ (taichi and what the machine lacks) are installed first; for a
 # Python 3.12 x86-64 machine without taichi (about 56 MB):
 #   python3 -m pip download --no-deps --only-binary=:all: --python-version 3.12 \
@@ -22,7 +22,7 @@ rc=0
 timeout 230 python3 -m pytest -q --arch cuda -p no:cacheprovider 2>&1 | tee "$out/tests.txt" || rc=1
 timeout 60 python3 benchmarks/throughput.py --arch cuda --json "$out/throughput.json" 2>&1 \
   | tee "$out/throughput.txt" || rc=1
-for defaults in "" --taichi-defaults; do
-  timeout 150 python3 benchmarks/compile_time.py --arch cuda $defaults 2>&1 | tee -a "$out/compile_time.txt" || rc=1
+for passes in "" --fewer-passes; do
+  timeout 150 python3 benchmarks/compile_time.py --arch cuda $passes 2>&1 | tee -a "$out/compile_time.txt" || rc=1
 done
 exit $rc

@@ -17,13 +17,6 @@ PRECISIONS = {"f32": ti.f32, "f64": ti.f64}
 
 _state = {}
 
-COMPILE = {"advanced_optimization": False, "cfg_optimization": False}
-"""Taichi's own IR optimisations are left to the backend compiler: their control-flow
-passes grow with blocks times stores and took minutes on the fused 3D phase-field
-step, while LLVM's passes do the same clean-up (D2Q9 and phase-field MLUPS unchanged
-on the CPU, the 3D phase step compiled 3x faster; docs/performance.md). Passing
-either option to ``init`` overrides it."""
-
 
 def init(arch=None, precision="f32", quiet=True, **taichi_options):
     """Start Taichi once per process; return the name of the backend in use.
@@ -56,7 +49,7 @@ def init(arch=None, precision="f32", quiet=True, **taichi_options):
         default_fp=PRECISIONS[precision],
         default_ip=ti.i32,
         log_level=ti.WARN if quiet else ti.INFO,
-        **{"offline_cache": True, **COMPILE, **taichi_options},
+        **{"offline_cache": True, **taichi_options},
     )
     used = _arch_name(ti.lang.impl.current_cfg().arch)
     if arch not in ("gpu", used):

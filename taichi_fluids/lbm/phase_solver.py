@@ -359,7 +359,7 @@ class PhaseFieldSolver(LatticeSolver):
         self._refresh()
         self._phase_step_kernel(self.current, 1)
         moments = self.moments.to_numpy()
-        rho, p, u = moments[..., 0], moments[..., 1], moments[..., 2:]
+        rho, p, u = (np.ascontiguousarray(m) for m in (moments[..., 0], moments[..., 1], moments[..., 2:]))
         rows, shift = self.energy.transform
         c = self.c.to_numpy() @ np.array(rows, self.dtype).T + np.array(shift, self.dtype)
         names = self.plan.names
