@@ -14,9 +14,10 @@ once: 3·Qg·4 B), c (written, read by the potential and the step: 12 B) and μ
 (written, read: 8 B): two fluids 152 B in 2D (D2Q9 + D2Q5), 256 B in 3D
 (D3Q19 + D3Q7); three fluids 232 B and 360 B. Three fluids of which two mix
 ("3 mix": the heavy liquid dissolves in the water, oil apart) have one phase
-potential μ (8 B, read once more for the members' drift: 4 B) and add each
-evolved variable's composition y and phase share (written, read: 16 B each):
-260 B and 388 B. SPH: a two-layer tank (ratio 10, density contrast, gravity) of
+potential μ (8 B, read once more for the members' drift: 4 B), add each
+evolved variable's composition y and phase share (written, read: 16 B each)
+and the mixing member's integer face flux per axis (written, read: 8 B each):
+276 B and 412 B. SPH: a two-layer tank (ratio 10, density contrast, gravity) of
 about 10⁴ and 10⁵ particles in 2D and 3D, every step a full sort, density,
 force and integration pass. The host overhead per step is the wall time per
 step of an 8² box (single phase and two fluids), where the work on the cells is
@@ -112,6 +113,7 @@ def bytes_per_field(fluids, dim, mix=False):
         moved["mu"] = evolved * 8  # written, read
     if mix:
         moved["y, share"] = evolved * 16  # written, read
+        moved["flux"] = (evolved - 1) * dim * 8  # the members' face fluxes: written, read
         moved["mu"] = (evolved - 1) * (8 + 4)  # one phase potential, read again for the drift
     return moved
 

@@ -89,6 +89,8 @@ class PhaseFieldSolver(LatticeSolver):
         if self.face_fluxes:
             self.y = cells_field(runtime.real(), self.shape, k, self.rows)
             self.share = cells_field(runtime.real(), self.shape, k, self.rows)
+            self.fickian = tuple(j for j in range(k) if self.energy.fickian[j])
+            self.flux = cells_field(ti.i32, self.shape, len(self.fickian) * scene.dim, self.rows)
         self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid, self.rows)
         if self.plan.wetting:
             self.cosines = wall_cosines(self.plan, self.energy.phase_groups)
@@ -216,18 +218,35 @@ class PhaseFieldSolver(LatticeSolver):
             moving += gi
         dst[b, 0, x] = total - moving
 
+    def _axis(self, d, sign):
+        """The scalar lattice's direction ±e_d."""
+        return self.scalar.c.index(tuple(sign * int(a == d) for a in range(self.lattice.dim)))
+
+    @ti.func
+    def _face_fluxes(self, x, interior: ti.template()):
+        """Per Fickian variable k and axis d, the integer amount that Fick's law brings
+        into x from x + e_d in one step (``GroupedEnergy.face_flux``), stored once per
+        face: x + e_d takes the same integer with the opposite sign, so the amounts
+        stay exact integer invariants whatever the compiler does to the float flux."""
+        for n, k in ti.static(enumerate(self.fickian)):
+            for d in ti.static(range(self.lattice.dim)):
+                i = ti.static(self._axis(d, 1))
+                y, inside = self.scalar_boundaries.neighbour(self.y, x, i, interior)
+                share, _ = self.scalar_boundaries.neighbour(self.share, x, i, interior)
+                flux = self.energy.face_flux(self.y[x], self.share[x], y, share, k)
+                self.flux[x][n * self.lattice.dim + d] = ti.select(
+                    inside, ti.cast(flux * FIXED_POINT, ti.i32), 0
+                )
+
     @ti.func
     def _fick(self, x, k: ti.template(), interior: ti.template()):
-        """Integer amount of fluid k that Fick's law brings into x from its axis
-        neighbours in one step (``GroupedEnergy.face_flux``); each face's flux is the
-        exact negative of its neighbour's, so the amount stays an integer invariant."""
+        """The integer amount of fluid k that Fick's law brings into x in one step: the
+        stored fluxes of its own faces less those of its lower neighbours'."""
         inflow = 0
-        for i in ti.static(range(1, self.scalar.q)):
-            y, inside = self.scalar_boundaries.neighbour(self.y, x, i, interior)
-            share, _ = self.scalar_boundaries.neighbour(self.share, x, i, interior)
-            if inside:
-                flux = self.energy.face_flux(self.y[x], self.share[x], y, share, k)
-                inflow += ti.cast(flux * FIXED_POINT, ti.i32)
+        for d in ti.static(range(self.lattice.dim)):
+            j = ti.static(self.fickian.index(k) * self.lattice.dim + d)
+            below, inside = self.scalar_boundaries.neighbour(self.flux, x, self._axis(d, -1), interior)
+            inflow += self.flux[x][j] - ti.select(inside, below[j], 0)
         return inflow
 
     @ti.func
@@ -245,6 +264,8 @@ class PhaseFieldSolver(LatticeSolver):
         if self._is_fluid(x):
             for k in ti.static(range(self.n_evolved)):
                 self.c[x][k] = self._ch_pull(k, b, x, interior).sum() / FIXED_POINT
+            if ti.static(self.face_fluxes):
+                self.y[x], self.share[x] = self.energy.composition(self.c[x])
 
     @ti.kernel
     def _concentration_kernel(self, b: ti.i32):
@@ -257,7 +278,7 @@ class PhaseFieldSolver(LatticeSolver):
                 self.c[x], laplacian(self.lattice, self, x, self.c[x], interior)
             )
             if ti.static(self.face_fluxes):
-                self.y[x], self.share[x] = self.energy.composition(self.c[x])
+                self._face_fluxes(x, interior)
 
     @ti.kernel
     def _potential_kernel(self):
@@ -338,7 +359,8 @@ class PhaseFieldSolver(LatticeSolver):
         self.boundaries.cells(self._phase_cell, (b, out))
 
     def _refresh(self):
-        """c and μ of the current state (read by the step and the read-outs)."""
+        """c, μ and the Fickian face fluxes of the current state (read by the step and the
+        read-outs)."""
         self._concentration_kernel(self.current)
         self._potential_kernel()
 

@@ -161,7 +161,7 @@ def test_throughput_benchmark_harness(tmp_path):
     assert all(v > 0 for v in result["host_overhead_us_per_step"].values())
     assert [row["fluids"] for row in result["rows"]] == [1, 1, 2, 3, 3]
     assert [row["mixing"] for row in result["rows"]] == [False] * 4 + [True]
-    assert [row["bytes_per_cell"] for row in result["rows"]] == [72, 152, 152, 232, 260]
+    assert [row["bytes_per_cell"] for row in result["rows"]] == [72, 152, 152, 232, 276]
     assert all(row["mlups"] > 0 and 0 < row["percent_of_roofline"] for row in result["rows"])
     assert [row["particles"] for row in result["sph"]] == [400]
     assert result["sph"][0]["particle_steps_per_s"] > 0

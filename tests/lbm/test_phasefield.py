@@ -228,6 +228,28 @@ def test_ink_follows_erf_in_water_under_oil():
     assert exact(sim.amounts()) == totals
 
 
+def test_ink_blob_in_walled_box_keeps_exact_amounts():
+    """An ink blob spreading against the walls of a closed box beside an oil drop: each
+    face's Fickian flux is one stored integer, so every amount stays an exact invariant
+    (the float flux recomputed on either side of a face differs in its last bit under
+    fast math, which moved ink and water by tens of units in ten steps)."""
+    n = 48
+    scene = ink_water_oil(
+        (n * DX, n * DX),
+        [
+            tf.Region("ink", tf.Circle((10 * DX, 24 * DX), 8 * DX)),
+            tf.Region("oil", tf.Circle((34 * DX, 24 * DX), 8 * DX)),
+        ],
+        0.05 * DX * DX / DT,
+    )
+    sim = tf.simulate(scene, resolution=n, velocity=0.0, verbose=False)
+    totals = exact(sim.amounts())
+    sim.step(200)
+    assert exact(sim.amounts()) == totals
+    ink = sim.lattice_fields()["concentration"]["ink"]
+    assert ink[0, 24] > 0.05  # the ink reached the wall
+
+
 def test_oil_drop_in_inky_water_keeps_laplace_and_composition():
     """An oil drop (R = 12) in water carrying ink at composition ½: the pressure jump
     stays within 5 % of σ/R, the ink's share of the water stays uniform (10⁻³), the
