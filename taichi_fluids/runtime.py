@@ -107,6 +107,24 @@ def real():
     return PRECISIONS[_state.get("precision", "f32")]
 
 
+DISPATCH_S = 100e-6  # what a parallel loop of Taichi's CPU backend costs beyond a serial one
+SPEEDUP = 0.6  # a parallel loop's speed-up per thread on the CPU backend
+
+
+def serial(items, seconds_each):
+    """Whether a loop of ``items`` iterations of about ``seconds_each`` on one core
+    runs faster serially on Taichi's CPU backend, where each parallel loop wakes the
+    thread pool (DISPATCH_S) and T threads run it about SPEEDUP·T times as fast
+    (docs/performance.md): always with one thread, below DISPATCH_S / (1 - 1/(SPEEDUP·T))
+    of work with more; never on a GPU. For ``ti.loop_config(serialize=...)``: the
+    loop's results do not change."""
+    cfg = ti.lang.impl.current_cfg()
+    if cfg.arch not in (ti.x64, ti.arm64):
+        return False
+    gain = 1 - 1 / (SPEEDUP * cfg.cpu_max_num_threads)
+    return gain <= 0 or items * seconds_each * gain < DISPATCH_S
+
+
 def require():
     """Initialise with the defaults if nobody did yet; return the backend in use."""
     return _state.get("arch") or init()

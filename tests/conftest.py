@@ -1,5 +1,10 @@
 """One Taichi backend per test session: ``--arch cpu`` (default) or ``--arch vulkan``
-for the portability pass (``--arch cuda`` on a GPU machine)."""
+for the portability pass (``--arch cuda`` on a GPU machine). Under ``pytest -n``
+each worker's CPU backend (and the demos it starts) gets its share of the cores
+(``TI_CPU_MAX_NUM_THREADS``), so the workers' thread pools do not wait on each
+other's preempted threads at every parallel loop."""
+
+import os
 
 import pytest
 
@@ -9,6 +14,9 @@ def pytest_addoption(parser):
 
 
 def pytest_configure(config):
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if workers > 1:
+        os.environ.setdefault("TI_CPU_MAX_NUM_THREADS", str(max(1, (os.cpu_count() or 1) // workers)))
     config.addinivalue_line("markers", "portable: runs in the portability pass on every backend")
     config.addinivalue_line("markers", "slow: longer runs (still part of CI)")
 

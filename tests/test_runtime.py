@@ -1,5 +1,7 @@
 """runtime.init: the one ti.init, the arch really used, refusals."""
 
+import os
+
 import pytest
 from helpers import run_python, vulkan_available
 
@@ -44,3 +46,18 @@ def test_fallback_is_reported():
         pytest.skip("this machine has CUDA")
     assert last == "cpu"
     assert "asked for arch='cuda', but Taichi runs on 'cpu'" in r.stdout
+
+
+def test_small_loops_run_serially_on_the_cpu(arch):
+    """A loop under the thread pool's wake-up cost runs serially; a second of work runs
+    parallel wherever there is more than one thread (and always on a GPU); a worker
+    of ``pytest -n`` gets its share of the cores (conftest)."""
+    import taichi as ti
+
+    threads = ti.lang.impl.current_cfg().cpu_max_num_threads
+    assert runtime.serial(10, 1e-9) == (arch == "cpu")
+    assert runtime.serial(10**6, 1e-6) == (arch == "cpu" and threads == 1)
+    # two threads: the break-even is DISPATCH_S / (1 - 1/(2 SPEEDUP)) of work, 600 µs
+    assert round(runtime.DISPATCH_S / (1 - 1 / (2 * runtime.SPEEDUP)) * 1e6) == 600
+    if "TI_CPU_MAX_NUM_THREADS" in os.environ and arch == "cpu":
+        assert threads == int(os.environ["TI_CPU_MAX_NUM_THREADS"])

@@ -42,13 +42,14 @@ def cells_field(dtype, shape, n=None, rows=False):
 
 @ti.data_oriented
 class Boundaries:
-    def __init__(self, lat, sides, shape, solid=None, rows=False):
+    def __init__(self, lat, sides, shape, solid=None, rows=False, serial=False):
         self.lat = lat
         self.sides = sides  # per axis: (kind at the low side, kind at the high side)
         self.shape = tuple(shape)
         self.solid = solid  # u8 field, 1 in obstacle cells; None without obstacles
         self.has_solid = solid is not None
         self.rows = rows  # fields stored and swept row by row (``cells``)
+        self.serial = serial  # ``cells`` sweeps serially (a small grid: ``runtime.serial``)
 
     def _inflow_kind(self, i, d):
         """Kind of the side that direction i's source crosses on axis d."""
@@ -79,10 +80,12 @@ class Boundaries:
         off, go through the checked path). Elsewhere: one iteration per cell."""
         n = ti.static(self.shape)
         if ti.static(not self.rows):
+            ti.loop_config(serialize=self.serial)
             for x in ti.grouped(ti.ndrange(*n)):
                 body(args, x, False)
         else:
             ti.static_assert(len(n) == 2, "the row sweep is 2D (row_wise)")
+            ti.loop_config(serialize=self.serial)
             for x in range(n[0]):
                 if x == 0 or x == n[0] - 1 or ti.static(n[1] < 3):
                     for y in range(n[1]):

@@ -46,6 +46,7 @@ class PhaseFieldSolver(LatticeSolver):
     """
 
     SWEEP_ROWS = False
+    CELL_S = 150e-9  # the fused step's loop, 2D
 
     def __init__(
         self,
@@ -91,7 +92,9 @@ class PhaseFieldSolver(LatticeSolver):
             self.share = cells_field(runtime.real(), self.shape, k, self.rows)
             self.fickian = tuple(j for j in range(k) if self.energy.fickian[j])
             self.flux = cells_field(ti.i32, self.shape, len(self.fickian) * scene.dim, self.rows)
-        self.scalar_boundaries = Boundaries(self.scalar, self.plan.sides, self.shape, self.solid, self.rows)
+        self.scalar_boundaries = Boundaries(
+            self.scalar, self.plan.sides, self.shape, self.solid, self.rows, self.serial
+        )
         if self.plan.wetting:
             self.cosines = wall_cosines(self.plan, self.energy.phase_groups)
             self.wetted = len(self.energy.phase_groups) - 1  # evolved phase variables

@@ -99,6 +99,7 @@ class LatticeSolver(Simulation):
     RATE_UNIT = "MLUPS"  # of points (cells) × steps per second, in millions
     POINTS = "cells"
     SWEEP_ROWS = True  # store and sweep the fields row by row where ``row_wise``
+    CELL_S = 25e-9  # one core's time per cell of the step's loop (``runtime.serial``)
 
     def __init__(
         self,
@@ -137,7 +138,8 @@ class LatticeSolver(Simulation):
         if self.plan.obstacles:
             self.solid = cells_field(ti.u8, self.shape, rows=self.rows)
             self.solid.from_numpy(self._obstacle_mask().astype(np.uint8))
-        self.boundaries = Boundaries(lat, self.plan.sides, self.shape, self.solid, self.rows)
+        self.serial = runtime.serial(self.points, self.CELL_S)
+        self.boundaries = Boundaries(lat, self.plan.sides, self.shape, self.solid, self.rows, self.serial)
         self.current = 0
 
     def _ready(self, verbose):

@@ -19,7 +19,11 @@ import math
 
 import taichi as ti
 
+from .. import runtime
+
 BLOCK = 256
+LIGHT_S = 10e-9  # one core's time per particle or cell of a sort loop
+PAIRS_S = {2: 0.3e-6, 3: 1e-6}  # and per particle of a neighbour pass, in 2D and 3D
 
 
 @ti.data_oriented
@@ -57,6 +61,10 @@ class NeighbourGrid:
         self.neighbours = ti.field(ti.i32, (capacity, self.listed))
         self.n_neighbours = ti.field(ti.i32, capacity)
         self.listing = Listing(self)
+        # whether the light loops (sort, integration) and the neighbour passes of a
+        # run this small are faster serial (``runtime.serial``)
+        self.serial_light = runtime.serial(max(capacity, self.n_cells), LIGHT_S)
+        self.serial_pairs = runtime.serial(capacity, PAIRS_S[self.dim])
 
     # ------------------------------------------------------------ rebuild
     def build(self, x, n):
@@ -71,13 +79,16 @@ class NeighbourGrid:
     def rebuild(self, x: ti.template(), n):
         """``build`` inside a caller's kernel: its loops run one after another; the
         neighbour list of the first ``n`` particles last."""
-        for c in self.count:
+        ti.loop_config(serialize=self.serial_light)
+        for c in range(self.n_cells):
             self.count[c] = 0
             self.cursor[c] = 0
+        ti.loop_config(serialize=self.serial_light)
         for i in range(n):
             c = self.flat(self.cell_index(x[i]))
             self.cell[i] = c
             ti.atomic_add(self.count[c], 1)
+        ti.loop_config(serialize=self.serial_light)
         for b in range(self.n_blocks):
             s = 0
             for k in range(b * BLOCK, ti.min((b + 1) * BLOCK, self.n_cells)):
@@ -91,11 +102,14 @@ class NeighbourGrid:
                 t = self.block_total[k]
                 self.block_total[k] = s
                 s += t
+        ti.loop_config(serialize=self.serial_light)
         for k in range(self.n_cells):
             self.start[k] += self.block_total[k // BLOCK]
+        ti.loop_config(serialize=self.serial_light)
         for i in range(n):
             c = self.cell[i]
             self.order[self.start[c] + ti.atomic_add(self.cursor[c], 1)] = i
+        ti.loop_config(serialize=self.serial_light)
         for c in range(self.n_cells):
             a, b = self.start[c], self.start[c] + self.count[c]
             for k in range(a + 1, b):
@@ -105,6 +119,7 @@ class NeighbourGrid:
                     self.order[m + 1] = self.order[m]
                     m -= 1
                 self.order[m + 1] = v
+        ti.loop_config(serialize=self.serial_pairs)
         for i in range(n):
             self.n_neighbours[i] = self.listed + 1  # gather scans the cells ...
             m = 0

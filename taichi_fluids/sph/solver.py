@@ -164,6 +164,7 @@ class SPHSolver(Simulation):
     def _densities(self):
         """The density variable (δ or ρ) and the Tait pressure of every fluid particle."""
         ps = self.particles
+        ti.loop_config(serialize=self.grid.serial_pairs)
         for i in range(self.n_fluid):
             k_i = ps.kind[i]
             s = 0.0
@@ -177,6 +178,7 @@ class SPHSolver(Simulation):
         """Each boundary particle's pressure from its fluid neighbours (Adami, Hu &
         Adams 2012), p_b = Σ_f (p_f + ρ_f g·(x_b - x_f)) W_bf / Σ_f W_bf."""
         ps = self.particles
+        ti.loop_config(serialize=self.grid.serial_pairs)
         for b in range(self.n_fluid, self.n):
             sums = ti.Vector([0.0, 0.0, 0.0])
             self.grid.gather(ps.x, b, self.wall_sum, sums)
@@ -189,6 +191,7 @@ class SPHSolver(Simulation):
         the non-negative floats, which order as the floats do (portable: no float atomics)."""
         ps = self.particles
         self.extremes[None] = ti.Vector([0, 0])
+        ti.loop_config(serialize=self.grid.serial_pairs)
         for i in range(self.n_fluid):
             acc = gravity * ti.Vector(self.gravity) - damping * ps.v[i]
             if ti.static(self.params.tension):
@@ -201,6 +204,7 @@ class SPHSolver(Simulation):
     @ti.func
     def _time_step(self):
         """dt from the limits, and which one is active (an index into LIMITS)."""
+        ti.loop_config(serialize=True)
         for _ in range(1):
             a_max = ti.bit_cast(self.extremes[None][0], self.dt_field.dtype)
             v_max = ti.bit_cast(self.extremes[None][1], self.dt_field.dtype)
@@ -230,6 +234,7 @@ class SPHSolver(Simulation):
             self.tension.update()
         self._forces(damping, gravity)
         self._time_step()
+        ti.loop_config(serialize=self.grid.serial_light)
         for i in range(self.n_fluid):
             dt = self.dt_field[None]
             ps.v[i] += dt * ps.a[i]

@@ -46,6 +46,7 @@ class InterfaceTension:
     @ti.func
     def _colours(self):
         """⟨c^k⟩ of every fluid k at each fluid particle, and Σ_j V_j W_ij."""
+        ti.loop_config(serialize=self.grid.serial_pairs)
         for i in range(self.ps.n_fluid):
             sums = ti.Vector([0.0] * (self.nf + 1))
             self.grid.gather(self.ps.x, i, self.colour_sum, sums)
@@ -55,6 +56,7 @@ class InterfaceTension:
     @ti.func
     def _normals(self):
         """n^k_i, and n̂^k_i where |n^k_i| passes THRESHOLD/h (zero rows elsewhere)."""
+        ti.loop_config(serialize=self.grid.serial_pairs)
         for i in range(self.ps.n_fluid):
             normal = self.normal[i] * 0
             self.grid.gather(self.ps.x, i, self.normal_sum, normal)
@@ -71,6 +73,7 @@ class InterfaceTension:
     @ti.func
     def _curvatures(self):
         """κ^k_i = -Σ_j V_j (n̂^k_j - n̂^k_i)·∇W_ij / Σ_j V_j W_ij."""
+        ti.loop_config(serialize=self.grid.serial_pairs)
         for i in range(self.ps.n_fluid):
             sums = ti.Matrix([[0.0] * self.nf, [0.0] * self.nf])
             self.grid.gather(self.ps.x, i, self.curvature_sum, sums)
