@@ -4,6 +4,7 @@
 backend really in use (``ti.gpu`` and unavailable backends fall back to the CPU
 silently inside Taichi) and refuses f64 where the backend cannot do it.
 ``TAICHI_FLUIDS_ARCH`` sets the default backend when ``arch`` is not given.
+``serial`` says whether a loop is too small for the CPU backend's thread pool.
 """
 
 import os
@@ -117,7 +118,7 @@ def serial(items, seconds_each):
     thread pool (DISPATCH_S) and T threads run it about SPEEDUP·T times as fast
     (docs/performance.md): always with one thread, below DISPATCH_S / (1 - 1/(SPEEDUP·T))
     of work with more; never on a GPU. For ``ti.loop_config(serialize=...)``: the
-    loop's results do not change."""
+    loop computes the same values (bit for bit with ``fast_math=False``)."""
     cfg = ti.lang.impl.current_cfg()
     if cfg.arch not in (ti.x64, ti.arm64):
         return False
