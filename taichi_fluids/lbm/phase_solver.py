@@ -248,7 +248,9 @@ class PhaseFieldSolver(LatticeSolver):
         inflow = 0
         for d in ti.static(range(self.lattice.dim)):
             j = ti.static(self.fickian.index(k) * self.lattice.dim + d)
-            below, inside = self.scalar_boundaries.neighbour(self.flux, x, self._axis(d, -1), interior)
+            below, inside = self.scalar_boundaries.neighbour(
+                self.flux, x, ti.static(self._axis(d, -1)), interior
+            )
             inflow += self.flux[x][j] - ti.select(inside, below[j], 0)
         return inflow
 
