@@ -126,6 +126,18 @@ def serial(items, seconds_each):
     return gain <= 0 or items * seconds_each * gain < DISPATCH_S
 
 
+@ti.func
+def finite(x):
+    """Whether the float x (of the run's precision) is neither infinite nor NaN, read
+    from its exponent bits: fast math lets the compiler assume no NaN and fold x == x."""
+    ok = True
+    if ti.static(real() == ti.f64):
+        ok = (ti.bit_cast(x, ti.u64) & ti.u64(0x7FF0000000000000)) != ti.u64(0x7FF0000000000000)
+    else:
+        ok = (ti.bit_cast(x, ti.u32) & ti.u32(0x7F800000)) != ti.u32(0x7F800000)
+    return ok
+
+
 def require():
     """Initialise with the defaults if nobody did yet; return the backend in use."""
     return _state.get("arch") or init()

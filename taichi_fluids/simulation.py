@@ -6,7 +6,9 @@ A solver provides ``_step_once()`` (one step; returns its time step in seconds),
 ``_state_fields()`` (the Taichi fields that carry the state from step to step),
 ``_blowup()`` (what went wrong, or None), ``steps_in(duration)`` (the steps a
 fixed time step takes for ``duration``, None for an adaptive one), ``amounts()``,
-``fields()`` and ``describe()``; everything else lives here.
+``fields()`` and ``describe()``; everything else lives here. A solver may also run
+several steps per call (``_steps``) and keep the last good state on the device
+(``_keep_state``, ``_restore_state``).
 """
 
 import math
@@ -86,11 +88,19 @@ class Simulation:
         """Simulated seconds."""
         return self._time
 
+    def _steps(self, n: int) -> None:
+        """``n`` steps with no check between them (a solver may run them in fewer calls)."""
+        for _ in range(n):
+            self._time += self._step_once()
+
     def step(self, n: int = 1) -> "Simulation":
         """Advance ``n`` time steps, checking for blow-up every ``check_every`` steps."""
-        for _ in range(int(n)):
-            self._time += self._step_once()
-            self.steps_done += 1
+        n = int(n)
+        while n > 0:
+            k = n if not self.check_every else min(n, self.check_every - self.steps_done % self.check_every)
+            self._steps(k)
+            self.steps_done += k
+            n -= k
             if self.check_every and self.steps_done % self.check_every == 0:
                 self._check()
         return self
@@ -180,9 +190,20 @@ class Simulation:
         for k, f in fields.items():
             f.from_numpy(state[k])
         self.steps_done, self._time = int(state["steps_done"]), float(state["time"])
+        self._keep_good()
+
+    def _keep_state(self):
+        """Keep the present state as the last good one (a solver may keep it on the device)."""
+        self._good = {k: f.to_numpy() for k, f in self._state_fields().items()}
+
+    def _restore_state(self):
+        """Set the state kept by ``_keep_state`` back."""
+        for k, f in self._state_fields().items():
+            f.from_numpy(self._good[k])
 
     def _keep_good(self):
-        self._good = self.state()
+        self._good_at = (self.steps_done, self._time)
+        self._keep_state()
 
     def _check(self):
         problem = self._blowup()
@@ -190,8 +211,9 @@ class Simulation:
             self._keep_good()
             return
         what, fix = problem
-        step, t = self._good["steps_done"], self._good["time"]
-        self.restore(self._good)
+        self._restore_state()
+        self.steps_done, self._time = self._good_at
+        step, t = self.steps_done, self.time
         raise SimulationDiverged(
             f"the run diverged by step {step + self.check_every} (t > {t:.4g} s): {what}; "
             f"state of step {step} restored. {fix}"

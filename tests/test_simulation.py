@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import taichi_fluids as tf
+from taichi_fluids.lbm.solver import GRAPH_STEPS
 from taichi_fluids.simulation import Amount, Simulation
 
 DROP = tf.Scene(
@@ -88,3 +89,38 @@ def test_fixed_steps_split_evenly_and_adaptive_ones_by_time():
         times.append(particles.time)
     assert all(t >= 1e-3 * k / 3 for k, t in zip((1, 2, 3), times))
     assert all(t - 1e-3 * k / 3 <= particles.dt for k, t in zip((1, 2, 3), times))
+
+
+def test_steps_in_one_call_match_steps_one_by_one(sim):
+    """However a run is split into calls (the lattice's graph of GRAPH_STEPS steps, checks
+    between), the same steps give the same state bit for bit."""
+    saved = sim.state()
+    sim.step(2 * GRAPH_STEPS + 3)
+    together = sim.state()
+    sim.restore(saved)
+    for _ in range(2 * GRAPH_STEPS + 3):
+        sim.step(1)
+    one_by_one = sim.state()
+    assert together.keys() == one_by_one.keys()
+    for key, value in together.items():
+        assert np.array_equal(value, one_by_one[key]), key
+
+
+def test_blow_up_found_on_the_device_keeps_the_last_good_state():
+    """A lattice cell made non-finite between checks is caught at the next check (on the
+    device), named, and the last good state comes back bit for bit and runs on."""
+    sim = tf.simulate(DROP, resolution=24, check_every=20, verbose=False)
+    sim.step(20)
+    good = sim.state()
+    sim.step(5)
+    populations = sim.populations()
+    populations[:, 5, 7] = np.nan
+    sim._state_fields()["f"].from_numpy(populations)
+    with pytest.raises(
+        tf.SimulationDiverged, match=r"by step 40 .* non-finite at cell \(\d+, \d+\).* state of step 20"
+    ):
+        sim.step(100)
+    restored = sim.state()
+    assert all(np.array_equal(restored[k], v) for k, v in good.items())
+    sim.step(20)
+    assert sim.steps_done == 40 and np.isfinite(sim.lattice_fields()["rho"]).all()

@@ -100,6 +100,7 @@ class PhaseFieldSolver(LatticeSolver):
             self.wetted = len(self.energy.phase_groups) - 1  # evolved phase variables
             self.wall_normal = cells_field(runtime.real(), self.shape, scene.dim, self.rows)
             self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
+        self._build_kernels()
         u = self._initial_velocity()
         self._init_kernel(self.f, self.current, np.zeros(self.shape, self.dtype), u)
         self._load_concentration(self._initial_concentration(), u)
@@ -272,10 +273,6 @@ class PhaseFieldSolver(LatticeSolver):
             if ti.static(self.face_fluxes):
                 self.y[x], self.share[x] = self.energy.composition(self.c[x])
 
-    @ti.kernel
-    def _concentration_kernel(self, b: ti.i32):
-        self.boundaries.cells(self._concentration_cell, b)
-
     @ti.func
     def _potential_cell(self, unused: ti.template(), x, interior: ti.template()):
         if self._is_fluid(x):
@@ -284,10 +281,6 @@ class PhaseFieldSolver(LatticeSolver):
             )
             if ti.static(self.face_fluxes):
                 self._face_fluxes(x, interior)
-
-    @ti.kernel
-    def _potential_kernel(self):
-        self.boundaries.cells(self._potential_cell, ())
 
     @ti.func
     def _mixture(self, c):
@@ -331,9 +324,9 @@ class PhaseFieldSolver(LatticeSolver):
 
     @ti.func
     def _phase_cell(self, step: ti.template(), x, interior: ti.template()):
-        """One fluid cell's step from buffer b to 1 - b (``step`` = (b, out)); with ``out``,
+        """One fluid cell's step from buffer b to d (``step`` = (b, d, out)); with ``out``,
         its ρ, p and u into ``moments`` too."""
-        b, out = step
+        b, dst, out = step
         if self._is_fluid(x):
             h, delta, rho, u, force, tau, grad_rho, p = self._flow(b, x, interior)
             if out:
@@ -343,7 +336,7 @@ class PhaseFieldSolver(LatticeSolver):
             eq_even, eq_odd = equilibrium(self.lattice, self.formulation.zeroth(delta, p), rho, u)
             h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
             for i in ti.static(range(self.lattice.q)):
-                self.f[1 - b, i, x] = h[i]
+                self.f[dst, i, x] = h[i]
             grad_mu = ti.Matrix.zero(float, self.energy.n_potentials, self.lattice.dim)
             if ti.static(self.drifting):
                 grad_mu = gradient(self.lattice, self.mu_near, x, interior)
@@ -354,14 +347,32 @@ class PhaseFieldSolver(LatticeSolver):
                 uk = u
                 if ti.static(self.energy.drifts[k]):
                     uk += self.energy.drift(self.c[x], grad_mu, k)
-                self._ch_write(self.g[k], 1 - b, x, total, k, self.c[x], self.mu[x], uk)
+                self._ch_write(self.g[k], dst, x, total, k, self.c[x], self.mu[x], uk)
 
-    @ti.kernel
-    def _phase_step_kernel(self, b: ti.i32, out: ti.i32):
-        """One step from buffer b to 1 - b; with ``out``, the moments of buffer b too
-        (a read-out steps into the spare buffer and keeps b: one compiled step serves
-        both)."""
-        self.boundaries.cells(self._phase_cell, (b, out))
+    def _build_kernels(self):
+        """The step's three kernels, with no template argument (a graph runs them):
+        the concentrations of buffer b, the potentials (and Fickian face fluxes), and
+        the step from buffer b to d (with ``out``, the moments of buffer b too: a
+        read-out steps into a spare buffer and keeps b, so one compiled step serves both)."""
+        solver = self
+
+        @ti.kernel
+        def concentration(b: ti.i32):
+            solver.boundaries.cells(solver._concentration_cell, b)
+
+        @ti.kernel
+        def potential():
+            solver.boundaries.cells(solver._potential_cell, ())
+
+        @ti.kernel
+        def step(b: ti.i32, dst: ti.i32, out: ti.i32):
+            solver.boundaries.cells(solver._phase_cell, (b, dst, out))
+
+        self._concentration_kernel, self._potential_kernel, self._phase_step_kernel = (
+            concentration,
+            potential,
+            step,
+        )
 
     def _refresh(self):
         """c, μ and the Fickian face fluxes of the current state (read by the step and the
@@ -369,11 +380,26 @@ class PhaseFieldSolver(LatticeSolver):
         self._concentration_kernel(self.current)
         self._potential_kernel()
 
-    def _step_once(self):
+    def _step_calls(self, src, dst, off):
+        return [
+            (self._concentration_kernel, (src,)),
+            (self._potential_kernel, ()),
+            (self._phase_step_kernel, (src, dst, off)),
+        ]
+
+    def _read_out(self):
+        """ρ, p and u of the current state into ``moments`` (a step into a spare buffer)."""
         self._refresh()
-        self._phase_step_kernel(self.current, 0)
-        self.current = 1 - self.current
-        return self.units.dt
+        self._phase_step_kernel(self.current, self._spare(), 1)
+
+    @ti.func
+    def _moments_at(self, b, x):
+        m = self.moments[x]
+        return m[0], ti.Vector([m[2 + d] for d in ti.static(range(self.lattice.dim))])
+
+    def _first_bad(self):
+        self._read_out()
+        return self._first_bad_kernel(self.current)
 
     def _state_fields(self):
         return {
@@ -383,8 +409,7 @@ class PhaseFieldSolver(LatticeSolver):
 
     # ---------------------------------------------------------------- read-out
     def lattice_fields(self):
-        self._refresh()
-        self._phase_step_kernel(self.current, 1)
+        self._read_out()
         moments = self.moments.to_numpy()
         rho, p, u = (np.ascontiguousarray(m) for m in (moments[..., 0], moments[..., 1], moments[..., 2:]))
         rows, shift = self.energy.transform

@@ -3,10 +3,12 @@ the single-phase one (``LBMSolver``): one fused pull step (stream, moments, coll
 
 One kernel per step reads the Q populations arriving at each cell
 (``boundary.Boundaries.pull``), forms ρ and u with Guo's half-force shift,
-collides (``collision``) and writes the Q post-collision populations to the
-other buffer: 2·Q·4 bytes per cell per step in f32, no atomics. Populations
+collides (``collision``) and writes the Q post-collision populations to
+another buffer: 2·Q·4 bytes per cell per step in f32, no atomics. Populations
 are stored shifted, h_i = f_i - w_i (``collision``), in a memory
-layout chosen per backend (``populations_field``).
+layout chosen per backend (``populations_field``). A compute graph
+(``ti.graph``) runs GRAPH_STEPS steps per call from Python, and the blow-up
+guard checks the state on the device and keeps the last good state there.
 
 Only what the plan needs is compiled: no gravity, no forcing term; no
 obstacles, no solid mask; no free-slip side, no reflection code.
@@ -27,12 +29,16 @@ from .forcing import guo_source
 from .lattice import CS2, for_dim
 
 SPEED_LIMIT = 0.3  # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
+GRAPH_STEPS = 16  # steps per call of the step graph (even: it ends in one of its two buffers)
+
+
+BUFFERS = 3  # the state, the one a step writes, and the last good state
 
 
 def populations_field(dtype, q, shape, rows=False):
-    """Two buffers of Q populations per cell, indexed [b, i, x, y(, z)]: a step reads
-    buffer b and writes buffer 1 - b, with b a kernel argument (one compiled step for
-    both directions). The layout is the one its backend runs fastest: row-wise with
+    """BUFFERS buffers of Q populations per cell, indexed [b, i, x, y(, z)]: a step reads
+    one buffer and writes another, both kernel arguments (one compiled step for every
+    pair); the third holds the last good state (``LatticeSolver``). The layout is the one its backend runs fastest: row-wise with
     ``rows`` (``boundary.row_wise``; each row along the last axis a block of its own,
     so that the row loops of ``Boundaries.cells`` address it with 64-bit offsets from
     the row's start, which LLVM vectorises; a flat field's 32-bit linear index
@@ -41,13 +47,13 @@ def populations_field(dtype, q, shape, rows=False):
     f = ti.field(dtype)
     d = len(shape)
     if rows:
-        ti.root.dense(ti.axes(*range(d + 1)), (2, q) + tuple(shape[:-1])).dense(
+        ti.root.dense(ti.axes(*range(d + 1)), (BUFFERS, q) + tuple(shape[:-1])).dense(
             ti.axes(d + 1), shape[-1]
         ).place(f)
     elif runtime.arch() != "cpu":
-        ti.root.dense(ti.axes(*range(d + 2)), (2, q) + tuple(shape)).place(f)
+        ti.root.dense(ti.axes(*range(d + 2)), (BUFFERS, q) + tuple(shape)).place(f)
     else:
-        ti.root.dense(ti.axes(0, *range(2, d + 2)), (2,) + tuple(shape)).dense(ti.axes(1), q).place(f)
+        ti.root.dense(ti.axes(0, *range(2, d + 2)), (BUFFERS,) + tuple(shape)).dense(ti.axes(1), q).place(f)
     return f
 
 
@@ -84,8 +90,13 @@ class Buffer:
 class LatticeSolver(Simulation):
     """What a lattice run of a ``Scene`` shares, whatever it models: lattice units
     (``units.choose``), the cells, obstacle mask and boundaries, the flow lattice's
-    two population buffers, their set-up at equilibrium, the blow-up check and the
-    conversion of lattice read-outs to SI units. A subclass steps and reads out.
+    population buffers, their set-up at equilibrium, stepping through a compute graph,
+    the blow-up check on the device and the conversion of lattice read-outs to SI
+    units. A subclass names the kernels of one step (``_step_calls``) and reads out.
+
+    Of the BUFFERS buffers, ``current`` holds the state and ``good`` the last good
+    state: a step writes a buffer that is neither, and keeping the state as the good
+    one (``_keep_state``) only renames a buffer.
 
     ``resolution`` is the number of cells along x; ``collision`` is 'bgk' or
     'trt'; ``velocity`` (m/s) overrides the speed the time step is chosen for;
@@ -140,7 +151,9 @@ class LatticeSolver(Simulation):
             self.solid.from_numpy(self._obstacle_mask().astype(np.uint8))
         self.serial = runtime.serial(self.points, self.CELL_S)
         self.boundaries = Boundaries(lat, self.plan.sides, self.shape, self.solid, self.rows, self.serial)
-        self.current = 0
+        self.current = self.good = 0
+        self.first_bad = ti.field(ti.i32, shape=())
+        self._graph = None
 
     def _ready(self, verbose):
         """Keep the initial state as the last good one, and say what runs."""
@@ -189,6 +202,44 @@ class LatticeSolver(Simulation):
                 dst[b, i, x] = even[i] + odd[i]
 
     # ------------------------------------------------------------------ step
+    def _step_calls(self, src, dst, off):
+        """The kernels of one step from buffer ``src`` to ``dst``, as (kernel, arguments);
+        ``off`` is 0 (a graph's argument where the step is recorded into one)."""
+        raise NotImplementedError
+
+    def _spare(self, *taken):
+        """A buffer that neither the state nor the last good state occupies (nor ``taken``)."""
+        return next(b for b in range(BUFFERS) if b not in (self.current, self.good, *taken))
+
+    def _step_once(self):
+        dst = self._spare()
+        for kernel, args in self._step_calls(self.current, dst, 0):
+            kernel(*args)
+        self.current = dst
+        return self.units.dt
+
+    def _step_graph(self):
+        """GRAPH_STEPS steps as one compute graph: the first from buffer g to a, then
+        between a and b, ending in b (b = g where g is not the last good state)."""
+        if self._graph is None:
+            g, a, b, off = (ti.graph.Arg(ti.graph.ArgKind.SCALAR, n, ti.i32) for n in ("g", "a", "b", "off"))
+            builder = ti.graph.GraphBuilder()
+            for src, dst in [(g, a)] + [(a, b), (b, a)] * (GRAPH_STEPS // 2 - 1) + [(a, b)]:
+                for kernel, args in self._step_calls(src, dst, off):
+                    builder.dispatch(kernel, *args)
+            self._graph = builder.compile()
+        return self._graph
+
+    def _steps(self, n):
+        """``n`` steps, GRAPH_STEPS a Python call (``_step_graph``), the rest one by one."""
+        for _ in range(n // GRAPH_STEPS):
+            a = self._spare()
+            b = self.current if self.current != self.good else self._spare(a)
+            self._step_graph().run({"g": self.current, "a": a, "b": b, "off": 0})
+            self.current = b
+        for _ in range(n % GRAPH_STEPS):
+            self._step_once()
+
     @ti.func
     def _pull(self, b, x, interior: ti.template()):
         """Populations of buffer b arriving at cell x, their sum Σh and first moment Σ h c."""
@@ -271,15 +322,50 @@ class LatticeSolver(Simulation):
     def _state_fields(self):
         return {"f": Buffer(self.f, self.current)}
 
+    def _keep_state(self):
+        self.good = self.current
+
+    def _restore_state(self):
+        self.current = self.good
+
+    @ti.func
+    def _moments_at(self, b, x):
+        """ρ and u (lattice units) of fluid cell x in the state of buffer b, for the guard."""
+        raise NotImplementedError
+
+    @ti.kernel
+    def _first_bad_kernel(self, b: ti.i32) -> ti.i32:
+        """The first fluid cell (row-major index; ``points`` if none) whose ρ or u is
+        not finite or whose speed exceeds SPEED_LIMIT, in the state of buffer b."""
+        self.first_bad[None] = self.points
+        ti.loop_config(serialize=self.serial)
+        for x in ti.grouped(ti.ndrange(*self.shape)):
+            if self._is_fluid(x):
+                rho, u = self._moments_at(b, x)
+                ok = runtime.finite(rho) and u.norm_sqr() <= SPEED_LIMIT**2
+                for d in ti.static(range(self.lattice.dim)):
+                    ok = ok and runtime.finite(u[d])
+                if not ok:
+                    index = 0
+                    for d in ti.static(range(self.lattice.dim)):
+                        index = index * self.shape[d] + x[d]
+                    ti.atomic_min(self.first_bad[None], index)
+        return self.first_bad[None]
+
+    def _first_bad(self):
+        return self._first_bad_kernel(self.current)
+
     def _blowup(self):
-        f = self.lattice_fields()
-        speed = np.sqrt((f["u"].astype(np.float64) ** 2).sum(-1))
-        bad = ~np.isfinite(f["rho"]) | ~np.isfinite(speed) | (speed > SPEED_LIMIT)
-        if not bad.any():
+        """Checked on the device; the host reads the fields only where a cell failed."""
+        first = self._first_bad()
+        if first >= self.points:
             return None
-        cell = tuple(int(k) for k in np.argwhere(bad)[0])
+        cell = tuple(int(k) for k in np.unravel_index(first, self.shape))
+        f = self.lattice_fields()
+        speed = float(np.sqrt((f["u"][cell].astype(np.float64) ** 2).sum()))
         where = tuple(round((k + 0.5) * self.units.dx, 6) for k in cell)
-        what = "non-finite" if not np.isfinite(speed[cell]) else f"speed {speed[cell]:.3f} (lattice)"
+        finite = np.isfinite(speed) and np.isfinite(f["rho"][cell])
+        what = f"speed {speed:.3f} (lattice)" if finite else "non-finite"
         return (
             f"{what} at cell {cell}, x = {where} m",
             f"τ = {self.units.tau:.4f}, Ma planned {self.units.mach:.3f}: the flow is faster than "
@@ -295,6 +381,14 @@ class LBMSolver(LatticeSolver):
 
     def __init__(self, scene, resolution, collision="bgk", verbose=True, **options):
         super().__init__(scene, resolution, collision, **options)
+        solver = self
+
+        @ti.kernel
+        def step(src: ti.i32, dst: ti.i32):
+            """One step from buffer src to dst (no template argument: a graph runs it)."""
+            solver.boundaries.cells(solver._step_cell, (src, dst))
+
+        self._step_kernel = step
         self._init_kernel(self.f, self.current, np.zeros(self.shape, self.dtype), self._initial_velocity())
         self._ready(verbose)
 
@@ -310,9 +404,10 @@ class LBMSolver(LatticeSolver):
         return h, drho, rho, (j + force / 2) / rho, force
 
     @ti.func
-    def _step_cell(self, b, x, interior: ti.template()):
-        """One cell's step from buffer b to the other; a solid cell keeps its
+    def _step_cell(self, step: ti.template(), x, interior: ti.template()):
+        """One cell's step from buffer b to d (``step`` = (b, d)); a solid cell keeps its
         populations (computed and discarded, so that the loop has no branch)."""
+        b, dst = step
         h, drho, rho, u, force = self._arrive(b, x, interior)
         s_even = ti.Vector([0.0] * self.lattice.q)
         s_odd = ti.Vector([0.0] * self.lattice.q)
@@ -322,19 +417,17 @@ class LBMSolver(LatticeSolver):
         h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, ti.static(self.units.tau))
         fluid = self._is_fluid(x)
         for i in ti.static(range(self.lattice.q)):
-            self.f[1 - b, i, x] = (
+            self.f[dst, i, x] = (
                 ti.select(fluid, h[i], self.f[b, i, x]) if ti.static(self.plan.obstacles) else h[i]
             )
 
-    @ti.kernel
-    def _step_kernel(self, b: ti.i32):
-        """One step from buffer b to 1 - b."""
-        self.boundaries.cells(self._step_cell, b)
+    def _step_calls(self, src, dst, off):
+        return [(self._step_kernel, (src, dst))]
 
-    def _step_once(self):
-        self._step_kernel(self.current)
-        self.current = 1 - self.current
-        return self.units.dt
+    @ti.func
+    def _moments_at(self, b, x):
+        h, drho, rho, u, force = self._arrive(b, x, False)
+        return rho, u
 
     @ti.kernel
     def _moments_kernel(self, b: ti.i32, rho: ti.types.ndarray(), u: ti.types.ndarray()):

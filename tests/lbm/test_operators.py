@@ -234,7 +234,7 @@ def test_pull_streaming(lat, shape, sides, obstacles):
         solid.from_numpy(mask)
     f = populations_field(ti.f32, lat.q, shape, rows)  # buffer 1 labelled, streamed into 0
     label = np.arange(lat.q * cells, dtype=np.float32).reshape((lat.q,) + shape)
-    f.from_numpy(np.stack([np.zeros_like(label), label]))
+    f.from_numpy(np.stack([np.zeros_like(label), label, np.zeros_like(label)]))
     boundaries = Boundaries(lat, sides, shape, solid, rows)
 
     @ti.func
