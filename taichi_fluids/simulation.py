@@ -21,6 +21,8 @@ import taichi as ti
 
 from .physics import SimulationDiverged
 
+GRAPH_STEPS = 16  # steps a solver may run per call from Python (a compute graph; even)
+
 
 @dataclass(frozen=True)
 class Amount:
@@ -159,13 +161,19 @@ class Simulation:
             for k in range(1, count + 1)
         ]
 
+    def _steps_short_of(self, end: float) -> int:
+        """Steps that may be taken at once towards ``end``: all but the last of them
+        surely end before it (an adaptive step: from the largest step it can take)."""
+        return 1
+
     def _run(self, target):
         end, last = target
         if end == math.inf:
             self.step(last - self.steps_done)
             return
         while self.time < end and (last is None or self.steps_done < last):
-            self.step()
+            n = max(1, self._steps_short_of(end))
+            self.step(n if last is None else min(n, last - self.steps_done))
 
     # ------------------------------------------------------- state and blow-ups
     def state(self) -> dict:

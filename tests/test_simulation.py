@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 import taichi_fluids as tf
-from taichi_fluids.lbm.solver import GRAPH_STEPS
-from taichi_fluids.simulation import Amount, Simulation
+from taichi_fluids.simulation import GRAPH_STEPS, Amount, Simulation
 
 DROP = tf.Scene(
     size=(0.01, 0.01),
@@ -92,8 +91,8 @@ def test_fixed_steps_split_evenly_and_adaptive_ones_by_time():
 
 
 def test_steps_in_one_call_match_steps_one_by_one(sim):
-    """However a run is split into calls (the lattice's graph of GRAPH_STEPS steps, checks
-    between), the same steps give the same state bit for bit."""
+    """However a run is split into calls (a graph of GRAPH_STEPS steps, checks between),
+    the same steps give the same state and time bit for bit."""
     saved = sim.state()
     sim.step(2 * GRAPH_STEPS + 3)
     together = sim.state()

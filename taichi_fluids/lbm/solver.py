@@ -21,7 +21,7 @@ import taichi as ti
 from taichi.lang.util import to_numpy_type
 
 from .. import physics, runtime
-from ..simulation import Amount, Simulation
+from ..simulation import GRAPH_STEPS, Amount, Simulation
 from . import units as lbm_units
 from .boundary import Boundaries, cells_field, row_wise
 from .collision import COLLISIONS, equilibrium
@@ -29,7 +29,6 @@ from .forcing import guo_source
 from .lattice import CS2, for_dim
 
 SPEED_LIMIT = 0.3  # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
-GRAPH_STEPS = 16  # steps per call of the step graph (even: it ends in one of its two buffers)
 
 
 BUFFERS = 3  # the state, the one a step writes, and the last good state

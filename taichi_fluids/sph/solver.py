@@ -21,14 +21,18 @@ curved interface do not clump and tear the particles there (tensile
 instability); read-outs subtract it. It cancels in the continuum.
 
 The time step is the smallest of the limits of ``parameters``, chosen on the
-device each step; the active one is reported (``limit``).
+device each step; the active one is reported (``limit``). Each step writes its
+time step into a ring of GRAPH_STEPS slots, so that a compute graph runs that
+many steps per call from Python with no wait for the device between them.
 """
+
+import math
 
 import numpy as np
 import taichi as ti
 
 from .. import physics, runtime
-from ..simulation import Amount, Simulation
+from ..simulation import GRAPH_STEPS, Amount, Simulation
 from . import parameters
 from .boundary import lattice
 from .formulations import tait
@@ -108,6 +112,10 @@ class SPHSolver(Simulation):
         self.particles = ps = Particles(dim, len(xf), len(xb), par, real)
         self.extremes = ti.Vector.field(2, ORDERED[real], shape=())  # max |a|, |v| as ordered bits
         self.dt_field = ti.field(real, shape=())
+        self.dts = ti.field(real, shape=GRAPH_STEPS)  # the time steps taken, a ring
+        self.slot = ti.field(ti.i32, shape=())  # where the next step writes its own
+        self._slot = 0  # the same, on the host
+        self._graph = None
         self.limit_index = ti.field(ti.i32, shape=())
         self.gravity = tuple(float(g) for g in scene.gravity)
         ps.x.from_numpy(np.concatenate([xf, xb]).astype(self.dtype))
@@ -123,6 +131,14 @@ class SPHSolver(Simulation):
         self.force_sum = Force(ps, par, self.no_slip)
         self.dt = 0.0
         self.check_every = int(check_every)
+        solver = self
+
+        @ti.kernel
+        def step(damping: float, gravity: float):
+            """One time step (no template argument: a graph runs it)."""
+            solver._step(damping, gravity)
+
+        self._step_kernel = step
         self._keep_good()
         if verbose:
             print(f"taichi_fluids: {self.describe()}")
@@ -222,9 +238,12 @@ class SPHSolver(Simulation):
                     k = j
             self.dt_field[None] = self.params.dt_factor * limits[k]
             self.limit_index[None] = k
+            slot = self.slot[None]
+            self.dts[slot] = self.dt_field[None]
+            self.slot[None] = (slot + 1) % GRAPH_STEPS
 
-    @ti.kernel
-    def _step_kernel(self, damping: float, gravity: float) -> float:
+    @ti.func
+    def _step(self, damping, gravity):
         """One time step: sort, densities, forces, time step, symplectic Euler."""
         ps = self.particles
         self.grid.rebuild(ps.x, self.n)
@@ -243,12 +262,53 @@ class SPHSolver(Simulation):
                 if ti.static(self.grid.periodic[d]):
                     x[d] -= ti.floor(x[d] / self.grid.span[d]) * self.grid.span[d]
             ps.x[i] = x
-        return self.dt_field[None]
 
     # ------------------------------------------------------------------ step
+    def _taken(self, n):
+        """The time steps of the last n ≤ GRAPH_STEPS steps, in order, from the ring."""
+        first = (self._slot - n) % GRAPH_STEPS
+        if n == 1:
+            return [float(self.dts[first])]
+        dts = self.dts.to_numpy()
+        return [float(dts[(first + k) % GRAPH_STEPS]) for k in range(n)]
+
+    def _steps(self, n):
+        """``n`` steps, GRAPH_STEPS a Python call (a compute graph), the rest one by one."""
+        runs, rest = divmod(n, GRAPH_STEPS)
+        for _ in range(runs):
+            self._step_graph().run({"damping": self.damping, "gravity": self.gravity_scale})
+            for dt in self._taken(GRAPH_STEPS):  # the ring has come round to the same slot
+                self._time += dt
+            self.dt = dt
+        for _ in range(rest):
+            self._time += self._step_once()
+
     def _step_once(self):
-        self.dt = self._step_kernel(self.damping, self.gravity_scale)
+        self._step_kernel(self.damping, self.gravity_scale)
+        self._slot = (self._slot + 1) % GRAPH_STEPS
+        self.dt = self._taken(1)[0]
         return self.dt
+
+    def _step_graph(self):
+        if self._graph is None:
+            real = runtime.real()
+            args = [ti.graph.Arg(ti.graph.ArgKind.SCALAR, n, real) for n in ("damping", "gravity")]
+            builder = ti.graph.GraphBuilder()
+            for _ in range(GRAPH_STEPS):
+                builder.dispatch(self._step_kernel, *args)
+            self._graph = builder.compile()
+        return self._graph
+
+    def _steps_short_of(self, end):
+        """No step is longer than the limits at rest (the acoustic limit at v = 0, the
+        viscous and capillary ones; the force limit only shortens it)."""
+        p = self.params
+        longest = p.dt_factor * min(
+            parameters.ACOUSTIC * p.spacing / p.signal,
+            0.125 * p.spacing**2 / p.nu_max if p.nu_max > 0 else math.inf,
+            p.capillary_dt,
+        )
+        return math.ceil((end - self.time) / (longest * (1 + 1e-5)))
 
     @property
     def limit(self):
