@@ -21,10 +21,13 @@ and the mixing member's integer face flux per axis (written, read: 8 B each):
 about 10⁴ and 10⁵ particles in 2D and 3D, every step a full sort, density,
 force and integration pass. The host overhead per step is the wall time per
 step of an 8² box (single phase and two fluids), where the work on the cells is
-negligible: what Python and the kernel launches cost each step. Medians over
-repeated timings.
+negligible: what Python and the kernel launches cost each step. Steps are run in
+multiples of GRAPH_STEPS, as a long run takes them (one compute graph a call).
+Medians over repeated timings. ``--gpu`` runs the sizes a GPU needs to be
+measured at (D2Q9 2048², D3Q19 256³, the two- and three-fluid steps at those
+sizes, SPH to 10⁶ particles).
 
-    python benchmarks/throughput.py [--arch cuda] [--json results.json] [--quick]
+    python benchmarks/throughput.py [--arch cuda] [--json results.json] [--quick | --gpu]
 """
 
 import argparse
@@ -41,6 +44,7 @@ import taichi_fluids as tf
 from taichi_fluids import runtime
 from taichi_fluids.lbm.lattice import for_dim, scalar_for_dim
 from taichi_fluids.runtime import taichi_version
+from taichi_fluids.simulation import GRAPH_STEPS
 
 CASES = [  # (fluids, dimension, cells per side, collision, two of the fluids mix)
     (1, 2, 512, "bgk", False),
@@ -62,8 +66,19 @@ QUICK = [
     (3, 2, 64, "trt", False),
     (3, 2, 64, "trt", True),
 ]
+GPU = [
+    (1, 2, 2048, "bgk", False),
+    (1, 3, 256, "bgk", False),
+    (1, 3, 256, "trt", False),
+    (2, 2, 2048, "trt", False),
+    (2, 3, 256, "trt", False),
+    (3, 2, 2048, "trt", False),
+    (3, 3, 256, "trt", False),
+    (3, 3, 256, "trt", True),
+]
 SPH_CASES = [(2, 100), (2, 316), (3, 22), (3, 46)]  # (dimension, particles per side)
 SPH_QUICK = [(2, 20)]
+SPH_GPU = [(2, 1000), (3, 46), (3, 100)]
 
 
 def timed(fn, reps):
@@ -178,18 +193,19 @@ def main(argv=None):
     ap.add_argument("--arch", default=None)
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="tiny sizes: checks the harness only")
+    ap.add_argument("--gpu", action="store_true", help="the sizes a GPU is measured at")
     ap.add_argument("--json", default=None, help="write the results here")
     args = ap.parse_args(argv)
     arch = tf.init(args.arch)
     if args.arch not in (None, "gpu", arch):
         sys.exit(f"throughput: --arch {args.arch} asked for, but Taichi runs on {arch}")
-    cases = QUICK if args.quick else CASES
+    cases = QUICK if args.quick else GPU if args.gpu else CASES
     rows, roofs = [], {}
     print(
         f"taichi_fluids {tf.__version__}, Taichi {taichi_version()}, arch {arch}, "
         f"{platform.machine()} {platform.processor() or ''}".rstrip()
     )
-    overhead = {f: host_overhead_us(f, 5 if args.quick else 200, args.reps) for f in (1, 2)}
+    overhead = {f: host_overhead_us(f, 5 if args.quick else 16 * GRAPH_STEPS, args.reps) for f in (1, 2)}
     print(
         f"host overhead per step (8² box): single phase {overhead[1]:.0f} µs, "
         f"two fluids {overhead[2]:.0f} µs\n"
@@ -200,7 +216,7 @@ def main(argv=None):
     )
     for fluids, dim, n, collision, mix in cases:
         name = for_dim(dim).name + ("" if fluids == 1 else "+" + scalar_for_dim(dim).name)
-        steps = max(2, int(2e7 // n**dim)) if not args.quick else 5
+        steps = GRAPH_STEPS * max(1, round(2e7 / n**dim / GRAPH_STEPS)) if not args.quick else 5
         mlups = lbm_mlups(fluids, dim, n, collision, mix, steps, args.reps)
         b = bytes_per_cell(fluids, dim, mix)
         working_set = b * n**dim  # bytes one step reads and writes
@@ -232,8 +248,8 @@ def main(argv=None):
         )
     print(f"\n{'SPH':>6} {'particles':>10} {'M particle-steps/s':>19}")
     sph = []
-    for dim, n in SPH_QUICK if args.quick else SPH_CASES:
-        particles, rate = sph_rate(dim, n, 3 if args.quick else 20, args.reps)
+    for dim, n in SPH_QUICK if args.quick else SPH_GPU if args.gpu else SPH_CASES:
+        particles, rate = sph_rate(dim, n, 3 if args.quick else 2 * GRAPH_STEPS, args.reps)
         sph.append(dict(dim=dim, particles=particles, particle_steps_per_s=rate))
         print(f"{f'{dim}D':>6} {particles:>10} {rate / 1e6:19.2f}")
     if args.json:

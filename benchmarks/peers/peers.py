@@ -145,7 +145,7 @@ def main(argv=None):
         print(f"{name:44} peer {peer:8.3g}  ours {ours:8.3g} {unit}{ratio}")
 
     if importlib.util.find_spec("lbmpy"):
-        for dim, n, steps in ((2, 512, 200), (3, 128, 40)):
+        for dim, n, steps in ((2, 512, 192), (3, 128, 48)):  # whole graphs of GRAPH_STEPS
             ours = throughput.lbm_mlups(1, dim, n, "bgk", False, steps, args.reps)
             pair(
                 f"lbmpy D{dim}Q{9 if dim == 2 else 19} BGK {n}^{dim} f32",
@@ -164,7 +164,7 @@ def main(argv=None):
         print("lbmpy is not installed: skipped (pip install lbmpy)")
     if importlib.util.find_spec("pysplishsplash"):
         particles, peer = splishsplash_rate(0.25, args.reps)
-        n, ours = throughput.sph_rate(3, 22, 200, args.reps)
+        n, ours = throughput.sph_rate(3, 22, 192, args.reps)
         pair(
             f"SPlisHSPlasH WCSPH dam break ({particles} / our {n})",
             peer / 1e6,
