@@ -152,7 +152,7 @@ class LatticeSolver(Simulation):
         self.boundaries = Boundaries(lat, self.plan.sides, self.shape, self.solid, self.rows, self.serial)
         self.current = self.good = 0
         self.first_bad = ti.field(ti.i32, shape=())
-        self._graph = None
+        self._graphs = {}  # compute graphs of 1 and GRAPH_STEPS steps
 
     def _ready(self, verbose):
         """Keep the initial state as the last good one, and say what runs."""
@@ -212,29 +212,30 @@ class LatticeSolver(Simulation):
 
     def _step_once(self):
         dst = self._spare()
-        for kernel, args in self._step_calls(self.current, dst, 0):
-            kernel(*args)
+        self._step_graph(1).run({"g": self.current, "a": dst, "off": 0})
         self.current = dst
         return self.units.dt
 
-    def _step_graph(self):
-        """GRAPH_STEPS steps as one compute graph: the first from buffer g to a, then
-        between a and b, ending in b (b = g where g is not the last good state)."""
-        if self._graph is None:
-            g, a, b, off = (ti.graph.Arg(ti.graph.ArgKind.SCALAR, n, ti.i32) for n in ("g", "a", "b", "off"))
+    def _step_graph(self, n):
+        """``n`` steps (1 or GRAPH_STEPS) as one compute graph, a cheaper call than the
+        kernels': the first from buffer g to a, then between a and b, ending in a after
+        an odd number and in b after an even one."""
+        if n not in self._graphs:
+            g, a, b, off = (ti.graph.Arg(ti.graph.ArgKind.SCALAR, k, ti.i32) for k in ("g", "a", "b", "off"))
             builder = ti.graph.GraphBuilder()
-            for src, dst in [(g, a)] + [(a, b), (b, a)] * (GRAPH_STEPS // 2 - 1) + [(a, b)]:
+            for src, dst in [(g, a)] + [(a, b), (b, a)] * ((n - 1) // 2) + [(a, b)] * ((n - 1) % 2):
                 for kernel, args in self._step_calls(src, dst, off):
                     builder.dispatch(kernel, *args)
-            self._graph = builder.compile()
-        return self._graph
+            self._graphs[n] = builder.compile()
+        return self._graphs[n]
 
     def _steps(self, n):
-        """``n`` steps, GRAPH_STEPS a Python call (``_step_graph``), the rest one by one."""
+        """``n`` steps, GRAPH_STEPS a call (b = the state's own buffer where that is
+        not the last good state), the rest one by one."""
         for _ in range(n // GRAPH_STEPS):
             a = self._spare()
             b = self.current if self.current != self.good else self._spare(a)
-            self._step_graph().run({"g": self.current, "a": a, "b": b, "off": 0})
+            self._step_graph(GRAPH_STEPS).run({"g": self.current, "a": a, "b": b, "off": 0})
             self.current = b
         for _ in range(n % GRAPH_STEPS):
             self._step_once()
