@@ -138,6 +138,16 @@ def finite(x):
     return ok
 
 
+def graph(calls):
+    """The kernel calls ``calls`` ((kernel, arguments) each; the arguments
+    ``ti.graph.Arg`` symbols) recorded as one compute graph, whose ``run({name:
+    value})`` replays them from C++: a cheaper call from Python than the kernels' own."""
+    builder = ti.graph.GraphBuilder()
+    for kernel, args in calls:
+        builder.dispatch(kernel, *args)
+    return builder.compile()
+
+
 def require():
     """Initialise with the defaults if nobody did yet; return the backend in use."""
     return _state.get("arch") or init()

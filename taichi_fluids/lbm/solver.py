@@ -29,19 +29,17 @@ from .forcing import guo_source
 from .lattice import CS2, for_dim
 
 SPEED_LIMIT = 0.3  # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
-
-
 BUFFERS = 3  # the state, the one a step writes, and the last good state
 
 
 def populations_field(dtype, q, shape, rows=False):
     """BUFFERS buffers of Q populations per cell, indexed [b, i, x, y(, z)]: a step reads
     one buffer and writes another, both kernel arguments (one compiled step for every
-    pair); the third holds the last good state (``LatticeSolver``). The layout is the one its backend runs fastest: row-wise with
-    ``rows`` (``boundary.row_wise``; each row along the last axis a block of its own,
-    so that the row loops of ``Boundaries.cells`` address it with 64-bit offsets from
-    the row's start, which LLVM vectorises; a flat field's 32-bit linear index
-    defeats that), direction-major on GPUs (neighbouring threads read neighbouring
+    pair); the third holds the last good state (``LatticeSolver``). The layout is the
+    one its backend runs fastest: row-wise with ``rows`` (``boundary.row_wise``; each
+    row along the last axis a block of its own, so that the row loops of
+    ``Boundaries.cells`` address it with 64-bit offsets from the row's start, which
+    LLVM vectorises; a flat field's 32-bit linear index defeats that), direction-major on GPUs (neighbouring threads read neighbouring
     addresses), cell-major otherwise (the Q values of a cell share cache lines)."""
     f = ti.field(dtype)
     d = len(shape)
@@ -202,8 +200,9 @@ class LatticeSolver(Simulation):
 
     # ------------------------------------------------------------------ step
     def _step_calls(self, src, dst, off):
-        """The kernels of one step from buffer ``src`` to ``dst``, as (kernel, arguments);
-        ``off`` is 0 (a graph's argument where the step is recorded into one)."""
+        """The kernels of one step from buffer ``src`` to ``dst``, as (kernel, arguments)
+        for a graph (``_step_graph``); ``off`` is an argument that is 0 (the phase
+        field's read-out flag)."""
         raise NotImplementedError
 
     def _spare(self, *taken):
@@ -222,11 +221,10 @@ class LatticeSolver(Simulation):
         an odd number and in b after an even one."""
         if n not in self._graphs:
             g, a, b, off = (ti.graph.Arg(ti.graph.ArgKind.SCALAR, k, ti.i32) for k in ("g", "a", "b", "off"))
-            builder = ti.graph.GraphBuilder()
-            for src, dst in [(g, a)] + [(a, b), (b, a)] * ((n - 1) // 2) + [(a, b)] * ((n - 1) % 2):
-                for kernel, args in self._step_calls(src, dst, off):
-                    builder.dispatch(kernel, *args)
-            self._graphs[n] = builder.compile()
+            pairs = [(g, a)] + [(a, b), (b, a)] * ((n - 1) // 2) + [(a, b)] * ((n - 1) % 2)
+            self._graphs[n] = runtime.graph(
+                [call for src, dst in pairs for call in self._step_calls(src, dst, off)]
+            )
         return self._graphs[n]
 
     def _steps(self, n):

@@ -291,12 +291,8 @@ class SPHSolver(Simulation):
 
     def _step_graph(self):
         if self._graph is None:
-            real = runtime.real()
-            args = [ti.graph.Arg(ti.graph.ArgKind.SCALAR, n, real) for n in ("damping", "gravity")]
-            builder = ti.graph.GraphBuilder()
-            for _ in range(GRAPH_STEPS):
-                builder.dispatch(self._step_kernel, *args)
-            self._graph = builder.compile()
+            args = [ti.graph.Arg(ti.graph.ArgKind.SCALAR, n, runtime.real()) for n in ("damping", "gravity")]
+            self._graph = runtime.graph([(self._step_kernel, args)] * GRAPH_STEPS)
         return self._graph
 
     def _steps_short_of(self, end):
