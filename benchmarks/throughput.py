@@ -17,9 +17,10 @@ once: 3·Qg·4 B), c (written, read by the potential and the step: 12 B) and μ
 potential μ (8 B, read once more for the members' drift: 4 B), add each
 evolved variable's composition y and phase share (written, read: 16 B each)
 and the mixing member's integer face flux per axis (written, read: 8 B each):
-276 B and 412 B. SPH: a two-layer tank (ratio 10, density contrast, gravity) of
-about 10⁴ and 10⁵ particles in 2D and 3D, every step a full sort, density,
-force and integration pass. The host overhead per step is the wall time per
+276 B and 412 B. SPH: a two-layer tank (ratio 10, density contrast, gravity) settling,
+and a column of the heavy fluid collapsing (a dam break), of about 10⁴ and 10⁵
+particles in 2D and 3D; every step a density, force and integration pass, and
+a sort and neighbour list in the steps that rebuild it (the share is shown). The host overhead per step is the wall time per
 step of an 8² box (single phase and two fluids), where the work on the cells is
 negligible: what Python and the kernel launches cost each step. Steps are run in
 multiples of GRAPH_STEPS, as a long run takes them (one compute graph a call).
@@ -172,20 +173,30 @@ def lbm_mlups(fluids, dim, n, collision, mix, steps, reps):
     return n**dim * steps / t / 1e6
 
 
-def sph_rate(dim, n, steps, reps):
-    """Particle-steps per second of the SP08 step in a two-layer tank, n particles a side."""
+def sph_rate(dim, n, steps, reps, flow="tank"):
+    """Particle-steps per second of the SP08 step, n particles a side, and the share
+    of the timed steps that rebuilt the neighbour list. ``flow``: 'tank', two
+    layers settling (ratio 10, periodic across), or 'column', a column of the heavy
+    fluid collapsing into the light one (a dam break at ratio 10, walls all round)."""
     size = (1.0,) * dim
+    if flow == "tank":
+        heavy, boundary = tf.Box((-1.0,) * dim, (2.0,) * (dim - 1) + (0.5,)), {"x": "periodic"}
+    else:
+        heavy, boundary = tf.Box((-1.0,) * dim, (0.4,) + (2.0,) * (dim - 2) + (0.6,)), {}
     scene = tf.Scene(
         size=size,
         fluids=[tf.Fluid("top", 100.0, 1e-3), tf.Fluid("bottom", 1000.0, 1e-3)],
         fill="top",
         pairs={("top", "bottom"): tf.Miscible(0.0)},
-        regions=[tf.Region("bottom", tf.Box((-1.0,) * dim, (2.0,) * (dim - 1) + (0.5,)))],
-        boundary={"x": "periodic"},
+        regions=[tf.Region("bottom", heavy)],
+        boundary=boundary,
         gravity=(0.0,) * (dim - 1) + (-9.81,),
     )
     sim = tf.simulate(scene, method="sph", spacing=1.0 / n, verbose=False)
-    return sim.n_fluid, sim.n_fluid * steps / timed(lambda: sim.step(steps), reps)
+    sim.step(GRAPH_STEPS)  # compiled; the rebuilds counted from here
+    done, rebuilt = sim.steps_done, sim.grid.rebuilds[None]
+    rate = sim.n_fluid * steps / timed(lambda: sim.step(steps), reps)
+    return sim.n_fluid, rate, (sim.grid.rebuilds[None] - rebuilt) / (sim.steps_done - done)
 
 
 def main(argv=None):
@@ -246,12 +257,15 @@ def main(argv=None):
             f"{label:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} "
             f"{working_set / 1e6:7.1f} {bw / 1e9:9.1f} {mlups:8.1f} {roof:9.1f} {100 * mlups / roof:6.1f}%"
         )
-    print(f"\n{'SPH':>6} {'particles':>10} {'M particle-steps/s':>19}")
+    print(f"\n{'SPH':>6} {'flow':>7} {'particles':>10} {'M particle-steps/s':>19} {'rebuilt':>8}")
     sph = []
     for dim, n in SPH_QUICK if args.quick else SPH_GPU if args.gpu else SPH_CASES:
-        particles, rate = sph_rate(dim, n, 3 if args.quick else 2 * GRAPH_STEPS, args.reps)
-        sph.append(dict(dim=dim, particles=particles, particle_steps_per_s=rate))
-        print(f"{f'{dim}D':>6} {particles:>10} {rate / 1e6:19.2f}")
+        for flow in ("tank", "column"):
+            particles, rate, rebuilt = sph_rate(dim, n, 3 if args.quick else 2 * GRAPH_STEPS, args.reps, flow)
+            sph.append(
+                dict(dim=dim, flow=flow, particles=particles, particle_steps_per_s=rate, rebuilt=rebuilt)
+            )
+            print(f"{f'{dim}D':>6} {flow:>7} {particles:>10} {rate / 1e6:19.2f} {100 * rebuilt:7.1f}%")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(

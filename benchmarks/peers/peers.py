@@ -9,8 +9,9 @@ skipped with a note):
   8000 steps, f32, lbmpy on one thread): the Laplace error |Δp/(σ/R) - 1| of
   both, their largest spurious speeds, and MLUPS, against ``validation.laplace_lattice``;
 - SPlisHSPlasH (pysplishsplash): its 3D dam break with WCSPH, fluid
-  particle-steps per second, against our SP08 step in a 3D two-layer tank of
-  about 10⁴ particles (``throughput.py``; neighbour counts alike).
+  particle-steps per second, against our SP08 step in 3D at about 10⁴
+  particles, a two-layer tank settling and a heavy column collapsing (a dam
+  break at ratio 10; ``throughput.py``; neighbour counts alike).
 
     python benchmarks/peers/peers.py [--reps 3] [--json benchmarks/results/peers.json]
 """
@@ -164,13 +165,14 @@ def main(argv=None):
         print("lbmpy is not installed: skipped (pip install lbmpy)")
     if importlib.util.find_spec("pysplishsplash"):
         particles, peer = splishsplash_rate(0.25, args.reps)
-        n, ours = throughput.sph_rate(3, 22, 192, args.reps)
-        pair(
-            f"SPlisHSPlasH WCSPH dam break ({particles} / our {n})",
-            peer / 1e6,
-            ours / 1e6,
-            "M particle-steps/s",
-        )
+        for flow in ("tank", "column"):
+            n, ours, _ = throughput.sph_rate(3, 22, 192, args.reps, flow)
+            pair(
+                f"SPlisHSPlasH WCSPH dam break ({particles} / our {flow} {n})",
+                peer / 1e6,
+                ours / 1e6,
+                "M particle-steps/s",
+            )
     else:
         print("pysplishsplash is not installed: skipped (pip install pysplishsplash)")
     if args.json:

@@ -1,18 +1,30 @@
-"""Uniform-grid neighbour search rebuilt each step by a counting sort, and a
-neighbour list that the step's passes share.
+"""Uniform-grid neighbour search by a counting sort, and a neighbour list with a
+skin (a Verlet list) that the step's passes share, rebuilt only when some
+particle has moved far enough to need it.
 
-Cells at least the support radius h wide, so a particle's neighbours lie in the
-3^dim cells around its own. Each rebuild counts particles per cell (integer
-atomics), turns the counts into cell starts with a blocked exclusive prefix sum
-(portable: no backend scan primitive), scatters particle indices into cell order
-and sorts each cell's few indices, so the order (and every sum over neighbours)
-is the same from run to run. Then one scan of the 3^dim cells lists each
-particle's neighbours within h, in that order, up to ``listed`` of them; every
-pass of the step reads the list instead of scanning again (in 3D the cells hold
-about nine candidates for each neighbour). A particle with more neighbours than
-the list holds is scanned again in each pass, in the same order, so the sums do
-not depend on the list's length. Periodic axes wrap cells and distances
-(minimum image); they need at least three cells.
+Cells are at least ``reach`` = h + skin wide, so the particles within reach of a
+particle lie in the 3^dim cells around its own. Cells are numbered with x
+fastest, so the three cells of a neighbourhood along x hold one contiguous
+slice of the sorted particles (two where a periodic x wraps): a neighbourhood
+is 3^(dim-1) such rows, scanned in the same order as the 3^dim cells one by one.
+A rebuild counts particles per cell (integer atomics), turns the counts into
+cell starts with a blocked exclusive prefix sum (portable: no backend scan
+primitive), scatters particle indices into cell order and sorts each cell's few
+indices, so the order (and every sum over neighbours) is the same from run to
+run. Then one scan of the cells lists each particle's neighbours within reach,
+in that order, up to ``listed`` of them, and keeps the positions it saw.
+
+Each step first measures the largest displacement since those positions (an
+integer atomic max over the bits of the non-negative floats, which order as the
+floats do). While it stays under skin/2 no pair has come within h that was not
+within reach when listed, so the list still holds every neighbour and the step
+skips the rebuild; a step past it rebuilds. Every pass reads the list and
+takes the entries within h, in the list's order (in 3D the cells hold about
+nine candidates for each neighbour, the list about 1.5). A particle with more
+neighbours than the list holds is scanned again in each pass, in the cells of
+the last rebuild. With no skin the list is rebuilt every step a particle moves.
+Periodic axes wrap cells and distances (minimum image); they need at least
+three cells, and take a thinner skin where three cells of h + skin do not fit.
 """
 
 import math
@@ -29,9 +41,10 @@ PAIRS_S = {2: 0.3e-6, 3: 1e-6}  # and per particle of a neighbour pass, in 2D an
 @ti.data_oriented
 class NeighbourGrid:
     """``lo``, ``hi``: the box the particles stay in; ``periodic``: per axis;
-    ``capacity``: particles; ``listed``: neighbours listed per particle."""
+    ``capacity``: particles; ``listed``: list slots per particle for the neighbours
+    within h (scaled up by the skin's volume); ``skin``: the skin as a fraction of h."""
 
-    def __init__(self, lo, hi, h, periodic, capacity, listed):
+    def __init__(self, lo, hi, h, periodic, capacity, listed, skin=0.0):
         self.dim = len(lo)
         self.h = float(h)
         self.lo = tuple(float(a) for a in lo)
@@ -39,16 +52,21 @@ class NeighbourGrid:
         self.periodic = tuple(bool(p) for p in periodic)
         shape = []
         for d in range(self.dim):
-            n = max(1, int(math.floor(self.span[d] / self.h)))
-            if self.periodic[d] and n < 3:
-                raise ValueError(
-                    f"a periodic axis {self.span[d]:.3g} m long holds fewer than three "
-                    f"kernel supports ({self.h:.3g} m): enlarge it or use a finer spacing"
-                )
+            n = max(1, int(math.floor(self.span[d] / (self.h * (1 + skin)))))
+            if self.periodic[d]:
+                if self.span[d] < 3 * self.h:
+                    raise ValueError(
+                        f"a periodic axis {self.span[d]:.3g} m long holds fewer than three "
+                        f"kernel supports ({self.h:.3g} m): enlarge it or use a finer spacing"
+                    )
+                n = max(n, 3)
             shape.append(n)
         self.shape = tuple(shape)
         self.cell_size = tuple(s / n for s, n in zip(self.span, self.shape))
-        self.strides = tuple(int(math.prod(self.shape[d + 1 :])) for d in range(self.dim))
+        self.reach = min(self.h * (1 + skin), *self.cell_size)
+        # rebuild past half the skin, less a margin for the round-off of positions
+        self.half_skin = 0.5 * (self.reach - self.h) - 1e-6 * max(self.span)
+        self.strides = tuple(int(math.prod(self.shape[:d])) for d in range(self.dim))  # x fastest
         self.n_cells = int(math.prod(self.shape))
         self.n_blocks = -(-self.n_cells // BLOCK)
         self.count = ti.field(ti.i32, self.n_cells)
@@ -57,9 +75,15 @@ class NeighbourGrid:
         self.block_total = ti.field(ti.i32, self.n_blocks)
         self.cell = ti.field(ti.i32, capacity)
         self.order = ti.field(ti.i32, capacity)
-        self.listed = int(listed)
+        self.listed = int(math.ceil(listed * (self.reach / self.h) ** self.dim))
         self.neighbours = ti.field(ti.i32, (capacity, self.listed))
         self.n_neighbours = ti.field(ti.i32, capacity)
+        real = runtime.real()
+        self.seen = ti.Vector.field(self.dim, real, capacity)  # the positions listed
+        self.seen.fill(math.inf)
+        self.moved = ti.field({ti.f32: ti.i32, ti.f64: ti.i64}[real], shape=())  # as ordered bits
+        self.stale = ti.field(ti.i32, shape=())  # whether this step rebuilds
+        self.rebuilds = ti.field(ti.i32, shape=())  # rebuilds so far
         self.listing = Listing(self)
         # whether the light loops (sort, integration) and the neighbour passes of a
         # run this small are faster serial (``runtime.serial``)
@@ -68,7 +92,8 @@ class NeighbourGrid:
 
     # ------------------------------------------------------------ rebuild
     def build(self, x, n):
-        """Sort the first ``n`` positions of the vector field ``x`` into cells."""
+        """Sort the first ``n`` positions of the vector field ``x`` into cells and
+        list their neighbours, if they have moved past half the skin."""
         self._build_kernel(x, n)
 
     @ti.kernel
@@ -79,52 +104,73 @@ class NeighbourGrid:
     def rebuild(self, x: ti.template(), n):
         """``build`` inside a caller's kernel: its loops run one after another; the
         neighbour list of the first ``n`` particles last."""
-        ti.loop_config(serialize=self.serial_light)
-        for c in range(self.n_cells):
-            self.count[c] = 0
-            self.cursor[c] = 0
-        ti.loop_config(serialize=self.serial_light)
-        for i in range(n):
-            c = self.flat(self.cell_index(x[i]))
-            self.cell[i] = c
-            ti.atomic_add(self.count[c], 1)
-        ti.loop_config(serialize=self.serial_light)
-        for b in range(self.n_blocks):
-            s = 0
-            for k in range(b * BLOCK, ti.min((b + 1) * BLOCK, self.n_cells)):
-                self.start[k] = s
-                s += self.count[k]
-            self.block_total[b] = s
         ti.loop_config(serialize=True)
         for _ in range(1):
-            s = 0
-            for k in range(self.n_blocks):
-                t = self.block_total[k]
-                self.block_total[k] = s
-                s += t
-        ti.loop_config(serialize=self.serial_light)
-        for k in range(self.n_cells):
-            self.start[k] += self.block_total[k // BLOCK]
+            self.moved[None] = 0
         ti.loop_config(serialize=self.serial_light)
         for i in range(n):
-            c = self.cell[i]
-            self.order[self.start[c] + ti.atomic_add(self.cursor[c], 1)] = i
+            shift = self.separation(x[i], self.seen[i]).norm()
+            ti.atomic_max(self.moved[None], ti.bit_cast(shift, self.moved.dtype))
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            moved = ti.bit_cast(self.moved[None], self.seen.dtype)
+            self.stale[None] = 0 if moved <= self.half_skin else 1  # a NaN shift rebuilds
+            self.rebuilds[None] += self.stale[None]
         ti.loop_config(serialize=self.serial_light)
         for c in range(self.n_cells):
-            a, b = self.start[c], self.start[c] + self.count[c]
-            for k in range(a + 1, b):
-                v = self.order[k]
-                m = k - 1
-                while m >= a and self.order[m] > v:
-                    self.order[m + 1] = self.order[m]
-                    m -= 1
-                self.order[m + 1] = v
+            if self.stale[None]:
+                self.count[c] = 0
+                self.cursor[c] = 0
+        ti.loop_config(serialize=self.serial_light)
+        for i in range(n):
+            if self.stale[None]:
+                self.seen[i] = x[i]
+                c = self.flat(self.cell_index(x[i]))
+                self.cell[i] = c
+                ti.atomic_add(self.count[c], 1)
+        ti.loop_config(serialize=self.serial_light)
+        for b in range(self.n_blocks):
+            if self.stale[None]:
+                s = 0
+                for k in range(b * BLOCK, ti.min((b + 1) * BLOCK, self.n_cells)):
+                    self.start[k] = s
+                    s += self.count[k]
+                self.block_total[b] = s
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            if self.stale[None]:
+                s = 0
+                for k in range(self.n_blocks):
+                    t = self.block_total[k]
+                    self.block_total[k] = s
+                    s += t
+        ti.loop_config(serialize=self.serial_light)
+        for k in range(self.n_cells):
+            if self.stale[None]:
+                self.start[k] += self.block_total[k // BLOCK]
+        ti.loop_config(serialize=self.serial_light)
+        for i in range(n):
+            if self.stale[None]:
+                c = self.cell[i]
+                self.order[self.start[c] + ti.atomic_add(self.cursor[c], 1)] = i
+        ti.loop_config(serialize=self.serial_light)
+        for c in range(self.n_cells):
+            if self.stale[None]:
+                a, b = self.start[c], self.start[c] + self.count[c]
+                for k in range(a + 1, b):
+                    v = self.order[k]
+                    m = k - 1
+                    while m >= a and self.order[m] > v:
+                        self.order[m + 1] = self.order[m]
+                        m -= 1
+                    self.order[m + 1] = v
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(n):
-            self.n_neighbours[i] = self.listed + 1  # gather scans the cells ...
-            m = 0
-            self.gather(x, i, self.listing, m)  # ... and the listing term writes the list
-            self.n_neighbours[i] = m
+            if self.stale[None]:
+                self.n_neighbours[i] = self.listed + 1  # the visit scans the cells ...
+                m = 0
+                self.visit(x, i, self.reach**2, self.listing, m)  # ... and the listing term writes the list
+                self.n_neighbours[i] = m
 
     @ti.func
     def cell_index(self, p):
@@ -159,19 +205,34 @@ class NeighbourGrid:
         return out
 
     @ti.func
-    def cell_range(self, base, k):
-        """The slice [a, b) of ``order`` holding the k-th of the 3^dim cells around
-        cell ``base`` (empty outside); k is a run-time index, so neighbour loops stay
-        small when compiled."""
+    def segment(self, base, k):
+        """The slice [a, b) of ``order`` holding segment k of the rows of cells
+        around cell ``base``. Row k // ``per_row`` has its offset on the axes after x
+        from that number's base-3 digits (wrapped on periodic axes, empty outside);
+        along x it runs from x - 1 to x + 1, clipped to the box: one slice, or on a
+        periodic x two (``per_row``), of which the second is empty unless the row
+        wraps (the wrapped cell is the first at x = 0 and the second at the far
+        side). k is a run-time index, so neighbour loops stay small when compiled."""
         offset = ti.Vector([0] * self.dim)
-        rest = k
-        for d in ti.static(range(self.dim)):
+        rest = k // self.per_row
+        for d in ti.static(range(1, self.dim)):
             offset[d] = rest % 3 - 1
             rest //= 3
-        c = self.neighbour_cell(base, offset)
+        row = self.neighbour_cell(base, offset)  # the cell at x in that row
+        n0, k0 = self.shape[0], base[0]
+        first, last = ti.max(k0 - 1, 0), ti.min(k0 + 1, n0 - 1)
+        near = k % self.per_row == 0
+        if ti.static(self.periodic[0]):
+            if k0 == 0 and near:
+                first, last = n0 - 1, n0 - 1  # the cell across the near side, first
+            elif k0 == n0 - 1 and not near:
+                first, last = 0, 0  # the cell across the far side, last
+            elif k0 != 0 and not near:
+                last = -1
         a, b = 0, 0
-        if c >= 0:
-            a, b = self.start[c], self.start[c] + self.count[c]
+        if row >= 0 and first <= last:
+            row -= k0  # the row's cell at x = 0
+            a, b = self.start[row + first], self.start[row + last] + self.count[row + last]
         return a, b
 
     @ti.func
@@ -190,15 +251,20 @@ class NeighbourGrid:
     def gather(self, x: ti.template(), i, terms: ti.template(), acc: ti.template()):
         """terms.pair(i, j, x_ij, r_ij, acc) for every particle j within h of particle i
         (i itself included), x_ij = x_i - x_j by the minimum image: the one neighbour
-        loop, whose pair terms add into ``acc`` (a local, passed by reference). It
-        reads i's neighbour list, or scans the cells again where the list is full."""
-        h2 = self.h * self.h
+        loop, whose pair terms add into ``acc`` (a local, passed by reference)."""
+        self.visit(x, i, self.h * self.h, terms, acc)
+
+    @ti.func
+    def visit(self, x: ti.template(), i, r2, terms: ti.template(), acc: ti.template()):
+        """``gather`` for the particles nearer than √r2 ≤ reach: from i's neighbour
+        list, or where the list is full from the cells around the cell i was in at
+        the last rebuild."""
         listed = self.n_neighbours[i] <= self.listed
-        base = self.cell_index(x[i])
-        for o in range(1 if listed else self.n_offsets):
+        base = self.cell_index(self.seen[i])
+        for o in range(1 if listed else self.n_segments):
             lo, hi = 0, self.n_neighbours[i]
             if not listed:
-                lo, hi = self.cell_range(base, o)
+                lo, hi = self.segment(base, o)
             for n in range(lo, hi):
                 j = 0
                 if listed:
@@ -206,13 +272,18 @@ class NeighbourGrid:
                 else:
                     j = self.order[n]
                 d = self.separation(x[i], x[j])
-                if listed or d.norm_sqr() < h2:
+                if d.norm_sqr() < r2:
                     terms.pair(i, j, d, d.norm(), acc)
 
     @property
-    def n_offsets(self):
-        """3^dim: the cells of a neighbourhood, for ``cell_range``."""
-        return 3**self.dim
+    def per_row(self):
+        """Segments per row of cells: two on a periodic x, else one."""
+        return 2 if self.periodic[0] else 1
+
+    @property
+    def n_segments(self):
+        """The segments of a neighbourhood, for ``segment``."""
+        return self.per_row * 3 ** (self.dim - 1)
 
 
 @ti.data_oriented

@@ -45,6 +45,7 @@ ORDERED = {ti.f32: ti.i32, ti.f64: ti.i64}  # an integer type of each float's wi
 LIMITS = ("acoustic", "force", "viscous", "capillary")
 UNSUPPORTED = ("wetting", "Fickian mixing")  # scene terms this solver has no model of
 LISTED = 2  # neighbour-list slots per particle, in neighbours of the rest lattice
+SKIN = 0.05  # the neighbour list's skin, in supports
 
 
 @ti.data_oriented
@@ -125,7 +126,7 @@ class SPHSolver(Simulation):
         lo = [0.0 if scene.periodic(d) else -par.layers * dx[d] for d in range(dim)]
         hi = [s if scene.periodic(d) else s + par.layers * dx[d] for d, s in enumerate(scene.size)]
         periodic = [scene.periodic(d) for d in range(dim)]
-        self.grid = NeighbourGrid(lo, hi, par.h, periodic, self.n, LISTED * par.rest_neighbours)
+        self.grid = NeighbourGrid(lo, hi, par.h, periodic, self.n, LISTED * par.rest_neighbours, SKIN)
         self.tension = InterfaceTension(ps, par, self.grid, self.plan.n_fluids, real) if par.tension else None
         self.density_sum, self.wall_sum = DensitySum(ps), WallPressure(ps, self.gravity)
         self.force_sum = Force(ps, par, self.no_slip)
