@@ -15,8 +15,8 @@ run. Then one scan of the cells lists each particle's neighbours within reach,
 in that order, up to ``listed`` of them, and keeps the positions it saw.
 
 Each step first measures the largest displacement since those positions (an
-integer atomic max over the bits of the non-negative floats, which order as the
-floats do). While it stays under skin/2 no pair has come within h that was not
+integer atomic max over the bits of the non-negative squared shifts, which
+order as the floats do). While it stays under skin/2 no pair has come within h that was not
 within reach when listed, so the list still holds every neighbour and the step
 skips the rebuild; a step past it rebuilds. Every pass reads the list and
 takes the entries within h, in the list's order (in 3D the cells hold about
@@ -36,6 +36,7 @@ from .. import runtime
 BLOCK = 256
 LIGHT_S = 10e-9  # one core's time per particle or cell of a sort loop
 PAIRS_S = {2: 0.3e-6, 3: 1e-6}  # and per particle of a neighbour pass, in 2D and 3D
+ORDERED = {ti.f32: ti.i32, ti.f64: ti.i64}  # an integer type of each float's width
 
 
 @ti.data_oriented
@@ -63,7 +64,8 @@ class NeighbourGrid:
             shape.append(n)
         self.shape = tuple(shape)
         self.cell_size = tuple(s / n for s, n in zip(self.span, self.shape))
-        self.reach = min(self.h * (1 + skin), *self.cell_size)
+        # the cells hold every particle within reach (an axis of one cell holds all)
+        self.reach = min([self.h * (1 + skin)] + [c for c, n in zip(self.cell_size, self.shape) if n > 1])
         # rebuild past half the skin, less a margin for the round-off of positions
         self.half_skin = 0.5 * (self.reach - self.h) - 1e-6 * max(self.span)
         self.strides = tuple(int(math.prod(self.shape[:d])) for d in range(self.dim))  # x fastest
@@ -81,7 +83,7 @@ class NeighbourGrid:
         real = runtime.real()
         self.seen = ti.Vector.field(self.dim, real, capacity)  # the positions listed
         self.seen.fill(math.inf)
-        self.moved = ti.field({ti.f32: ti.i32, ti.f64: ti.i64}[real], shape=())  # as ordered bits
+        self.moved = ti.field(ORDERED[real], shape=())  # as ordered bits
         self.stale = ti.field(ti.i32, shape=())  # whether this step rebuilds
         self.rebuilds = ti.field(ti.i32, shape=())  # rebuilds so far
         self.listing = Listing(self)
@@ -109,12 +111,12 @@ class NeighbourGrid:
             self.moved[None] = 0
         ti.loop_config(serialize=self.serial_light)
         for i in range(n):
-            shift = self.separation(x[i], self.seen[i]).norm()
+            shift = self.separation(x[i], self.seen[i]).norm_sqr()
             ti.atomic_max(self.moved[None], ti.bit_cast(shift, self.moved.dtype))
         ti.loop_config(serialize=True)
         for _ in range(1):
-            moved = ti.bit_cast(self.moved[None], self.seen.dtype)
-            self.stale[None] = 0 if moved <= self.half_skin else 1  # a NaN shift rebuilds
+            moved = ti.bit_cast(self.moved[None], self.seen.dtype)  # the largest squared shift
+            self.stale[None] = 0 if self.half_skin > 0 and moved <= self.half_skin**2 else 1  # NaN rebuilds
             self.rebuilds[None] += self.stale[None]
         ti.loop_config(serialize=self.serial_light)
         for c in range(self.n_cells):

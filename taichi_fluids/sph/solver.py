@@ -1,6 +1,8 @@
 """Weakly compressible SPH for a ``Scene``: N fluids sharing one particle spacing.
 
-Every step: sort the particles into the neighbour grid (``grid``), gather each
+Every step: sort the particles into the neighbour grid and list their
+neighbours when the list is due (``grid``: a list with a skin of SKIN supports,
+kept until some particle has moved past half of it), gather each
 fluid particle's density variable and Tait pressure, gather its pressure,
 viscous and body forces (``formulations``: SP08 density contrast, or the
 standard MCG03 / Mon92 baselines; interface tension from ``tension``), choose
@@ -36,12 +38,11 @@ from ..simulation import GRAPH_STEPS, Amount, Simulation
 from . import parameters
 from .boundary import lattice
 from .formulations import tait
-from .grid import NeighbourGrid
+from .grid import ORDERED, NeighbourGrid
 from .particles import Particles, per_fluid
 from .passes import DensitySum, Force, WallPressure
 from .tension import InterfaceTension
 
-ORDERED = {ti.f32: ti.i32, ti.f64: ti.i64}  # an integer type of each float's width
 LIMITS = ("acoustic", "force", "viscous", "capillary")
 UNSUPPORTED = ("wetting", "Fickian mixing")  # scene terms this solver has no model of
 LISTED = 2  # neighbour-list slots per particle, in neighbours of the rest lattice
@@ -245,7 +246,7 @@ class SPHSolver(Simulation):
 
     @ti.func
     def _step(self, damping, gravity):
-        """One time step: sort, densities, forces, time step, symplectic Euler."""
+        """One time step: sort (when due), densities, forces, time step, symplectic Euler."""
         ps = self.particles
         self.grid.rebuild(ps.x, self.n)
         self._densities()
@@ -382,4 +383,5 @@ class SPHSolver(Simulation):
             "limit": self.limit,
             "max_speed": float(speed.max()),
             "most_neighbours": most,  # more than grid.listed: that particle is scanned again
+            "rebuilds": int(self.grid.rebuilds[None]),  # of the neighbour list, so far
         }

@@ -163,7 +163,10 @@ def test_two_layer_tank_is_hydrostatic():
     # (2 × 9 slots in 2D, 20 with the skin's area): every pass reads it, none scans
     # the cells again; at rest the list is kept (rebuilt in under a tenth of the steps)
     assert 9 < sim.diagnostics()["most_neighbours"] <= sim.grid.listed == 20
-    assert sim.grid.rebuilds[None] < 0.1 * sim.steps_done, (sim.grid.rebuilds[None], sim.steps_done)
+    assert sim.diagnostics()["rebuilds"] < 0.1 * sim.steps_done, (
+        sim.diagnostics()["rebuilds"],
+        sim.steps_done,
+    )
 
 
 @pytest.mark.slow
