@@ -12,7 +12,8 @@ cell starts with a blocked exclusive prefix sum (portable: no backend scan
 primitive), scatters particle indices into cell order and sorts each cell's few
 indices, so the order (and every sum over neighbours) is the same from run to
 run. Then one scan of the cells lists each particle's neighbours within reach,
-in that order, up to ``listed`` of them, and keeps the positions it saw.
+in that order, up to ``listed`` of them, from the positions it keeps
+(``seen``): a state that includes them lists the same again (``relist``).
 
 Each step first measures the largest displacement since those positions (an
 integer atomic max over the bits of the non-negative squared shifts, which
@@ -84,7 +85,8 @@ class NeighbourGrid:
         self.seen = ti.Vector.field(self.dim, real, capacity)  # the positions listed
         self.seen.fill(math.inf)
         self.moved = ti.field(ORDERED[real], shape=())  # as ordered bits
-        self.stale = ti.field(ti.i32, shape=())  # whether this step rebuilds
+        self.stale = ti.field(ti.i32, shape=())  # this step: 0 keeps the list, 1 rebuilds, 2 relists
+        self.relist_due = ti.field(ti.i32, shape=())  # list ``seen`` again (``relist``)
         self.rebuilds = ti.field(ti.i32, shape=())  # rebuilds so far
         self.listing = Listing(self)
         # whether the light loops (sort, integration) and the neighbour passes of a
@@ -102,6 +104,12 @@ class NeighbourGrid:
     def _build_kernel(self, x: ti.template(), n: ti.i32):
         self.rebuild(x, n)
 
+    def relist(self):
+        """Make the next rebuild list ``seen`` again if it keeps the list: after
+        ``seen`` and the positions are set back (a restored state), the list is the
+        one they had."""
+        self.relist_due[None] = 1
+
     @ti.func
     def rebuild(self, x: ti.template(), n):
         """``build`` inside a caller's kernel: its loops run one after another; the
@@ -116,8 +124,10 @@ class NeighbourGrid:
         ti.loop_config(serialize=True)
         for _ in range(1):
             moved = ti.bit_cast(self.moved[None], self.seen.dtype)  # the largest squared shift
-            self.stale[None] = 0 if self.half_skin > 0 and moved <= self.half_skin**2 else 1  # NaN rebuilds
-            self.rebuilds[None] += self.stale[None]
+            kept = self.half_skin > 0 and moved <= self.half_skin**2  # a NaN shift rebuilds
+            self.stale[None] = 1 if not kept else 2 if self.relist_due[None] else 0
+            self.relist_due[None] = 0
+            self.rebuilds[None] += 1 if self.stale[None] else 0
         ti.loop_config(serialize=self.serial_light)
         for c in range(self.n_cells):
             if self.stale[None]:
@@ -126,8 +136,9 @@ class NeighbourGrid:
         ti.loop_config(serialize=self.serial_light)
         for i in range(n):
             if self.stale[None]:
-                self.seen[i] = x[i]
-                c = self.flat(self.cell_index(x[i]))
+                if self.stale[None] == 1:
+                    self.seen[i] = x[i]
+                c = self.flat(self.cell_index(self.seen[i]))
                 self.cell[i] = c
                 ti.atomic_add(self.count[c], 1)
         ti.loop_config(serialize=self.serial_light)
@@ -171,7 +182,7 @@ class NeighbourGrid:
             if self.stale[None]:
                 self.n_neighbours[i] = self.listed + 1  # the visit scans the cells ...
                 m = 0
-                self.visit(x, i, self.reach**2, self.listing, m)  # ... and the listing term writes the list
+                self.visit(self.seen, i, self.reach**2, self.listing, m)  # ... and the listing term writes it
                 self.n_neighbours[i] = m
 
     @ti.func

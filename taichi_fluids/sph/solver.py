@@ -328,8 +328,19 @@ class SPHSolver(Simulation):
         return out
 
     def _state_fields(self):
-        """Positions and velocities (with the step count and time: ``Simulation.state``)."""
-        return {"x": self.particles.x, "v": self.particles.v}
+        """Positions, velocities and the positions the neighbour list was made from
+        (with the step count and time: ``Simulation.state``)."""
+        return {"x": self.particles.x, "v": self.particles.v, "seen": self.grid.seen}
+
+    def restore(self, state):
+        """``Simulation.restore``; a state saved without ``seen`` lists the particles'
+        neighbours from its positions."""
+        super().restore(state if "seen" in state else {**state, "seen": state["x"]})
+        self.grid.relist()
+
+    def _restore_state(self):
+        super()._restore_state()
+        self.grid.relist()
 
     def _blowup(self):
         f = self.fields()
