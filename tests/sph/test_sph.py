@@ -149,6 +149,42 @@ def test_neighbour_grid_matches_brute_force(dim, listed, skin):
         assert grid.rebuilds[None] == 2
 
 
+@pytest.mark.portable
+def test_a_restored_grid_lists_its_neighbours_as_before():
+    """A list kept within the skin, while particles have crossed cells, differs in
+    order from one made from the new positions; a grid given the kept positions
+    (``seen``, as a restored state gives them) and ``relist`` makes the kept one
+    again, entry for entry."""
+    rng = np.random.default_rng(2)
+    n, h, dim = 600, 0.1, 2
+    lo, hi = np.zeros(dim), np.array([1.0, 0.8])
+    x = rng.uniform(lo, hi, (n, dim))
+    kept, fresh = (NeighbourGrid(lo, hi, h, [True, False], n, 96, 0.3) for _ in range(2))
+    field = ti.Vector.field(dim, ti.f32, n)
+    field.from_numpy(x.astype(np.float32))
+    kept.build(field, n)
+    step = rng.normal(size=(n, dim))
+    step *= 0.99 * kept.half_skin / np.linalg.norm(step, axis=1, keepdims=True)
+    moved = x + step
+    moved[:, 0] %= hi[0]
+    moved[:, 1] = np.clip(moved[:, 1], 0, hi[1] - 1e-6)
+    field.from_numpy(moved.astype(np.float32))
+    kept.build(field, n)
+    fresh.build(field, n)
+    assert kept.rebuilds[None] == 1 and fresh.rebuilds[None] == 1
+
+    def lists(grid):
+        counts, entries = grid.n_neighbours.to_numpy(), grid.neighbours.to_numpy()
+        return [entries[i, : counts[i]].tolist() for i in range(n)]
+
+    assert lists(kept) != lists(fresh)
+    fresh.seen.from_numpy(kept.seen.to_numpy())
+    fresh.relist()
+    fresh.build(field, n)
+    assert fresh.rebuilds[None] == 2
+    assert lists(kept) == lists(fresh)
+
+
 def test_two_layer_tank_is_hydrostatic():
     """Density ratio 10, density contrast: after settling the pressure profile is
     within 3 % of ρ_bottom g H of the two-layer hydrostatic one and each particle's
