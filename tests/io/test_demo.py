@@ -163,8 +163,8 @@ def test_throughput_benchmark_harness(tmp_path):
     assert [row["mixing"] for row in result["rows"]] == [False] * 4 + [True]
     assert [row["bytes_per_cell"] for row in result["rows"]] == [72, 152, 152, 232, 276]
     assert all(row["mlups"] > 0 and 0 < row["percent_of_roofline"] for row in result["rows"])
-    assert [row["particles"] for row in result["sph"]] == [400]
-    assert result["sph"][0]["particle_steps_per_s"] > 0
+    assert [(row["flow"], row["particles"]) for row in result["sph"]] == [("tank", 400), ("column", 400)]
+    assert all(row["particle_steps_per_s"] > 0 and 0 <= row["rebuilt"] <= 1 for row in result["sph"])
 
 
 def test_run_a_scene_file_on_the_lattice_and_with_particles(tmp_path, arch):
