@@ -110,6 +110,16 @@ def real():
 
 DISPATCH_S = 100e-6  # what a parallel loop of Taichi's CPU backend costs beyond a serial one
 SPEEDUP = 0.6  # a parallel loop's speed-up per thread on the CPU backend
+CPU_RUN = 512  # the fewest iterations of a parallel loop that Taichi's CPU backend gives a thread
+
+
+def cpu_slots():
+    """Iterations a top-level loop needs on Taichi's CPU backend for all its threads to
+    share it: the backend cuts a parallel range-for into one contiguous run per thread
+    of at least CPU_RUN iterations (its ``make_cpu_multithreaded_range_for`` pass), so
+    a loop of CPU_RUN or fewer, such as the 512 rows of a 512² grid, runs on one
+    thread. ``boundary.Boundaries.cells`` spreads its rows over this many slots."""
+    return CPU_RUN * ti.lang.impl.current_cfg().cpu_max_num_threads
 
 
 def serial(items, seconds_each):

@@ -74,10 +74,11 @@ class Boundaries:
     def cells(self, body: ti.template(), args: ti.template()):
         """Call ``body(args, x, interior)`` once for every cell x, ``interior`` True
         where no side is within one cell (no side checks needed). Where the fields
-        are stored row-wise (``rows``): one parallel iteration per row along the
-        last axis, whose inner cells run as a serial loop that LLVM vectorises (their
-        addresses are affine in the loop index; the row's first and last cells, peeled
-        off, go through the checked path). Elsewhere: one iteration per cell."""
+        are stored row-wise (``rows``): the rows along the last axis are spread over
+        ``runtime.cpu_slots()`` parallel iterations (so that every thread gets rows), and
+        a row's inner cells run as a serial loop that LLVM vectorises (their addresses
+        are affine in the loop index; the row's first and last cells, peeled off, go
+        through the checked path). Elsewhere: one iteration per cell."""
         n = ti.static(self.shape)
         if ti.static(not self.rows):
             ti.loop_config(serialize=self.serial)
@@ -85,16 +86,21 @@ class Boundaries:
                 body(args, x, False)
         else:
             ti.static_assert(len(n) == 2, "the row sweep is 2D (row_wise)")
+            slots = ti.static(runtime.cpu_slots())
             ti.loop_config(serialize=self.serial)
-            for x in range(n[0]):
-                if x == 0 or x == n[0] - 1 or ti.static(n[1] < 3):
-                    for y in range(n[1]):
-                        body(args, ti.Vector([x, y]), False)
-                else:
-                    body(args, ti.Vector([x, 0]), False)
-                    for y in range(1, n[1] - 1):
-                        body(args, ti.Vector([x, y]), True)
-                    body(args, ti.Vector([x, n[1] - 1]), False)
+            for s in range(slots):  # slot s sweeps the rows from ⌈s·n/slots⌉ to the next slot's
+                for x in range(
+                    ti.i32((ti.i64(s) * n[0] + slots - 1) // slots),
+                    ti.i32((ti.i64(s + 1) * n[0] + slots - 1) // slots),
+                ):
+                    if x == 0 or x == n[0] - 1 or ti.static(n[1] < 3):
+                        for y in range(n[1]):
+                            body(args, ti.Vector([x, y]), False)
+                    else:
+                        body(args, ti.Vector([x, 0]), False)
+                        for y in range(1, n[1] - 1):
+                            body(args, ti.Vector([x, y]), True)
+                        body(args, ti.Vector([x, n[1] - 1]), False)
 
     @ti.func
     def pull(self, src: ti.template(), b, x, i: ti.template(), interior: ti.template()):

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import taichi as ti
 
+from taichi_fluids import runtime
 from taichi_fluids.lbm.boundary import Boundaries, Neighbours, cells_field, row_wise
 from taichi_fluids.lbm.collision import BGK, TRT, equilibrium
 from taichi_fluids.lbm.forcing import contrast_source, guo_source
@@ -257,6 +258,35 @@ def test_pull_streaming(lat, shape, sides, obstacles):
             rules.add(rule)
     named = {kind for axis in sides for kind in axis} | ({"obstacle"} if obstacles else set())
     assert rules == {"interior"} | named  # each case exercises every side kind it names
+
+
+@pytest.mark.portable
+@pytest.mark.parametrize("rows", ["few", "slots - 1", "1.5 slots"])
+def test_the_sweep_visits_every_cell_once(rows):
+    """``Boundaries.cells`` calls its body once per cell, with ``interior`` exactly where no
+    side is within a cell, whether the rows are fewer than the parallel slots
+    (``runtime.cpu_slots``), one fewer, or more (two rows to some slots)."""
+    slots = runtime.cpu_slots()
+    shape = ({"few": 7, "slots - 1": slots - 1, "1.5 slots": slots * 3 // 2 + 1}[rows], 5)
+    visits = cells_field(ti.i32, shape, rows=row_wise(2))
+    inner = cells_field(ti.i32, shape, rows=row_wise(2))
+    boundaries = Boundaries(D2Q9, (("periodic", "periodic"),) * 2, shape, rows=row_wise(2))
+
+    @ti.func
+    def cell(unused: ti.template(), x, interior: ti.template()):
+        ti.atomic_add(visits[x], 1)
+        inner[x] = 1 if ti.static(interior) else 0
+
+    @ti.kernel
+    def sweep():
+        boundaries.cells(cell, ())
+
+    sweep()
+    assert (visits.to_numpy() == 1).all()
+    if row_wise(2):  # the cell-major sweep checks every cell
+        expected = np.zeros(shape, np.int32)
+        expected[1:-1, 1:-1] = 1
+        assert (inner.to_numpy() == expected).all()
 
 
 @pytest.mark.portable
