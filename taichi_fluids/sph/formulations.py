@@ -21,7 +21,11 @@ x_ij = x_i - x_j, v_ij = v_i - v_j.
   a_v = (1/m_i) Σ_j 2μ̄_ij/(δ_iδ_j) (x_ij·∇W_ij)/(r² + 0.01h²) v_ij:
   the density of a particle no longer smears across an interface of unequal masses.
 
-μ̄_ij is the harmonic mean of the two dynamic viscosities. Pressure from the
+μ̄_ij is the harmonic mean of the two dynamic viscosities
+(``particles.harmonic_means``). The pair terms read what each particle
+brings, computed once per step: the formulation's ``pressure_term`` (p/δ², p/ρ²
+or p: ``Particles.pi``), 1/d (``Particles.inv_d``) and 1/m_i, so that a pair
+divides only by r and r² + 0.01h². Pressure from the
 Tait equation p = B((ρ/ρ0)^7 - 1), B = ρ0 c²/7 (Becker & Teschner 2007).
 """
 
@@ -37,11 +41,6 @@ GAMMA = 7
 @ti.func
 def tait(rho, rho0, b):
     return b * ((rho / rho0) ** GAMMA - 1)
-
-
-@ti.func
-def harmonic(a, b):
-    return 2 * a * b / (a + b)
 
 
 @dataclass(frozen=True)
@@ -79,22 +78,32 @@ class SP08:
         return 1 / d
 
     @ti.func
-    def pressure_pair(self, x, r, m_i, d_i, p_i, m_j, d_j, p_j, rho_i, rho_j):
-        return -(p_i / (d_i * d_i) + p_j / (d_j * d_j)) / m_i * self.kernel.grad(x, r)
+    def pressure_term(self, d, p):
+        return p / (d * d)
 
     @ti.func
-    def pressure_wall(self, x, r, m_i, d_i, p_i, rho0_i):
-        return -2 * p_i / (d_i * d_i) / m_i * self.kernel.grad(x, r)
+    def pressure_pair(self, x, r, inv_m_i, inv_i, pi_i, m_j, inv_j, pi_j):
+        return -(pi_i + pi_j) * inv_m_i * self.kernel.grad(x, r)
 
     @ti.func
-    def viscous_pair(self, x, r, v, m_i, d_i, m_j, d_j, mu, rho_i, rho_j):
+    def pressure_wall(self, x, r, inv_m_i, inv_i, p_i, rho0_i):
+        return -2 * p_i * inv_i * inv_i * inv_m_i * self.kernel.grad(x, r)
+
+    @ti.func
+    def viscous_pair(self, x, r, v, inv_m_i, inv_i, m_j, inv_j, mu):
         return (
-            2 * mu / (d_i * d_j) / m_i * x.dot(self.kernel.grad(x, r)) / (r * r + 0.01 * self.h * self.h)
+            2
+            * mu
+            * inv_i
+            * inv_j
+            * inv_m_i
+            * x.dot(self.kernel.grad(x, r))
+            / (r * r + 0.01 * self.h * self.h)
         ) * v
 
     @ti.func
-    def viscous_wall(self, x, r, v, m_i, d_i, mu, rho0_i):
-        return self.viscous_pair(x, r, v, m_i, d_i, m_i, d_i, mu, 0.0, 0.0)
+    def viscous_wall(self, x, r, v, inv_m_i, inv_i, m_i, mu, rho0_i):
+        return self.viscous_pair(x, r, v, inv_m_i, inv_i, m_i, inv_i, mu)
 
 
 @dataclass(frozen=True)
@@ -125,8 +134,8 @@ class StandardSummation:
         return m_i / d
 
     @ti.func
-    def viscous_wall(self, x, r, v, m_i, d_i, mu, rho0_i):
-        return self.viscous_pair(x, r, v, m_i, d_i, rho0_i * self.v0, d_i, mu, d_i, d_i)
+    def viscous_wall(self, x, r, v, inv_m_i, inv_i, m_i, mu, rho0_i):
+        return self.viscous_pair(x, r, v, inv_m_i, inv_i, rho0_i * self.v0, inv_i, mu)
 
 
 @dataclass(frozen=True)
@@ -140,17 +149,21 @@ class MON92(StandardSummation):
         return self.smoothing(self.dim, self.h)
 
     @ti.func
-    def pressure_pair(self, x, r, m_i, d_i, p_i, m_j, d_j, p_j, rho_i, rho_j):
-        return -m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)) * self.kernel.grad(x, r)
+    def pressure_term(self, d, p):
+        return p / (d * d)
 
     @ti.func
-    def pressure_wall(self, x, r, m_i, d_i, p_i, rho0_i):
-        return -rho0_i * self.v0 * 2 * p_i / (d_i * d_i) * self.kernel.grad(x, r)
+    def pressure_pair(self, x, r, inv_m_i, inv_i, pi_i, m_j, inv_j, pi_j):
+        return -m_j * (pi_i + pi_j) * self.kernel.grad(x, r)
 
     @ti.func
-    def viscous_pair(self, x, r, v, m_i, d_i, m_j, d_j, mu, rho_i, rho_j):
+    def pressure_wall(self, x, r, inv_m_i, inv_i, p_i, rho0_i):
+        return -rho0_i * self.v0 * 2 * p_i * inv_i * inv_i * self.kernel.grad(x, r)
+
+    @ti.func
+    def viscous_pair(self, x, r, v, inv_m_i, inv_i, m_j, inv_j, mu):
         return (
-            2 * m_j * mu / (rho_i * rho_j) * x.dot(self.kernel.grad(x, r)) / (r * r + 0.01 * self.h * self.h)
+            2 * m_j * mu * inv_i * inv_j * x.dot(self.kernel.grad(x, r)) / (r * r + 0.01 * self.h * self.h)
         ) * v
 
 
@@ -172,16 +185,20 @@ class MCG03(StandardSummation):
         return Viscosity(self.dim, self.h)
 
     @ti.func
-    def pressure_pair(self, x, r, m_i, d_i, p_i, m_j, d_j, p_j, rho_i, rho_j):
-        return -m_j * (p_i + p_j) / (2 * rho_j) / rho_i * self.spiky.grad(x, r)
+    def pressure_term(self, d, p):
+        return p
 
     @ti.func
-    def pressure_wall(self, x, r, m_i, d_i, p_i, rho0_i):
-        return -rho0_i * self.v0 * p_i / d_i / d_i * self.spiky.grad(x, r)
+    def pressure_pair(self, x, r, inv_m_i, inv_i, pi_i, m_j, inv_j, pi_j):
+        return -m_j * (pi_i + pi_j) * 0.5 * inv_j * inv_i * self.spiky.grad(x, r)
 
     @ti.func
-    def viscous_pair(self, x, r, v, m_i, d_i, m_j, d_j, mu, rho_i, rho_j):
-        return -mu * m_j / (rho_j * rho_i) * self.viscosity.laplacian(r) * v
+    def pressure_wall(self, x, r, inv_m_i, inv_i, p_i, rho0_i):
+        return -rho0_i * self.v0 * p_i * inv_i * inv_i * self.spiky.grad(x, r)
+
+    @ti.func
+    def viscous_pair(self, x, r, v, inv_m_i, inv_i, m_j, inv_j, mu):
+        return -mu * m_j * inv_j * inv_i * self.viscosity.laplacian(r) * v
 
 
 FORMULATIONS = {f.key: f for f in (SP08, MON92, MCG03)}

@@ -1,8 +1,10 @@
 """The particles of an SPH run: positions, velocities, accelerations, the density
 variable, pressures and fluid indices, fluid particles first (``n_fluid``) and
 boundary particles after them (fluid index -1), with the per-fluid constants of
-the run's ``parameters`` (mass, rest density, Tait coefficient, viscosity) and the
-read-outs the pair terms share (a particle's mass, volume and density)."""
+the run's ``parameters`` (mass, rest density, Tait coefficient, viscosity, and
+each pair of fluids' mean viscosity μ̄), the per-particle terms the force pairs
+read (the formulation's pressure term, 1/d) and the read-outs the pair terms
+share (a particle's mass, volume and density)."""
 
 import taichi as ti
 
@@ -17,17 +19,38 @@ def per_fluid(values: ti.template(), k):
     return out
 
 
+@ti.func
+def per_pair(values: ti.template(), k_i, k_j):
+    """values[k_i][k_j] for fluid indices known only at run time."""
+    out = values[0][0]
+    for a in ti.static(range(len(values))):
+        for b in ti.static(range(len(values))):
+            if ti.static(a + b > 0):
+                if k_i == a and k_j == b:
+                    out = values[a][b]
+    return out
+
+
+def harmonic_means(mu):
+    """μ̄_kl = 2 μ_k μ_l/(μ_k + μ_l) of every pair of fluids (0 where both are inviscid)."""
+    return tuple(tuple(2 * a * b / (a + b) if a + b > 0 else 0.0 for b in mu) for a in mu)
+
+
 @ti.data_oriented
 class Particles:
     def __init__(self, dim, n_fluid, n_boundary, params, real):
         self.dim, self.n_fluid, self.n = dim, n_fluid, n_fluid + n_boundary
         self.formulation = params.formulation
         self.mass, self.rho0, self.tait_b, self.mu = params.mass, params.rho0, params.tait_b, params.mu
+        self.inv_mass = tuple(1 / m for m in params.mass)
+        self.mu_pair = harmonic_means(params.mu)
         self.x = ti.Vector.field(dim, real, self.n)
         self.v = ti.Vector.field(dim, real, self.n)
         self.a = ti.Vector.field(dim, real, self.n)
         self.d = ti.field(real, self.n)  # density variable: δ (SP08) or ρ
         self.p = ti.field(real, self.n)
+        self.pi = ti.field(real, self.n)  # the formulation's pressure term (p/δ² in SP08)
+        self.inv_d = ti.field(real, self.n)  # 1/d
         self.kind = ti.field(ti.i32, self.n)  # fluid index, -1 for boundary
         self.p_wall = ti.field(real, max(1, n_boundary))  # boundary particles' pressure
 

@@ -8,14 +8,14 @@ run's parameters, not the solver.
 - ``DensitySum``: the density variable, Σ_j w_fluid + Σ_b w_boundary (``formulations``).
 - ``WallPressure``: for a boundary particle, Σ_f p_f W, Σ_f ρ_f g·x_bf W and Σ_f W
   (Adami, Hu & Adams 2012; the solver scales the gravity term and divides).
-- ``Force``: the pressure and viscous pair terms of the formulation, the wall terms
-  and the contact repulsion from boundary particles.
+- ``Force``: the pressure and viscous pair terms of the formulation (from each
+  particle's pressure term and the pair's μ̄, ``Particles``), the wall terms and
+  the contact repulsion from boundary particles.
 """
 
 import taichi as ti
 
-from .formulations import harmonic
-from .particles import per_fluid
+from .particles import per_fluid, per_pair
 
 
 @ti.data_oriented
@@ -66,20 +66,19 @@ class Force:
         ps = self.ps
         if j != i:
             k_i = ps.kind[i]
-            m_i, rho0_i = per_fluid(ps.mass, k_i), per_fluid(ps.rho0, k_i)
-            mu_i = per_fluid(ps.mu, k_i)
-            d_i, p_i, v_i = ps.d[i], ps.p[i], ps.v[i]
+            inv_m_i, rho0_i = per_fluid(ps.inv_mass, k_i), per_fluid(ps.rho0, k_i)
+            inv_i, v_i = ps.inv_d[i], ps.v[i]
             if j < ps.n_fluid:
                 k_j = ps.kind[j]
-                m_j, d_j = per_fluid(ps.mass, k_j), ps.d[j]
-                rho_i, rho_j = ps.formulation.density(m_i, d_i), ps.formulation.density(m_j, d_j)
-                mu = harmonic(mu_i, per_fluid(ps.mu, k_j))
-                acc += ps.formulation.pressure_pair(x, r, m_i, d_i, p_i, m_j, d_j, ps.p[j], rho_i, rho_j)
-                acc += ps.formulation.viscous_pair(x, r, v_i - ps.v[j], m_i, d_i, m_j, d_j, mu, rho_i, rho_j)
+                m_j, inv_j = per_fluid(ps.mass, k_j), ps.inv_d[j]
+                mu = per_pair(ps.mu_pair, k_i, k_j)
+                acc += ps.formulation.pressure_pair(x, r, inv_m_i, inv_i, ps.pi[i], m_j, inv_j, ps.pi[j])
+                acc += ps.formulation.viscous_pair(x, r, v_i - ps.v[j], inv_m_i, inv_i, m_j, inv_j, mu)
             else:
-                p_b = ti.max(0.5 * (p_i + ps.p_wall[j - ps.n_fluid]), 0.0)
-                acc += ps.formulation.pressure_wall(x, r, m_i, d_i, p_b, rho0_i)
+                p_b = ti.max(0.5 * (ps.p[i] + ps.p_wall[j - ps.n_fluid]), 0.0)
+                acc += ps.formulation.pressure_wall(x, r, inv_m_i, inv_i, p_b, rho0_i)
                 if ti.static(self.no_slip):
-                    acc += ps.formulation.viscous_wall(x, r, v_i, m_i, d_i, mu_i, rho0_i)
+                    m_i, mu_i = per_fluid(ps.mass, k_i), per_fluid(ps.mu, k_i)
+                    acc += ps.formulation.viscous_wall(x, r, v_i, inv_m_i, inv_i, m_i, mu_i, rho0_i)
                 if r < self.params.contact:
                     acc += self.contact_repulsion(rho0_i, r) / r * x

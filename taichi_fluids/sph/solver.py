@@ -180,7 +180,8 @@ class SPHSolver(Simulation):
     # ---------------------------------------------------------------- kernels
     @ti.func
     def _densities(self):
-        """The density variable (δ or ρ) and the Tait pressure of every fluid particle."""
+        """The density variable d (δ or ρ), the Tait pressure, the formulation's
+        pressure term and 1/d of every fluid particle."""
         ps = self.particles
         ti.loop_config(serialize=self.grid.serial_pairs)
         for i in range(self.n_fluid):
@@ -189,7 +190,10 @@ class SPHSolver(Simulation):
             self.grid.gather(ps.x, i, self.density_sum, s)
             ps.d[i] = s
             rho = self.formulation.density(per_fluid(ps.mass, k_i), s)
-            ps.p[i] = tait(rho, per_fluid(ps.rho0, k_i), per_fluid(ps.tait_b, k_i)) + self.params.background
+            p = tait(rho, per_fluid(ps.rho0, k_i), per_fluid(ps.tait_b, k_i)) + self.params.background
+            ps.p[i] = p
+            ps.pi[i] = self.formulation.pressure_term(s, p)
+            ps.inv_d[i] = 1 / s
 
     @ti.func
     def _wall_pressures(self, gravity):
