@@ -100,7 +100,8 @@ ROW = 4096  # f32 values per row of the copy
 
 def bandwidth(n_floats, reps):
     """Copy bandwidth in bytes/s (read + write) over about ``n_floats`` f32 values,
-    stored and copied row by row so that LLVM vectorises the copy."""
+    stored and copied row by row so that LLVM vectorises the copy, the rows spread
+    over every thread (``runtime.slot_rows``)."""
     rows = max(1, -(-int(n_floats) // ROW))
     src, dst = ti.field(ti.f32), ti.field(ti.f32)
     for f in (src, dst):
@@ -108,10 +109,12 @@ def bandwidth(n_floats, reps):
 
     @ti.kernel
     def copy():
-        for r in range(rows):
-            dst[r, 0] = src[r, 0]  # touched before the loop: the row loop then vectorises
-            for k in range(1, ROW):
-                dst[r, k] = src[r, k]
+        for s in range(ti.static(runtime.cpu_slots())):  # the rows spread over every thread, as the sweep's
+            first, end = runtime.slot_rows(s, rows)
+            for r in range(first, end):
+                dst[r, 0] = src[r, 0]  # touched before the loop: the row loop then vectorises
+                for k in range(1, ROW):
+                    dst[r, k] = src[r, k]
 
     src.fill(1.0)
     return 2 * 4 * rows * ROW / timed(copy, reps)

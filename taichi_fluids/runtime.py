@@ -118,8 +118,18 @@ def cpu_slots():
     share it: the backend cuts a parallel range-for into one contiguous run per thread
     of at least CPU_RUN iterations (its ``make_cpu_multithreaded_range_for`` pass), so
     a loop of CPU_RUN or fewer, such as the 512 rows of a 512² grid, runs on one
-    thread. ``boundary.Boundaries.cells`` spreads its rows over this many slots."""
+    thread. ``slot_rows`` spreads rows over this many slots."""
     return CPU_RUN * ti.lang.impl.current_cfg().cpu_max_num_threads
+
+
+@ti.func
+def slot_rows(s, rows):
+    """The rows [⌈s·rows/S⌉, ⌈(s+1)·rows/S⌉) of slot s of S = ``cpu_slots()``: a loop
+    over the S slots sweeps every row once, and every thread gets rows."""
+    slots = ti.static(cpu_slots())
+    return ti.i32((ti.i64(s) * rows + slots - 1) // slots), ti.i32(
+        (ti.i64(s + 1) * rows + slots - 1) // slots
+    )
 
 
 def serial(items, seconds_each):

@@ -22,9 +22,10 @@ PERIODIC, WALL = KINDS.index("periodic"), KINDS.index("wall")
 def row_wise(dim):
     """Whether a lattice of ``dim`` dimensions can be stored and swept row by row to
     advantage: 2D on the CPU, where that vectorises (D2Q9 BGK 512², f32: 1.9x the
-    cell-major sweep). 3D on the CPU stays cell-major (LLVM does not vectorise the
-    D3Q19 row, and 19 row streams per cell thrash the cache: 0.6x); GPUs read
-    direction-major fields one cell per thread."""
+    cell-major sweep on one thread). 3D on the CPU stays cell-major (LLVM does not
+    vectorise the D3Q19 row: too many run-time checks of its 38 row pointers; the
+    scalar row sweep ran at 0.4-0.6x); GPUs read direction-major fields one cell per
+    thread."""
     return runtime.arch() == "cpu" and dim == 2
 
 
@@ -86,13 +87,10 @@ class Boundaries:
                 body(args, x, False)
         else:
             ti.static_assert(len(n) == 2, "the row sweep is 2D (row_wise)")
-            slots = ti.static(runtime.cpu_slots())
             ti.loop_config(serialize=self.serial)
-            for s in range(slots):  # slot s sweeps the rows from ⌈s·n/slots⌉ to the next slot's
-                for x in range(
-                    ti.i32((ti.i64(s) * n[0] + slots - 1) // slots),
-                    ti.i32((ti.i64(s + 1) * n[0] + slots - 1) // slots),
-                ):
+            for s in range(ti.static(runtime.cpu_slots())):
+                first, end = runtime.slot_rows(s, n[0])
+                for x in range(first, end):
                     if x == 0 or x == n[0] - 1 or ti.static(n[1] < 3):
                         for y in range(n[1]):
                             body(args, ti.Vector([x, y]), False)
