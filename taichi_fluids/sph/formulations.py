@@ -91,15 +91,8 @@ class SP08:
 
     @ti.func
     def viscous_pair(self, x, r, v, inv_m_i, inv_i, m_j, inv_j, mu):
-        return (
-            2
-            * mu
-            * inv_i
-            * inv_j
-            * inv_m_i
-            * x.dot(self.kernel.grad(x, r))
-            / (r * r + 0.01 * self.h * self.h)
-        ) * v
+        scale = 2 * mu * inv_i * inv_j * inv_m_i
+        return (scale * x.dot(self.kernel.grad(x, r)) / (r * r + 0.01 * self.h * self.h)) * v
 
     @ti.func
     def viscous_wall(self, x, r, v, inv_m_i, inv_i, m_i, mu, rho0_i):
