@@ -21,13 +21,11 @@ def per_fluid(values: ti.template(), k):
 
 @ti.func
 def per_pair(values: ti.template(), k_i, k_j):
-    """values[k_i][k_j] for fluid indices known only at run time."""
-    out = values[0][0]
-    for a in ti.static(range(len(values))):
-        for b in ti.static(range(len(values))):
-            if ti.static(a + b > 0):
-                if k_i == a and k_j == b:
-                    out = values[a][b]
+    """values[k_i][k_j] for fluid indices known only at run time (``per_fluid`` of a row)."""
+    out = per_fluid(values[0], k_j)
+    for a in ti.static(range(1, len(values))):
+        if k_i == a:
+            out = per_fluid(values[a], k_j)
     return out
 
 
