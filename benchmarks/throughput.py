@@ -20,7 +20,9 @@ and the mixing member's integer face flux per axis (written, read: 8 B each):
 276 B and 412 B. SPH: a two-layer tank (ratio 10, density contrast, gravity) settling,
 and a column of the heavy fluid collapsing (a dam break), of about 10⁴ and 10⁵
 particles in 2D and 3D; every step a density, force and integration pass, and
-a sort and neighbour list in the steps that rebuild it (the share is shown). The host overhead per step is the wall time per
+a sort and neighbour list in the steps that rebuild it (the share is shown), which
+also stores the particles in cell order; the column is timed once more from a
+random storage order, with that reordering and without it. The host overhead per step is the wall time per
 step of an 8² box (single phase and two fluids), where the work on the cells is
 negligible: what Python and the kernel launches cost each step. Steps are run in
 multiples of GRAPH_STEPS, as a long run takes them (one compute graph a call).
@@ -39,6 +41,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import taichi as ti
 
 import taichi_fluids as tf
@@ -176,11 +179,14 @@ def lbm_mlups(fluids, dim, n, collision, mix, steps, reps):
     return n**dim * steps / t / 1e6
 
 
-def sph_rate(dim, n, steps, reps, flow="tank"):
+def sph_rate(dim, n, steps, reps, flow="tank", reorder=True):
     """Particle-steps per second of the SP08 step, n particles a side, and the share
     of the timed steps that rebuilt the neighbour list. ``flow``: 'tank', two
-    layers settling (ratio 10, periodic across), or 'column', a column of the heavy
-    fluid collapsing into the light one (a dam break at ratio 10, walls all round)."""
+    layers settling (ratio 10, periodic across), 'column', a column of the heavy
+    fluid collapsing into the light one (a dam break at ratio 10, walls all round),
+    or 'shuffled', the column with its fluid particles stored in random order (as a
+    long run mixes them), which the grid sorts back by cell at its next rebuild
+    unless ``reorder`` is False."""
     size = (1.0,) * dim
     if flow == "tank":
         heavy, boundary = tf.Box((-1.0,) * dim, (2.0,) * (dim - 1) + (0.5,)), {"x": "periodic"}
@@ -195,8 +201,13 @@ def sph_rate(dim, n, steps, reps, flow="tank"):
         boundary=boundary,
         gravity=(0.0,) * (dim - 1) + (-9.81,),
     )
-    sim = tf.simulate(scene, method="sph", spacing=1.0 / n, verbose=False)
+    sim = tf.simulate(scene, method="sph", spacing=1.0 / n, verbose=False, reorder=reorder)
     sim.step(GRAPH_STEPS)  # compiled; the rebuilds counted from here
+    if flow == "shuffled":
+        state = sim.state()
+        stored = np.arange(sim.n)
+        stored[: sim.n_fluid] = np.random.default_rng(0).permutation(sim.n_fluid)
+        sim.restore({**state, **{k: state[k][stored] for k in ("x", "v", "seen", "kind", "number")}})
     done, rebuilt = sim.steps_done, sim.grid.rebuilds[None]
     rate = sim.n_fluid * steps / timed(lambda: sim.step(steps), reps)
     return sim.n_fluid, rate, (sim.grid.rebuilds[None] - rebuilt) / (sim.steps_done - done)
@@ -260,15 +271,28 @@ def main(argv=None):
             f"{label:>6} {name:12} {f'{n}^{dim}':>8} {collision.upper():>4} {b:>6} "
             f"{working_set / 1e6:7.1f} {bw / 1e9:9.1f} {mlups:8.1f} {roof:9.1f} {100 * mlups / roof:6.1f}%"
         )
-    print(f"\n{'SPH':>6} {'flow':>7} {'particles':>10} {'M particle-steps/s':>19} {'rebuilt':>8}")
+    print(
+        f"\n{'SPH':>6} {'flow':>8} {'reorder':>7} {'particles':>10} {'M particle-steps/s':>19} {'rebuilt':>8}"
+    )
     sph = []
     for dim, n in SPH_QUICK if args.quick else SPH_GPU if args.gpu else SPH_CASES:
-        for flow in ("tank", "column"):
-            particles, rate, rebuilt = sph_rate(dim, n, 3 if args.quick else 2 * GRAPH_STEPS, args.reps, flow)
+        for flow, reorder in (("tank", True), ("column", True), ("shuffled", True), ("shuffled", False)):
+            steps = 3 if args.quick else 2 * GRAPH_STEPS
+            particles, rate, rebuilt = sph_rate(dim, n, steps, args.reps, flow, reorder)
             sph.append(
-                dict(dim=dim, flow=flow, particles=particles, particle_steps_per_s=rate, rebuilt=rebuilt)
+                dict(
+                    dim=dim,
+                    flow=flow,
+                    reorder=reorder,
+                    particles=particles,
+                    particle_steps_per_s=rate,
+                    rebuilt=rebuilt,
+                )
             )
-            print(f"{f'{dim}D':>6} {flow:>7} {particles:>10} {rate / 1e6:19.2f} {100 * rebuilt:7.1f}%")
+            print(
+                f"{f'{dim}D':>6} {flow:>8} {'yes' if reorder else 'no':>7} {particles:>10} "
+                f"{rate / 1e6:19.2f} {100 * rebuilt:7.1f}%"
+            )
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(

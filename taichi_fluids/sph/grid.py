@@ -11,9 +11,15 @@ A rebuild counts particles per cell (integer atomics), turns the counts into
 cell starts with a blocked exclusive prefix sum (portable: no backend scan
 primitive), scatters particle indices into cell order and sorts each cell's few
 indices, so the order (and every sum over neighbours) is the same from run to
-run. Then one scan of the cells lists each particle's neighbours within reach,
-in that order, up to ``listed`` of them, from the positions it keeps
-(``seen``): a state that includes them lists the same again (``relist``).
+run. A grid given a ``Reordering`` then stores its leading particles (the fluid
+ones) in that cell order: each particle's fields move to its rank among them,
+and each cell is sorted by the particles' lasting keys rather than by where
+they are stored, so every neighbour is visited in the same order as without the
+reordering (bit for bit), while particles near in space lie near in memory
+however far the flow has mixed them. Then one scan of the cells lists each
+particle's neighbours within reach, in that order, up to ``listed`` of them,
+from the positions it keeps (``seen``): a state that includes them lists the
+same again (``relist``).
 
 Each step first measures the largest displacement since those positions (an
 integer atomic max over the bits of the non-negative squared shifts, which
@@ -29,6 +35,7 @@ three cells, and take a thinner skin where three cells of h + skin do not fit.
 """
 
 import math
+from dataclasses import dataclass
 
 import taichi as ti
 
@@ -40,13 +47,26 @@ PAIRS_S = {2: 0.3e-6, 3: 1e-6}  # and per particle of a neighbour pass, in 2D an
 ORDERED = {ti.f32: ti.i32, ti.f64: ti.i64}  # an integer type of each float's width
 
 
+@dataclass(frozen=True)
+class Reordering:
+    """What a grid stores in cell order at each rebuild: the first ``n`` particles;
+    ``key``, an i32 field of every particle's lasting number (which orders each
+    cell; the others' keys must exceed the first n's), and ``fields``: pairs of a
+    field that moves with the particles and a spare field of its type and shape."""
+
+    n: int
+    key: object
+    fields: tuple
+
+
 @ti.data_oriented
 class NeighbourGrid:
     """``lo``, ``hi``: the box the particles stay in; ``periodic``: per axis;
     ``capacity``: particles; ``listed``: list slots per particle for the neighbours
-    within h (scaled up by the skin's volume); ``skin``: the skin as a fraction of h."""
+    within h (scaled up by the skin's volume); ``skin``: the skin as a fraction of h;
+    ``reordering``: a ``Reordering``, or None to leave the particles where they are."""
 
-    def __init__(self, lo, hi, h, periodic, capacity, listed, skin=0.0):
+    def __init__(self, lo, hi, h, periodic, capacity, listed, skin=0.0, reordering=None):
         self.dim = len(lo)
         self.h = float(h)
         self.lo = tuple(float(a) for a in lo)
@@ -84,6 +104,17 @@ class NeighbourGrid:
         real = runtime.real()
         self.seen = ti.Vector.field(self.dim, real, capacity)  # the positions listed
         self.seen.fill(math.inf)
+        # the prefix sums of ``starts``, and the fields ``reorder`` moves
+        self.reordering, self.reorders = reordering, reordering is not None
+        self.scans = ((self.count, self.start, self.block_total),)
+        self.moving = ()
+        if reordering is not None:
+            self.sorted_count = ti.field(ti.i32, self.n_cells)  # the leading particles per cell
+            self.sorted_start = ti.field(ti.i32, self.n_cells)
+            self.sorted_total = ti.field(ti.i32, self.n_blocks)
+            self.rank = ti.field(ti.i32, reordering.n)  # where each goes
+            self.scans += ((self.sorted_count, self.sorted_start, self.sorted_total),)
+            self.moving = reordering.fields + ((self.seen, ti.Vector.field(self.dim, real, reordering.n)),)
         self.moved = ti.field(ORDERED[real], shape=())  # as ordered bits
         self.stale = ti.field(ti.i32, shape=())  # this step: 0 keeps the list, 1 rebuilds, 2 relists
         self.relist_due = ti.field(ti.i32, shape=())  # list ``seen`` again (``relist``)
@@ -133,6 +164,8 @@ class NeighbourGrid:
             if self.stale[None]:
                 self.count[c] = 0
                 self.cursor[c] = 0
+                if ti.static(self.reorders):
+                    self.sorted_count[c] = 0
         ti.loop_config(serialize=self.serial_light)
         for i in range(n):
             if self.stale[None]:
@@ -141,26 +174,10 @@ class NeighbourGrid:
                 c = self.flat(self.cell_index(self.seen[i]))
                 self.cell[i] = c
                 ti.atomic_add(self.count[c], 1)
-        ti.loop_config(serialize=self.serial_light)
-        for b in range(self.n_blocks):
-            if self.stale[None]:
-                s = 0
-                for k in range(b * BLOCK, ti.min((b + 1) * BLOCK, self.n_cells)):
-                    self.start[k] = s
-                    s += self.count[k]
-                self.block_total[b] = s
-        ti.loop_config(serialize=True)
-        for _ in range(1):
-            if self.stale[None]:
-                s = 0
-                for k in range(self.n_blocks):
-                    t = self.block_total[k]
-                    self.block_total[k] = s
-                    s += t
-        ti.loop_config(serialize=self.serial_light)
-        for k in range(self.n_cells):
-            if self.stale[None]:
-                self.start[k] += self.block_total[k // BLOCK]
+                if ti.static(self.reorders):
+                    if i < self.reordering.n:
+                        ti.atomic_add(self.sorted_count[c], 1)
+        self.starts()
         ti.loop_config(serialize=self.serial_light)
         for i in range(n):
             if self.stale[None]:
@@ -173,10 +190,15 @@ class NeighbourGrid:
                 for k in range(a + 1, b):
                     v = self.order[k]
                     m = k - 1
-                    while m >= a and self.order[m] > v:
+                    while m >= a and self.key(self.order[m]) > self.key(v):
                         self.order[m + 1] = self.order[m]
                         m -= 1
                     self.order[m + 1] = v
+                if ti.static(self.reorders):
+                    for m in range(self.sorted_count[c]):  # a cell's leading particles come first
+                        self.rank[self.order[a + m]] = self.sorted_start[c] + m
+        if ti.static(self.reorders):
+            self.reorder(n)
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(n):
             if self.stale[None]:
@@ -184,6 +206,62 @@ class NeighbourGrid:
                 m = 0
                 self.visit(self.seen, i, self.reach**2, self.listing, m)  # ... and the listing term writes it
                 self.n_neighbours[i] = m
+
+    @ti.func
+    def starts(self):
+        """Each cell's start in ``order`` (and, reordering, each cell's first rank
+        among the leading particles): exclusive prefix sums of the counts, by blocks."""
+        ti.loop_config(serialize=self.serial_light)
+        for b in range(self.n_blocks):
+            if self.stale[None]:
+                for count, start, total in ti.static(self.scans):
+                    s = 0
+                    for k in range(b * BLOCK, ti.min((b + 1) * BLOCK, self.n_cells)):
+                        start[k] = s
+                        s += count[k]
+                    total[b] = s
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            if self.stale[None]:
+                for _count, _start, total in ti.static(self.scans):
+                    s = 0
+                    for k in range(self.n_blocks):
+                        t = total[k]
+                        total[k] = s
+                        s += t
+        ti.loop_config(serialize=self.serial_light)
+        for k in range(self.n_cells):
+            if self.stale[None]:
+                for _count, start, total in ti.static(self.scans):
+                    start[k] += total[k // BLOCK]
+
+    @ti.func
+    def reorder(self, n):
+        """Move the leading particles' fields (and ``seen``) to their ranks, and
+        renumber ``order`` to match."""
+        for field, spare in ti.static(self.moving):
+            ti.loop_config(serialize=self.serial_light)
+            for i in range(self.reordering.n):
+                if self.stale[None]:
+                    spare[self.rank[i]] = field[i]
+            ti.loop_config(serialize=self.serial_light)
+            for i in range(self.reordering.n):
+                if self.stale[None]:
+                    field[i] = spare[i]
+        ti.loop_config(serialize=self.serial_light)
+        for k in range(n):
+            if self.stale[None]:
+                j = self.order[k]
+                if j < self.reordering.n:
+                    self.order[k] = self.rank[j]
+
+    @ti.func
+    def key(self, i):
+        """What orders particle i within its cell: its lasting key, or its index."""
+        out = i
+        if ti.static(self.reorders):
+            out = self.reordering.key[i]
+        return out
 
     @ti.func
     def cell_index(self, p):

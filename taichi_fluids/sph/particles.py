@@ -1,12 +1,16 @@
 """The particles of an SPH run: positions, velocities, accelerations, the density
-variable, pressures and fluid indices, fluid particles first (``n_fluid``) and
-boundary particles after them (fluid index -1), with the per-fluid constants of
+variable, pressures, fluid indices and lasting numbers (``number``: where a
+particle was first stored, which ``fields()`` reports it by, however the grid
+has moved it since), fluid particles first (``n_fluid``) and boundary particles
+after them (fluid index -1), with the per-fluid constants of
 the run's ``parameters`` (mass, rest density, Tait coefficient, viscosity, and
 each pair of fluids' mean viscosity μ̄), the per-particle terms the force pairs
 read (the formulation's pressure term, 1/d) and the read-outs the pair terms
 share (a particle's mass, volume and density)."""
 
 import taichi as ti
+
+from .grid import Reordering
 
 
 @ti.func
@@ -50,7 +54,21 @@ class Particles:
         self.pi = ti.field(real, self.n)  # the formulation's pressure term (p/δ² in SP08)
         self.inv_d = ti.field(real, self.n)  # 1/d
         self.kind = ti.field(ti.i32, self.n)  # fluid index, -1 for boundary
+        self.number = ti.field(ti.i32, self.n)  # where first stored (the grid's key)
         self.p_wall = ti.field(real, max(1, n_boundary))  # boundary particles' pressure
+
+    def reordering(self):
+        """The fluid particles' ``grid.Reordering``: they move with their position,
+        velocity, fluid index and number (the rest is recomputed each step)."""
+        spare_vector = ti.Vector.field(self.dim, self.x.dtype, self.n_fluid)
+        spare_index = ti.field(ti.i32, self.n_fluid)
+        moving = (
+            (self.x, spare_vector),
+            (self.v, spare_vector),
+            (self.kind, spare_index),
+            (self.number, spare_index),
+        )
+        return Reordering(self.n_fluid, self.number, moving)
 
     @ti.func
     def mass_of(self, j):

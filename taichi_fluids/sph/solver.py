@@ -2,7 +2,8 @@
 
 Every step: sort the particles into the neighbour grid and list their
 neighbours when the list is due (``grid``: a list with a skin of SKIN supports,
-kept until some particle has moved past half of it), gather each
+kept until some particle has moved past half of it; each rebuild stores the
+fluid particles in cell order, with the same sums in the same order), gather each
 fluid particle's density variable and Tait pressure, gather its pressure,
 viscous and body forces (``formulations``: SP08 density contrast, or the
 standard MCG03 / Mon92 baselines; interface tension from ``tension``), choose
@@ -64,7 +65,8 @@ class SPHSolver(Simulation):
     through a wall or into an obstacle: ``leaked``) and kept as the last good state.
     Inputs that the stability map shows blowing up (``parameters.refusals``) raise
     UnstableParameters before any field exists; ``refuse_unstable=False`` runs
-    them anyway (to measure a baseline). Wendland C2 over fewer than 2.5 spacings is
+    them anyway (to measure a baseline). ``reorder=False`` leaves the particles
+    where they were first stored (to measure what the reordering gains). Wendland C2 over fewer than 2.5 spacings is
     refused as too narrow (ValueError)."""
 
     RATE_UNIT = "M particle-steps/s"  # of points (fluid particles) × steps per second
@@ -84,6 +86,7 @@ class SPHSolver(Simulation):
         verbose=True,
         refuse_unstable=True,
         kernel=None,
+        reorder=True,
     ):
         self.scene = scene
         self.plan = physics.plan(scene)
@@ -121,13 +124,18 @@ class SPHSolver(Simulation):
         self.limit_index = ti.field(ti.i32, shape=())
         self.gravity = tuple(float(g) for g in scene.gravity)
         ps.x.from_numpy(np.concatenate([xf, xb]).astype(self.dtype))
-        ps.kind.from_numpy(np.concatenate([fluid, np.full(len(xb), -1, np.int32)]))
+        self._kind = np.concatenate([fluid, np.full(len(xb), -1, np.int32)])  # as first stored
+        ps.kind.from_numpy(self._kind)
+        ps.number.from_numpy(np.arange(self.n, dtype=np.int32))
         ps.v.fill(0)
         dx = par.dx
         lo = [0.0 if scene.periodic(d) else -par.layers * dx[d] for d in range(dim)]
         hi = [s if scene.periodic(d) else s + par.layers * dx[d] for d, s in enumerate(scene.size)]
         periodic = [scene.periodic(d) for d in range(dim)]
-        self.grid = NeighbourGrid(lo, hi, par.h, periodic, self.n, LISTED * par.rest_neighbours, SKIN)
+        reordering = ps.reordering() if reorder else None
+        self.grid = NeighbourGrid(
+            lo, hi, par.h, periodic, self.n, LISTED * par.rest_neighbours, SKIN, reordering
+        )
         self.tension = InterfaceTension(ps, par, self.grid, self.plan.n_fluids, real) if par.tension else None
         self.density_sum, self.wall_sum = DensitySum(ps), WallPressure(ps, self.gravity)
         self.force_sum = Force(ps, par, self.no_slip)
@@ -332,14 +340,18 @@ class SPHSolver(Simulation):
         return out
 
     def _state_fields(self):
-        """Positions, velocities and the positions the neighbour list was made from
-        (with the step count and time: ``Simulation.state``)."""
-        return {"x": self.particles.x, "v": self.particles.v, "seen": self.grid.seen}
+        """Positions, velocities, the positions the neighbour list was made from, and
+        where each particle is stored: fluid indices and numbers (with the step count
+        and time: ``Simulation.state``)."""
+        ps = self.particles
+        return {"x": ps.x, "v": ps.v, "seen": self.grid.seen, "kind": ps.kind, "number": ps.number}
 
     def restore(self, state):
         """``Simulation.restore``; a state saved without ``seen`` lists the particles'
-        neighbours from its positions."""
-        super().restore(state if "seen" in state else {**state, "seen": state["x"]})
+        neighbours from its positions, one without ``kind`` and ``number`` has its
+        particles where they were first stored."""
+        first = {"seen": state.get("x"), "kind": self._kind, "number": np.arange(self.n, dtype=np.int32)}
+        super().restore({**first, **state})
         self.grid.relist()
 
     def _restore_state(self):
@@ -369,18 +381,19 @@ class SPHSolver(Simulation):
 
     # ------------------------------------------------------------- read-out
     def fields(self):
-        """Fluid particles as numpy arrays: position (m), velocity (m/s), density
-        (kg/m³), pressure (Pa), fluid index."""
+        """Fluid particles as numpy arrays, in the order they were first stored:
+        position (m), velocity (m/s), density (kg/m³), pressure (Pa), fluid index."""
         n = self.n_fluid
         ps = self.particles
-        kind = ps.kind.to_numpy()[:n]
-        d = ps.d.to_numpy()[:n].astype(np.float64)
+        at = np.argsort(ps.number.to_numpy()[:n])  # where each particle is stored now
+        kind = ps.kind.to_numpy()[:n][at]
+        d = ps.d.to_numpy()[:n][at].astype(np.float64)
         density = self.formulation.densities(np.array(self.mass)[kind], d)
         return {
-            "position": ps.x.to_numpy()[:n],
-            "velocity": ps.v.to_numpy()[:n],
+            "position": ps.x.to_numpy()[:n][at],
+            "velocity": ps.v.to_numpy()[:n][at],
             "density": density,
-            "pressure": ps.p.to_numpy()[:n] - self.params.background,
+            "pressure": ps.p.to_numpy()[:n][at] - self.params.background,
             "fluid": kind,
         }
 

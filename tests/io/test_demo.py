@@ -163,7 +163,13 @@ def test_throughput_benchmark_harness(tmp_path):
     assert [row["mixing"] for row in result["rows"]] == [False] * 4 + [True]
     assert [row["bytes_per_cell"] for row in result["rows"]] == [72, 152, 152, 232, 276]
     assert all(row["mlups"] > 0 and 0 < row["percent_of_roofline"] for row in result["rows"])
-    assert [(row["flow"], row["particles"]) for row in result["sph"]] == [("tank", 400), ("column", 400)]
+    flows = [(row["flow"], row["reorder"], row["particles"]) for row in result["sph"]]
+    assert flows == [
+        ("tank", True, 400),
+        ("column", True, 400),
+        ("shuffled", True, 400),
+        ("shuffled", False, 400),
+    ]
     assert all(row["particle_steps_per_s"] > 0 and 0 <= row["rebuilt"] <= 1 for row in result["sph"])
 
 

@@ -185,6 +185,48 @@ def test_a_restored_grid_lists_its_neighbours_as_before():
     assert lists(kept) == lists(fresh)
 
 
+def _collapsing_column(reorder):
+    """A heavy column collapsing into a light fluid (ratio 10, walls all round), 2D."""
+    scene = tf.Scene(
+        size=(1.0, 1.0),
+        fluids=[tf.Fluid("light", 100.0, 1e-3), tf.Fluid("heavy", 1000.0, 1e-3)],
+        fill="light",
+        pairs={("light", "heavy"): tf.Miscible(0.0)},
+        regions=[tf.Region("heavy", tf.Box((-1.0, -1.0), (0.4, 0.6)))],
+        gravity=(0.0, -9.81),
+    )
+    return tf.simulate(scene, method="sph", spacing=1 / 30, verbose=False, reorder=reorder)
+
+
+def test_particles_are_stored_in_cell_order_with_the_same_sums():
+    """Each rebuild of the neighbour list stores the fluid particles in cell order
+    (from a random storage order too), and every sum runs over the same neighbours
+    in the same order: a collapsing column, shuffled in memory after 100 steps,
+    equals the run that never moves its particles, bit for bit, field for field,
+    after 400 steps (in the order the particles were first stored)."""
+    moved, kept = _collapsing_column(True), _collapsing_column(False)
+    moved.step(100)
+    kept.step(100)
+    state, n = moved.state(), moved.n_fluid
+    stored = np.arange(moved.n)
+    stored[:n] = np.random.default_rng(3).permutation(n)
+    rebuilds = moved.grid.rebuilds[None]
+    moved.restore({**state, **{k: state[k][stored] for k in ("x", "v", "seen", "kind", "number")}})
+    moved.step(300)
+    kept.step(300)
+    assert moved.grid.rebuilds[None] - rebuilds >= 3  # the restore's relist, and rebuilds as it moved
+    a, b = moved.fields(), kept.fields()
+    assert all(np.array_equal(a[k], b[k]) for k in b), [k for k in b if not np.array_equal(a[k], b[k])]
+    assert (kept.particles.number.to_numpy() == np.arange(kept.n)).all()
+    number = moved.particles.number.to_numpy()
+    assert sorted(number[:n]) == list(range(n)) and (number[n:] == np.arange(n, moved.n)).all()
+    assert (number[:n] != np.arange(n)).mean() > 0.5
+    grid = moved.grid
+    cell = np.floor((grid.seen.to_numpy()[:n] - grid.lo) / grid.cell_size).astype(int) @ grid.strides
+    assert (np.diff(cell) >= 0).all()  # where the list was made, in cell order
+    assert moved.amounts() == kept.amounts()
+
+
 def test_two_layer_tank_is_hydrostatic():
     """Density ratio 10, density contrast: after settling the pressure profile is
     within 3 % of ρ_bottom g H of the two-layer hydrostatic one and each particle's
