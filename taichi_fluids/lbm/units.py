@@ -2,8 +2,9 @@
 
 Δx comes from the resolution (cells along x). Δt is chosen for accuracy and
 stability: the largest step with τ ≤ 1 and a lattice Mach number ≤ 0.05 at the
-expected speed within the capillary limit, never a step that puts τ below the
-collision's safe bound or the Mach number above 0.1. Requests that cannot meet both are refused with the
+expected speed within the capillary limit (and, where that step would pass the
+capillary speed the stability map holds, within half of it), never a step that puts τ below the collision's safe bound or the Mach
+number above 0.1. Requests that cannot meet both are refused with the
 numbers and what to change, before any field is allocated.
 
 Lattice relations (docs/references.md §1): ν_lu = ν Δt/Δx², τ = ν_lu/c_s² + ½,
@@ -28,6 +29,7 @@ RATIO_TAU = {  # above each density ratio, at least this τ - ½ (infinite: refu
 }
 SIGMA_STRONG = 0.05  # σ/ρ̄ (lattice) past which the stricter limit holds
 CAPILLARY_SPEED = {"trt": (15.0, 2.9), "bgk": (math.inf, 5.5)}  # σ/(ρ̄ν) up to / past SIGMA_STRONG
+CAPILLARY_TARGET = 0.5  # the share of those limits a chosen time step keeps to
 
 
 @dataclass(frozen=True)
@@ -137,6 +139,8 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
         dt = min((1.0 - 0.5) * CS2 * dx**2 / nu_hi, dt_cap)
         if u > 0:
             dt = min(dt, MACH_TARGET * math.sqrt(CS2) * dx / u)
+        if dt > capillary_speed_step(p, collision, dx):  # past the map: keep well within it
+            dt = capillary_speed_step(p, collision, dx, CAPILLARY_TARGET)
         dt = max(dt, dt_tau_min)
     tau, mach = tau_of(dt, nu_lo), mach_of(dt)
     problems = []
@@ -172,7 +176,7 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
             )
         )
     if p.n_fluids > 1:
-        problems += _mapped_limits(p, collision, formulation, tau, dt, dx)
+        problems += _mapped_limits(p, collision, formulation, tau, dt, dx, dt_tau_min)
     walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim)) if not scene.periodic(a)]
     hydro = sum(abs(g) * s for g, s in walled) * dt**2 / dx**2 / CS2
     if hydro > HYDROSTATIC_MAX:
@@ -186,7 +190,28 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
     return LatticeUnits(dx=dx, dt=dt, rho0=rho0, tau=tau, velocity=u, mach=mach, overridden=tuple(problems))
 
 
-def _mapped_limits(p, collision, formulation, tau, dt, dx):
+def capillary_speed_step(p, collision, dx, share=1.0):
+    """The largest time step at which every immiscible pair of the plan ``p`` keeps
+    its capillary speed σ/(ρ̄ν) (lattice units) within ``share`` of what
+    ``collision`` holds (``CAPILLARY_SPEED``, ``_mapped_limits``), s; infinite
+    without surface tension.
+    In lattice units σ/ρ̄ grows as Δt² and σ/(ρ̄ν) as Δt: the step is the larger of
+    the one that keeps σ/ρ̄ under SIGMA_STRONG and σ/(ρ̄ν) under the weaker limit,
+    and the one that keeps σ/(ρ̄ν) under the stricter limit."""
+    weak, strong = (share * limit for limit in CAPILLARY_SPEED[collision])
+    steps = []
+    for i, j in p.pairs():
+        sigma = p.sigma[i][j]
+        if not sigma > 0:
+            continue
+        mean = (p.density[i] + p.density[j]) / 2
+        per_speed = mean * min(p.viscosity[i], p.viscosity[j]) * dx / sigma  # Δt per unit σ/(ρ̄ν)
+        weak_regime = min(math.sqrt(SIGMA_STRONG * mean * dx**3 / sigma), weak * per_speed)
+        steps.append(max(weak_regime, strong * per_speed) * (1 - 1e-9))
+    return min(steps, default=math.inf)
+
+
+def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_tau_min):
     """Refusals of two or more fluids from the stability map (``stability``: a drop
     in a sheared periodic box, τ - ½ from 10⁻³ to 0.3, density ratio 1 to 1000, σ
     from 10⁻³ to 0.1 in lattice units), each threshold between a run that blew up
@@ -227,10 +252,17 @@ def _mapped_limits(p, collision, formulation, tau, dt, dx):
         nu = min(p.viscosity[i], p.viscosity[j]) * dt / dx**2
         limit = CAPILLARY_SPEED[collision][sigma > SIGMA_STRONG * mean]
         if sigma / (mean * nu) > limit:
+            largest = capillary_speed_step(p, collision, dx)
+            step = (
+                f"use a time step of at most {largest:.3g} s (or leave dt unset), "
+                if largest >= dt_tau_min * (1 - 1e-9)
+                else ""
+            )
             problems.append(
                 f"the capillary speed σ/(ρ̄ν) of {a}/{b} is {sigma / (mean * nu):.3g} in lattice units "
-                f"(σ/ρ̄ = {sigma / mean:.3g}), over the {limit:g} that {collision.upper()} holds there: "
-                "raise the resolution (it falls as Δx), raise the viscosity, or lower σ"
+                f"(σ/ρ̄ = {sigma / mean:.3g}, Δt = {dt:.3g} s), over the {limit:g} that "
+                f"{collision.upper()} holds there: {step}raise the resolution (it falls as Δx), "
+                "raise the viscosity, or lower σ"
             )
     return problems
 

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import taichi as ti
+from scipy.optimize import curve_fit
+from scipy.special import wofz
 
 import taichi_fluids as tf
 
@@ -194,6 +196,126 @@ def fickian_layer(n=128, width=4.0):
     c = sim.lattice_fields()["concentration"]["ink"][:, 0]
     return Result(
         float(np.abs(c - expected).max()), seconds, work, sim, {"total_error": float(c.sum() - n / 2)}
+    )
+
+
+def capillary_wave_amplitude(t, k, nu, sigma, rho_1, rho_2):
+    """a(t)/a(0) of a small capillary wave of wavenumber k between two deep fluids
+    of one kinematic viscosity ν, at rest at t = 0: Prosperetti's exact
+    initial-value solution (Phys. Fluids 24, 1217, 1981), with β = ρ₁ρ₂/(ρ₁+ρ₂)²,
+    ω₀² = σk³/(ρ₁+ρ₂), q = νk² and z_i the roots of
+    z⁴ - 4β√q z³ + 2(1-6β)q z² + 4(1-3β)q^{3/2} z + (1-4β)q² + ω₀² = 0:
+    a/a₀ = 4(1-4β)q²/(8(1-4β)q² + ω₀²) erfc(√(qt))
+         + Σ_i z_i/Z_i ω₀²/(z_i² - q) exp((z_i² - q)t) erfc(z_i√t),
+    Z_i = Π_{j≠i}(z_j - z_i); each exp(z²t) erfc(z√t) is evaluated as w(iz√t),
+    the Faddeeva function, which does not overflow."""
+    t = np.asarray(t, dtype=float)
+    beta = rho_1 * rho_2 / (rho_1 + rho_2) ** 2
+    w0_sq = sigma * k**3 / (rho_1 + rho_2)
+    q = nu * k * k
+    roots = np.roots(
+        [
+            1.0,
+            -4 * beta * math.sqrt(q),
+            2 * (1 - 6 * beta) * q,
+            4 * (1 - 3 * beta) * q**1.5,
+            (1 - 4 * beta) * q * q + w0_sq,
+        ]
+    )
+    decay = np.exp(-q * t)
+    a = (
+        4
+        * (1 - 4 * beta)
+        * q
+        * q
+        / (8 * (1 - 4 * beta) * q * q + w0_sq)
+        * decay
+        * wofz(1j * np.sqrt(q * t)).real
+    )
+    for i, z in enumerate(roots):
+        z_i = np.prod([roots[j] - z for j in range(4) if j != i])
+        a = a + (z / z_i * w0_sq / (z * z - q) * decay * wofz(1j * z * np.sqrt(t))).real
+    return a
+
+
+def damped_cosine(t, a):
+    """(ω, γ) of the least-squares fit a ≈ A e^{-γt} cos(ωt + φ) over samples (t, a)
+    of a run that starts at its crest."""
+    t, a = np.asarray(t, dtype=float), np.asarray(a, dtype=float)
+    crossing = t[np.argmax(a < 0)]  # the first zero crossing, near a quarter period
+    guess = [a[0], 1 / t[-1], math.pi / (2 * crossing), 0.0]
+    (_, gamma, omega, _), _ = curve_fit(
+        lambda t, amp, g, w, phase: amp * np.exp(-g * t) * np.cos(w * t + phase), t, a, p0=guess, maxfev=5000
+    )
+    return float(omega), float(gamma)
+
+
+WAVE_LENGTH, WAVE_AMPLITUDE, WAVE_NU, WAVE_SIGMA = 0.01, 2e-4, 1e-5, 0.141
+
+
+def capillary_wave_scene():
+    """Two fluids of one density and viscosity (ρ = 1000 kg/m³, ν = 10⁻⁵ m²/s,
+    σ = 0.141 N/m), their interface y = λ/2 + a₀ cos kx (λ = 10 mm, a₀ = 0.02 λ),
+    x periodic, walls half a wavelength above and below (kh = π), at rest."""
+    k = 2 * math.pi / WAVE_LENGTH
+    return tf.Scene(
+        size=(WAVE_LENGTH, WAVE_LENGTH),
+        fluids=[tf.Fluid("lower", RHO, WAVE_NU), tf.Fluid("upper", RHO, WAVE_NU)],
+        fill="upper",
+        pairs={("lower", "upper"): tf.Immiscible(WAVE_SIGMA)},
+        regions=[
+            tf.Region(
+                "lower",
+                tf.SDF(lambda p: p[..., 1] - WAVE_LENGTH / 2 - WAVE_AMPLITUDE * np.cos(k * p[..., 0])),
+            )
+        ],
+        boundary={"x": "periodic"},
+    )
+
+
+def capillary_wave(n=128, width=4.0, mobility_factor=1.0, dt=None, periods=2.0, samples=100):
+    """``capillary_wave_scene`` for ``periods`` inviscid periods, ``n`` cells per
+    wavelength, interface width ``width`` (cells), the default mobility times
+    ``mobility_factor`` (2: the explicit step's refusal limit). Its amplitude is the
+    first Fourier mode of the interface height, each column's amount of the lower
+    fluid. Error: the fitted damping rate's relative distance from Prosperetti's
+    (``capillary_wave_amplitude``, fitted alike); details: the frequency's
+    (``frequency_error``), both fits, and the RMS distance of a(t)/a₀ from the
+    exact one (``rms``)."""
+    k = 2 * math.pi / WAVE_LENGTH
+    scene = capillary_wave_scene()
+    options = dict(resolution=n, interface_width=width, verbose=False, **({} if dt is None else {"dt": dt}))
+    sim = tf.simulate(scene, **options)
+    if mobility_factor != 1.0:
+        sim = tf.simulate(scene, mobility=mobility_factor * sim.energy.mobility, **options)
+    x = (np.arange(n) + 0.5) * sim.units.dx
+
+    def amplitude():
+        height = sim.lattice_fields()["concentration"]["lower"].sum(axis=1) * sim.units.dx
+        return 2 / n * float((height * np.cos(k * x)).sum()) / WAVE_AMPLITUDE
+
+    times, amplitudes, clock = [0.0], [amplitude()], Stopwatch()
+    period = 2 * math.pi / math.sqrt(WAVE_SIGMA * k**3 / (2 * RHO))
+    for _ in sim.chunks(periods * period, samples):
+        times.append(sim.time)
+        amplitudes.append(amplitude())
+        clock.lap(sim)
+    seconds, work = clock.result(sim)
+    exact = capillary_wave_amplitude(times, k, WAVE_NU, WAVE_SIGMA, RHO, RHO)
+    (omega, gamma), (omega_0, gamma_0) = damped_cosine(times, amplitudes), damped_cosine(times, exact)
+    return Result(
+        abs(gamma / gamma_0 - 1),
+        seconds,
+        work,
+        sim,
+        {
+            "frequency_error": abs(omega / omega_0 - 1),
+            "omega": omega,
+            "gamma": gamma,
+            "exact_omega": omega_0,
+            "exact_gamma": gamma_0,
+            "rms": float(np.sqrt(np.mean((np.array(amplitudes) - exact) ** 2))),
+        },
     )
 
 

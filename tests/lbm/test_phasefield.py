@@ -14,7 +14,10 @@ from taichi_fluids.studies.validation import (
     DX,
     NU,
     RHO,
+    capillary_wave,
+    capillary_wave_amplitude,
     contact_angle,
+    damped_cosine,
     diffused_layer,
     drop,
     fickian_layer,
@@ -376,6 +379,38 @@ def test_drop_at_ratio_1000_falls_to_the_floor_whole():
     assert count_drops(c) == 1
     assert np.argwhere(c > 0.5)[:, 1].min() <= 1  # resting on the floor
     assert exact(sim.amounts()) == totals
+
+
+def test_prosperetti_amplitude_has_its_limits():
+    """Prosperetti's initial-value solution: a(0) = a₀; with ν → 0 the inviscid
+    cos ω₀t (within 10⁻³ over two periods); a free surface (upper density 0) decays
+    late at Lamb's 2νk² less the boundary layer's share √(νk²/2ω₀) of it (within
+    0.3 % at νk²/ω₀ = 0.002-0.01, its frequency within 0.2 % of ω₀)."""
+    k, sigma = 2 * math.pi / 0.01, 0.141
+    w0 = math.sqrt(sigma * k**3 / (2 * RHO))
+    t = np.linspace(0, 4 * math.pi / w0, 400)
+    assert capillary_wave_amplitude([0.0], k, 1e-5, sigma, RHO, RHO)[0] == pytest.approx(1.0, abs=1e-12)
+    assert np.abs(capillary_wave_amplitude(t, k, 1e-12, sigma, RHO, RHO) - np.cos(w0 * t)).max() < 1e-3
+    w0 = math.sqrt(sigma * k**3 / RHO)
+    for eps in (0.002, 0.005, 0.01):
+        nu, period = eps * w0 / k**2, 2 * math.pi / w0
+        t = np.linspace(20 * period, 30 * period, 1000)
+        a = capillary_wave_amplitude(t, k, nu, sigma, RHO, 0.0)
+        omega, gamma = damped_cosine(t - t[0], a / a[0])
+        assert abs(gamma / (2 * nu * k * k) - (1 - math.sqrt(eps / 2))) < 0.003, (eps, gamma)
+        assert abs(omega / w0 - 1) < 0.002, (eps, omega)
+
+
+def test_capillary_wave_follows_prosperetti():
+    """A capillary wave (λ = 10 mm, a₀ = 0.02 λ, equal densities and viscosities,
+    128 cells per wavelength, the solver's own step) against Prosperetti's exact
+    solution over two periods, with the interface 5 cells wide and the mobility at
+    the explicit step's limit (twice the default): frequency within 3 % (2.3 %),
+    damping rate within 10 % (0.5 %). At the default W = 4 the same wave decays
+    twice as fast (docs/capillary-waves.md)."""
+    r = capillary_wave(128, width=5.0, mobility_factor=2.0)
+    assert r.frequency_error < 0.03 and r.error < 0.10, (r.frequency_error, r.error)
+    assert r.rms < 0.1, r.rms
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ from helpers import WATER, channel
 
 import taichi_fluids as tf
 from taichi_fluids.lbm import units
+from taichi_fluids.studies import validation
 
 
 def jet(speed=1.0, size=1e-2):
@@ -78,3 +79,26 @@ def test_unbounded_periodic_forcing_needs_a_velocity():
 def test_solver_refuses_before_allocating():
     with pytest.raises(tf.UnstableParameters):
         tf.simulate(jet(1.0), resolution=100, verbose=False)
+
+
+def test_a_step_past_the_mapped_capillary_speed_is_chosen_within_half_of_it():
+    """A capillary wave at 128 cells per wavelength (σ = 0.141 N/m, ν = 10⁻⁵ m²/s):
+    the capillary limit's step would put σ/(ρ̄ν) at 4.2 (lattice units, σ/ρ̄ = 0.16)
+    past the 2.9 TRT holds, so the solver takes the step that keeps within half of
+    the map's limits (σ/ρ̄ = 0.05, σ/(ρ̄ν) = 1.3 ≤ 7.5); a forced step past the map
+    is refused with the largest step that the map accepts, and that step is accepted."""
+    scene = validation.capillary_wave_scene()
+    p = tf.physics.plan(scene)
+    dx = scene.size[0] / 128
+    u = units.choose(scene, 128, "trt", formulation="pressure")
+    sigma_lu = u.surface_tension(validation.WAVE_SIGMA)
+    speed = sigma_lu / u.viscosity(validation.WAVE_NU)
+    assert sigma_lu == pytest.approx(units.SIGMA_STRONG, rel=1e-6) and speed < 7.5
+    assert u.dt == pytest.approx(units.capillary_speed_step(p, "trt", dx, units.CAPILLARY_TARGET))
+    largest = units.capillary_speed_step(p, "trt", dx)
+    with pytest.raises(tf.UnstableParameters) as e:
+        units.choose(scene, 128, "trt", dt=units.capillary_step(p, dx), formulation="pressure")
+    assert "capillary speed σ/(ρ̄ν) of lower/upper is 4.19 " in str(e.value)
+    assert f"use a time step of at most {largest:.3g} s" in str(e.value)
+    ok = units.choose(scene, 128, "trt", dt=largest, formulation="pressure")
+    assert ok.surface_tension(validation.WAVE_SIGMA) / ok.viscosity(validation.WAVE_NU) == pytest.approx(2.9)
