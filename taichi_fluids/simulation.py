@@ -227,6 +227,27 @@ class Simulation:
             f"state of step {step} restored. {fix}"
         )
 
+    def _finite(self, fields: dict, place) -> dict:
+        """``fields`` (a solver's read-out), if each of its float arrays is finite;
+        otherwise the last good state is restored and SimulationDiverged says which
+        read-out is not finite, at which step and where (``place(index)`` of the
+        array's first non-finite entry), so that no output takes it silently."""
+        arrays = [
+            (k, a) for k, v in fields.items() for k, a in (v.items() if isinstance(v, dict) else [(k, v)])
+        ]
+        for name, a in arrays:
+            if np.issubdtype(a.dtype, np.floating) and not np.isfinite(a).all():
+                index = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+                step, t = self.steps_done, self.time
+                self._restore_state()
+                self.steps_done, self._time = self._good_at
+                raise SimulationDiverged(
+                    f"the state of step {step} (t = {t:.4g} s) is not finite: {name} at "
+                    f"{place(index)}; the run diverged after step {self.steps_done}, the last "
+                    f"check (every {self.check_every} steps), whose state is restored"
+                )
+        return fields
+
     # ---------------------------------------------------------------- read-outs
     def diagnostics(self) -> dict:
         """Step, time, each fluid's amount, and the solver's own figures."""

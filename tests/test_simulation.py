@@ -123,3 +123,32 @@ def test_blow_up_found_on_the_device_keeps_the_last_good_state():
     assert all(np.array_equal(restored[k], v) for k, v in good.items())
     sim.step(20)
     assert sim.steps_done == 40 and np.isfinite(sim.lattice_fields()["rho"]).all()
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+def test_a_state_that_is_not_finite_is_not_read_out(method):
+    """A state made non-finite between checks is refused by ``fields()`` (which every
+    output reads), with the step, the read-out and where; the last good state comes
+    back bit for bit."""
+    sim = tf.simulate(DROP, method=method, check_every=20, verbose=False, **METHODS[method])
+    sim.step(20)
+    good = sim.state()
+    sim.step(5)
+    if method == "lbm":
+        populations = sim.populations()
+        populations[:, 5, 7] = np.nan
+        sim._state_fields()["f"].from_numpy(populations)
+        where = r"velocity at cell \([456], [678]\), x = \(0.00\d+, 0.00\d+\) m"  # a cell that reads it
+    else:
+        x = sim.particles.x.to_numpy()
+        x[5] = np.nan
+        sim.particles.x.from_numpy(x)
+        where = f"position at particle {sim.particles.number.to_numpy()[5]}"
+    with pytest.raises(
+        tf.SimulationDiverged, match=rf"state of step 25 .* is not finite: {where}; .* after step 20"
+    ):
+        sim.fields()
+    assert sim.steps_done == 20
+    restored = sim.state()
+    assert all(np.array_equal(restored[k], v) for k, v in good.items())
+    assert all(np.isfinite(a).all() for a in sim.fields().values() if isinstance(a, np.ndarray))

@@ -429,7 +429,7 @@ class PhaseFieldSolver(LatticeSolver):
     def fields(self):
         """As ``LatticeSolver.fields``, plus ``concentration``: {fluid name: c} per fluid."""
         f = self.lattice_fields()
-        return {**self._si(f), "concentration": f["concentration"]}
+        return self._finite({**self._si(f), "concentration": f["concentration"]}, self._cell)
 
     def amounts(self):
         """Each fluid's mass ρ_k Σ c Δx^d over the fluid cells, from the exact integer

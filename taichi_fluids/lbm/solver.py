@@ -281,8 +281,14 @@ class LatticeSolver(Simulation):
 
     def fields(self):
         """Density (kg/m³), velocity (m/s), pressure (Pa, relative to the fill's rest
-        state) and the solid mask, as numpy arrays indexed [x, y(, z)]."""
-        return self._si(self.lattice_fields())
+        state) and the solid mask, as numpy arrays indexed [x, y(, z)]; a state that
+        is not finite is refused (``Simulation._finite``)."""
+        return self._finite(self._si(self.lattice_fields()), self._cell)
+
+    def _cell(self, index):
+        """Where entry ``index`` of a read-out array is: its cell and the cell's centre."""
+        cell = index[: self.scene.dim]
+        return f"cell {cell}, x = {tuple(round((k + 0.5) * self.units.dx, 6) for k in cell)} m"
 
     def _si(self, f):
         un = self.units

@@ -359,7 +359,7 @@ class SPHSolver(Simulation):
         self.grid.relist()
 
     def _blowup(self):
-        f = self.fields()
+        f = self._read()
         x, speed = f["position"].astype(np.float64), np.linalg.norm(f["velocity"], axis=1)
         bad = ~np.isfinite(x).all(1) | ~np.isfinite(speed) | (speed > self.params.signal) | self.leaked(x)
         if not bad.any():
@@ -382,7 +382,11 @@ class SPHSolver(Simulation):
     # ------------------------------------------------------------- read-out
     def fields(self):
         """Fluid particles as numpy arrays, in the order they were first stored:
-        position (m), velocity (m/s), density (kg/m³), pressure (Pa), fluid index."""
+        position (m), velocity (m/s), density (kg/m³), pressure (Pa), fluid index; a
+        state that is not finite is refused (``Simulation._finite``)."""
+        return self._finite(self._read(), lambda index: f"particle {index[0]}")
+
+    def _read(self):
         n = self.n_fluid
         ps = self.particles
         at = np.argsort(ps.number.to_numpy()[:n])  # where each particle is stored now
