@@ -407,7 +407,7 @@ def test_capillary_wave_follows_prosperetti():
     solution over two periods, with the interface 5 cells wide and the mobility at
     the explicit step's limit (twice the default): frequency within 3 % (2.3 %),
     damping rate within 10 % (0.5 %). At the default W = 4 the same wave decays
-    twice as fast (docs/capillary-waves.md)."""
+    twice as fast (docs/validation.md, "Capillary waves")."""
     r = capillary_wave(128, width=5.0, mobility_factor=2.0)
     assert r.frequency_error < 0.03 and r.error < 0.10, (r.frequency_error, r.error)
     assert r.rms < 0.1, r.rms
