@@ -123,6 +123,22 @@ CASES = (
         32,
     ),
     Case(
+        "capillary_wave",
+        "Capillary wave, equal densities and viscosities (lattice)",
+        "Prosperetti (1981)",
+        "|γ/γ_exact - 1| (damping rate)",
+        "cells per wavelength",
+        validation.capillary_wave,
+        {
+            "TRT, W = 4": {},
+            "TRT, W = 5": {"width": 5.0},
+            "TRT, W = 5, mobility at the limit": {"width": 5.0, "mobility_factor": 2.0},
+        },
+        (64, 96, 128, 192),
+        64,
+        {"periods": 1.0},
+    ),
+    Case(
         "contact_angle",
         "Contact angle 60° of a cap on a wall (lattice)",
         "θ = 60°",
