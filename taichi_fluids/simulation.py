@@ -213,14 +213,18 @@ class Simulation:
         self._good_at = (self.steps_done, self._time)
         self._keep_state()
 
+    def _back_to_good(self):
+        """The last good state, step count and time back."""
+        self._restore_state()
+        self.steps_done, self._time = self._good_at
+
     def _check(self):
         problem = self._blowup()
         if problem is None:
             self._keep_good()
             return
         what, fix = problem
-        self._restore_state()
-        self.steps_done, self._time = self._good_at
+        self._back_to_good()
         step, t = self.steps_done, self.time
         raise SimulationDiverged(
             f"the run diverged by step {step + self.check_every} (t > {t:.4g} s): {what}; "
@@ -239,8 +243,7 @@ class Simulation:
             if np.issubdtype(a.dtype, np.floating) and not np.isfinite(a).all():
                 index = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
                 step, t = self.steps_done, self.time
-                self._restore_state()
-                self.steps_done, self._time = self._good_at
+                self._back_to_good()
                 raise SimulationDiverged(
                     f"the state of step {step} (t = {t:.4g} s) is not finite: {name} at "
                     f"{place(index)}; the run diverged after step {self.steps_done}, the last "

@@ -3,8 +3,8 @@
 Δx comes from the resolution (cells along x). Δt is chosen for accuracy and
 stability: the largest step with τ ≤ 1 and a lattice Mach number ≤ 0.05 at the
 expected speed within the capillary limit (and, where that step would pass the
-capillary speed the stability map holds, within half of it), never a step that puts τ below the collision's safe bound or the Mach
-number above 0.1. Requests that cannot meet both are refused with the
+capillary speed the stability map holds, within half of it), never a step that
+puts τ below the collision's safe bound or the Mach number above 0.1. Requests that cannot meet both are refused with the
 numbers and what to change, before any field is allocated.
 
 Lattice relations (docs/references.md §1): ν_lu = ν Δt/Δx², τ = ν_lu/c_s² + ½,
@@ -135,11 +135,12 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
 
     dt_tau_min = (tau_min - 0.5) * CS2 * dx**2 / nu_lo
     dt_cap = capillary_step(p, dx)
+    dt_map = capillary_speed_step(p, collision, dx)  # the largest the map accepts
     if dt is None:
         dt = min((1.0 - 0.5) * CS2 * dx**2 / nu_hi, dt_cap)
         if u > 0:
             dt = min(dt, MACH_TARGET * math.sqrt(CS2) * dx / u)
-        if dt > capillary_speed_step(p, collision, dx):  # past the map: keep well within it
+        if dt > dt_map:  # past the map: keep well within it
             dt = capillary_speed_step(p, collision, dx, CAPILLARY_TARGET)
         dt = max(dt, dt_tau_min)
     tau, mach = tau_of(dt, nu_lo), mach_of(dt)
@@ -176,7 +177,9 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
             )
         )
     if p.n_fluids > 1:
-        problems += _mapped_limits(p, collision, formulation, tau, dt, dx, dt_tau_min)
+        problems += _mapped_limits(
+            p, collision, formulation, tau, dt, dx, dt_map if dt_map >= dt_tau_min * (1 - 1e-9) else None
+        )
     walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim)) if not scene.periodic(a)]
     hydro = sum(abs(g) * s for g, s in walled) * dt**2 / dx**2 / CS2
     if hydro > HYDROSTATIC_MAX:
@@ -211,7 +214,7 @@ def capillary_speed_step(p, collision, dx, share=1.0):
     return min(steps, default=math.inf)
 
 
-def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_tau_min):
+def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_map):
     """Refusals of two or more fluids from the stability map (``stability``: a drop
     in a sheared periodic box, τ - ½ from 10⁻³ to 0.3, density ratio 1 to 1000, σ
     from 10⁻³ to 0.1 in lattice units), each threshold between a run that blew up
@@ -223,7 +226,8 @@ def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_tau_min):
     with σ/ρ̄ up to SIGMA_STRONG, TRT ran at 10 and blew up at 18 (BGK held 30);
     past it TRT ran at 1.0 and at 2.87 (the ink demo's oil drop at 64 cells) and
     blew up at 3.0 and 3.3 (the ink demo at 48 cells), BGK ran at 3 and blew up
-    at 10."""
+    at 10. ``dt_map``: the largest step the map accepts, named in the refusal (None
+    where it would put τ below its bound)."""
     problems = []
     ratio = p.density_ratio
     fixes = {
@@ -252,12 +256,7 @@ def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_tau_min):
         nu = min(p.viscosity[i], p.viscosity[j]) * dt / dx**2
         limit = CAPILLARY_SPEED[collision][sigma > SIGMA_STRONG * mean]
         if sigma / (mean * nu) > limit:
-            largest = capillary_speed_step(p, collision, dx)
-            step = (
-                f"use a time step of at most {largest:.3g} s (or leave dt unset), "
-                if largest >= dt_tau_min * (1 - 1e-9)
-                else ""
-            )
+            step = f"use a time step of at most {dt_map:.3g} s (or leave dt unset), " if dt_map else ""
             problems.append(
                 f"the capillary speed σ/(ρ̄ν) of {a}/{b} is {sigma / (mean * nu):.3g} in lattice units "
                 f"(σ/ρ̄ = {sigma / mean:.3g}, Δt = {dt:.3g} s), over the {limit:g} that "

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import taichi as ti
 from scipy.optimize import curve_fit
-from scipy.special import wofz
+from scipy.special import erfc, wofz
 
 import taichi_fluids as tf
 
@@ -207,7 +207,7 @@ def capillary_wave_amplitude(t, k, nu, sigma, rho_1, rho_2):
     z⁴ - 4β√q z³ + 2(1-6β)q z² + 4(1-3β)q^{3/2} z + (1-4β)q² + ω₀² = 0:
     a/a₀ = 4(1-4β)q²/(8(1-4β)q² + ω₀²) erfc(√(qt))
          + Σ_i z_i/Z_i ω₀²/(z_i² - q) exp((z_i² - q)t) erfc(z_i√t),
-    Z_i = Π_{j≠i}(z_j - z_i); each exp(z²t) erfc(z√t) is evaluated as w(iz√t),
+    Z_i = Π_{j≠i}(z_j - z_i); each exp(z_i²t) erfc(z_i√t) is evaluated as w(iz_i√t),
     the Faddeeva function, which does not overflow."""
     t = np.asarray(t, dtype=float)
     beta = rho_1 * rho_2 / (rho_1 + rho_2) ** 2
@@ -223,15 +223,7 @@ def capillary_wave_amplitude(t, k, nu, sigma, rho_1, rho_2):
         ]
     )
     decay = np.exp(-q * t)
-    a = (
-        4
-        * (1 - 4 * beta)
-        * q
-        * q
-        / (8 * (1 - 4 * beta) * q * q + w0_sq)
-        * decay
-        * wofz(1j * np.sqrt(q * t)).real
-    )
+    a = 4 * (1 - 4 * beta) * q * q / (8 * (1 - 4 * beta) * q * q + w0_sq) * erfc(np.sqrt(q * t))
     for i, z in enumerate(roots):
         z_i = np.prod([roots[j] - z for j in range(4) if j != i])
         a = a + (z / z_i * w0_sq / (z * z - q) * decay * wofz(1j * z * np.sqrt(t))).real
