@@ -1,5 +1,5 @@
 """Stability maps (``taichi_fluids.studies.stability``): the lattice over τ - ½, density
-ratio and surface tension for BGK and TRT and both formulations (pressure, density); the
+ratio and surface tension for BGK, TRT and central moments and both formulations (pressure, density); the
 demo's falling drop over density ratio and resolution; particles over density
 ratio and the time-step factor for the three formulations. Each point: refused
 up front or not, stable or not. Writes ``stability.json``, ``stability.md`` and

@@ -9,12 +9,22 @@ the flow rather than of the weights (FluidX3D's DDF shifting; docs/references.md
 - ``TRT`` (Ginzburg 2008): even and odd parts relax with ω⁺ = 1/τ and ω⁻ set by
   the magic number Λ = (1/ω⁺ - ½)(1/ω⁻ - ½); Λ = 3/16 puts half-way bounce-back
   walls exactly mid-link in Poiseuille flow.
+- ``CentralMoments`` (Geier, Greiner, Korvink 2006; in the non-orthogonal basis of
+  De Rosis 2017 and Fei, Luo, Li 2018): the moments about the cell's own u relax,
+  the shear at 1/τ, the bulk, third and fourth orders at their own rates, towards
+  the Maxwellian's central moments.
 
-The source S = S⁺ + S⁻ (even and odd parts) comes from ``forcing``.
+The source S = S⁺ + S⁻ (even and odd parts) comes from ``forcing``. Every
+collision takes the cell's ρ (the density its momentum uses) and u; BGK and TRT
+do not need them.
 """
 
 from dataclasses import dataclass
+from functools import cache
+from itertools import product
+from math import comb, prod
 
+import numpy as np
 import taichi as ti
 
 from .lattice import CS2
@@ -51,7 +61,7 @@ class BGK:
     name = "BGK"
 
     @ti.func
-    def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd, tau):
+    def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd, tau, rho, u):
         omega = 1.0 / tau
         return h - omega * (h - eq_even - eq_odd) + (1 - omega / 2) * (s_even + s_odd)
 
@@ -66,7 +76,7 @@ class TRT:
     name = "TRT"
 
     @ti.func
-    def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd, tau):
+    def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd, tau, rho, u):
         wp = 1.0 / tau
         wm = 1.0 / (0.5 + self.magic / (tau - 0.5))
         out = h
@@ -78,4 +88,129 @@ class TRT:
         return out
 
 
-COLLISIONS = {"bgk": BGK, "trt": TRT}
+@cache
+def moment_basis(lat):
+    """The Q monomials c_x^a c_y^b (c_z^g) of the non-orthogonal central-moment basis:
+    each exponent at most 2, at most two axes (D2Q9: 9, D3Q19: 19), ordered by
+    degree; the raw-moment matrix M (Q x Q, entries 0 and ±1) and its inverse; and,
+    per monomial p, the terms (r, p - r, Π binom(p, r)) of the binomial shift
+    between raw and central moments, Σ_i v_i (c_i - u)^p = Σ_r binom (-u)^(p-r) Σ_i v_i c_i^r."""
+    basis = [p for p in product(range(3), repeat=lat.dim) if sum(e > 0 for e in p) <= 2]
+    basis.sort(key=lambda p: (sum(p), [-e for e in p]))
+    raw = np.array([[prod(c[d] ** p[d] for d in range(lat.dim)) for c in lat.c] for p in basis])
+    inverse = np.linalg.inv(raw)
+    index = {p: a for a, p in enumerate(basis)}
+    shift = tuple(
+        tuple(
+            (index[r], tuple(pd - rd for pd, rd in zip(p, r)), prod(comb(pd, rd) for pd, rd in zip(p, r)))
+            for r in product(*(range(pd + 1) for pd in p))
+        )
+        for p in basis
+    )
+    matrix = tuple(tuple(int(x) for x in row) for row in raw)
+    inv = tuple(tuple(float(round(x * 8) / 8) for x in row) for row in inverse)
+    assert np.abs(np.array(inv) - inverse).max() < 1e-12  # entries are multiples of 1/8
+    return tuple(basis), matrix, inv, shift
+
+
+def _gaussian(p):
+    """Central moment p of the unit Gaussian of variance c_s² per axis."""
+    return prod(0.0 if e % 2 else CS2 ** (e // 2) for e in p)
+
+
+@ti.func
+def _raw(lat: ti.template(), v):
+    """Raw moments Σ_i v_i c_i^p over the basis."""
+    matrix = ti.static(moment_basis(lat)[1])
+    m = ti.Vector([v[0] * 0] * lat.q)
+    for a in ti.static(range(lat.q)):
+        for i in ti.static(range(lat.q)):
+            if ti.static(matrix[a][i] == 1):
+                m[a] += v[i]
+            elif ti.static(matrix[a][i] == -1):
+                m[a] -= v[i]
+    return m
+
+
+@ti.func
+def _shift(lat: ti.template(), m, v):
+    """Moments about -v from moments about 0: Σ_r binom(p, r) v^(p-r) m_r for each p
+    (v = -u: raw to central about u; v = u: central to raw)."""
+    shift = ti.static(moment_basis(lat)[3])
+    out = m * 0
+    for a in ti.static(range(lat.q)):
+        for r, e, binom in ti.static(shift[a]):
+            term = m[r] * binom
+            for d in ti.static(range(lat.dim)):
+                for _ in ti.static(range(e[d])):
+                    term *= v[d]
+            out[a] += term
+    return out
+
+
+@ti.func
+def _populations(lat: ti.template(), m):
+    """Populations of the raw moments m: M⁻¹ m."""
+    inv = ti.static(moment_basis(lat)[2])
+    v = ti.Vector([m[0] * 0] * lat.q)
+    for i in ti.static(range(lat.q)):
+        for a in ti.static(range(lat.q)):
+            if ti.static(inv[i][a] != 0):
+                v[i] += inv[i][a] * m[a]
+    return v
+
+
+@ti.data_oriented
+@dataclass(frozen=True)
+class CentralMoments:
+    """Central moments k_p = Σ f_i (c_i - u)^p relax as
+    k* = k - ω_p (k - k^eq) + (1 - ω_p/2) k^S (Geier, Greiner, Korvink 2006; the
+    source in Guo's MRT form, its central moments those of the S given). The
+    deviatoric second moments relax at ω = 1/τ (ν = c_s²(τ - ½)), their trace at
+    ``bulk`` (bulk viscosity (2/D) c_s²(1/ω_b - ½), sound damped at
+    k²[(1 - 1/D)ν + c_s²(1/ω_b - ½)/D]), every higher order at 1; mass and momentum
+    are conserved by construction.
+    k^eq is the Maxwellian's, k_p = ρ G_p with G the Gaussian's central moments
+    (c_s² on the diagonal, c_s⁴ for xxyy, 0 at odd order), plus, for populations
+    that sum to more than ρ (the pressure formulation's Σf = 1 + p/c_s²), the
+    excess at rest, (Σf^eq - ρ) Σ w_i (c_i - u)^p. Up to second order these are
+    the discrete equilibrium's moments, above it the continuous ones (Fei, Luo,
+    Li 2018, PRE 97, 053309, on why the discrete equilibrium's are inconsistent
+    there)."""
+
+    bulk: float = 1.0
+
+    name = "central moments"
+
+    @ti.func
+    def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd, tau, rho, u):
+        basis = ti.static(moment_basis(lat)[0])
+        k = _shift(lat, _raw(lat, h), -u)
+        k_s = _shift(lat, _raw(lat, s_even + s_odd), -u)
+        k_w = _shift(lat, _raw(lat, ti.Vector(lat.w)), -u)  # Σ w (c - u)^p
+        excess = eq_even.sum() - rho  # Σh^eq - ρ: Σf^eq - ρ less the 1 of Σw
+        omega, bulk = 1.0 / tau, ti.static(self.bulk)
+        trace_ne, trace_s = k[0] * 0, k[0] * 0
+        for a in ti.static(range(lat.q)):
+            if ti.static(max(basis[a]) == 2 and sum(basis[a]) == 2):
+                trace_ne += (k[a] - rho * CS2 - excess * k_w[a]) / lat.dim
+                trace_s += k_s[a] / lat.dim
+        dk = k * 0
+        for a in ti.static(range(lat.q)):
+            p = ti.static(basis[a])
+            ne = k[a] - rho * ti.static(_gaussian(p)) - excess * k_w[a]
+            if ti.static(sum(p) == 2 and max(p) == 2):  # diagonal: the deviator at ω, the trace at bulk
+                dk[a] = (
+                    -omega * (ne - trace_ne)
+                    - bulk * trace_ne
+                    + (1 - omega / 2) * (k_s[a] - trace_s)
+                    + (1 - bulk / 2) * trace_s
+                )
+            elif ti.static(sum(p) == 2):
+                dk[a] = -omega * ne + (1 - omega / 2) * k_s[a]
+            else:  # mass and momentum (any one rate conserves them) and the higher orders
+                dk[a] = -ne + k_s[a] / 2
+        return h + _populations(lat, _shift(lat, dk, u))
+
+
+COLLISIONS = {"bgk": BGK, "trt": TRT, "central": CentralMoments}

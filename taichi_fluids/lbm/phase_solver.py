@@ -334,7 +334,7 @@ class PhaseFieldSolver(LatticeSolver):
             s_even, s_odd = guo_source(self.lattice, u, force)
             s_even = self.formulation.source(self.lattice, s_even, u, grad_rho)
             eq_even, eq_odd = equilibrium(self.lattice, self.formulation.zeroth(delta, p), rho, u)
-            h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau)
+            h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau, rho, u)
             for i in ti.static(range(self.lattice.q)):
                 self.f[dst, i, x] = h[i]
             grad_mu = ti.Matrix.zero(float, self.energy.n_potentials, self.lattice.dim)

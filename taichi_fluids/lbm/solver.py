@@ -418,7 +418,9 @@ class LBMSolver(LatticeSolver):
         if ti.static(self.plan.gravity):
             s_even, s_odd = guo_source(self.lattice, u, force)
         eq_even, eq_odd = equilibrium(self.lattice, drho, rho, u)
-        h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, ti.static(self.units.tau))
+        h = self.collision.collide(
+            self.lattice, h, eq_even, eq_odd, s_even, s_odd, ti.static(self.units.tau), rho, u
+        )
         fluid = self._is_fluid(x)
         for i in ti.static(range(self.lattice.q)):
             self.f[dst, i, x] = (

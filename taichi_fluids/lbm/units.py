@@ -19,7 +19,7 @@ from .lattice import CS2
 
 MACH_MAX = 0.1
 MACH_TARGET = 0.05
-TAU_MIN = {"bgk": 0.51, "trt": 0.505}
+TAU_MIN = {"bgk": 0.51, "trt": 0.505, "central": 0.505}
 HYDROSTATIC_MAX = 0.1
 # two or more fluids: the stability map's boundaries (``_mapped_limits``)
 TAU_MAPPED = 1e-3  # τ - ½, the lowest mapped
@@ -28,7 +28,11 @@ RATIO_TAU = {  # above each density ratio, at least this τ - ½ (infinite: refu
     "density": ((1.0, 0.1), (10.0, 0.3), (100.0, math.inf)),  # the density formulation, Σf = ρ
 }
 SIGMA_STRONG = 0.05  # σ/ρ̄ (lattice) past which the stricter limit holds
-CAPILLARY_SPEED = {"trt": (15.0, 2.9), "bgk": (math.inf, 5.5)}  # σ/(ρ̄ν) up to / past SIGMA_STRONG
+CAPILLARY_SPEED = {
+    "trt": (15.0, 2.9),
+    "bgk": (math.inf, 5.5),
+    "central": (15.0, 2.9),
+}  # σ/(ρ̄ν) up to / past SIGMA_STRONG
 CAPILLARY_TARGET = 0.5  # the share of those limits a chosen time step keeps to
 
 

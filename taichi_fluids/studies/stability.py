@@ -5,7 +5,7 @@ Lattice: a drop in a sheared periodic box (R = 8 cells in 32², u_x = U sin(2πy
 with U = 0.02 lattice, Ma = 0.035, for the time the fastest layer needs to
 cross the box: 1600 steps) over the relaxation time (τ - ½ from 10⁻³ to 0.3,
 both fluids), the density ratio (1 to 1000) and the surface tension (lattice
-units), for BGK and TRT, with the pressure formulation and the simple density
+units), for BGK, TRT and central moments, with the pressure formulation and the simple density
 one (``PhaseFieldSolver``). Particles: the
 two-layer tank (``validation.tank``, 10 particles across, 1 s) over the density
 ratio (1 to 1000) and a factor on the time step, for the three formulations.
@@ -40,7 +40,7 @@ from . import validation
 TAU_EXCESS = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3)
 RATIOS = (1.0, 10.0, 100.0, 1000.0)
 SIGMAS = (1e-3, 1e-2, 1e-1)
-COLLISIONS = ("bgk", "trt")
+COLLISIONS = ("bgk", "trt", "central")
 LATTICE_FORMULATIONS = ("pressure", "density")
 FALL_RATIOS = (10.0, 100.0, 1000.0)
 FALL_RESOLUTIONS = (32, 48, 64, 128)

@@ -81,7 +81,7 @@ def _one_cell(lat, collision=None):
         for i in ti.static(range(q)):
             eq_even[i], eq_odd[i], s_even[i], s_odd[i], contrast[i] = ee[i], eo[i], se[i], so[i], sc[i]
         if ti.static(collides):
-            out = collision.collide(lat, h, ee, eo, se, so, tau)
+            out = collision.collide(lat, h, ee, eo, se, so, tau, 1 + drho, u)
             for i in ti.static(range(q)):
                 h_out[i] = out[i]
 
