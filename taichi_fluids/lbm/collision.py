@@ -113,6 +113,11 @@ def moment_basis(lat):
     return tuple(basis), matrix, inv, shift
 
 
+def _diagonal(p):
+    """The monomial is c_a² for one axis a."""
+    return sorted(p) == [0] * (len(p) - 1) + [2]
+
+
 def _gaussian(p):
     """Central moment p of the unit Gaussian of variance c_s² per axis."""
     return prod(0.0 if e % 2 else CS2 ** (e // 2) for e in p)
@@ -192,14 +197,14 @@ class CentralMoments:
         omega, bulk = 1.0 / tau, ti.static(self.bulk)
         trace_ne, trace_s = k[0] * 0, k[0] * 0
         for a in ti.static(range(lat.q)):
-            if ti.static(max(basis[a]) == 2 and sum(basis[a]) == 2):
+            if ti.static(_diagonal(basis[a])):
                 trace_ne += (k[a] - rho * CS2 - excess * k_w[a]) / lat.dim
                 trace_s += k_s[a] / lat.dim
         dk = k * 0
         for a in ti.static(range(lat.q)):
             p = ti.static(basis[a])
             ne = k[a] - rho * ti.static(_gaussian(p)) - excess * k_w[a]
-            if ti.static(sum(p) == 2 and max(p) == 2):  # diagonal: the deviator at ω, the trace at bulk
+            if ti.static(_diagonal(p)):  # diagonal: the deviator at ω, the trace at bulk
                 dk[a] = (
                     -omega * (ne - trace_ne)
                     - bulk * trace_ne

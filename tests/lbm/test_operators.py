@@ -15,7 +15,7 @@ import taichi as ti
 
 from taichi_fluids import runtime
 from taichi_fluids.lbm.boundary import Boundaries, Neighbours, cells_field, row_wise
-from taichi_fluids.lbm.collision import BGK, TRT, equilibrium
+from taichi_fluids.lbm.collision import BGK, TRT, CentralMoments, equilibrium, moment_basis
 from taichi_fluids.lbm.forcing import contrast_source, guo_source
 from taichi_fluids.lbm.lattice import CS2, D2Q9, D3Q19
 from taichi_fluids.lbm.solver import populations_field
@@ -43,7 +43,10 @@ def parts(lat, f):
 
 
 def odd_rate(collision, tau):
-    """ω⁻ as the code defines it: 1/τ for BGK, 1/(½ + Λ/(τ - ½)) for TRT."""
+    """ω⁻ as the code defines it: 1/τ for BGK, 1/(½ + Λ/(τ - ½)) for TRT, 1 for the
+    central moments' momentum."""
+    if isinstance(collision, CentralMoments):
+        return 1.0
     return 1 / tau if isinstance(collision, BGK) else 1 / (0.5 + collision.magic / (tau - 0.5))
 
 
@@ -56,41 +59,44 @@ def random_cell(lat, seed):
 def _one_cell(lat, collision=None):
     """A kernel on one cell: input h and vectors a, b; output f^eq - w and Guo's source
     (u = a, F = b), contrast_source (u = a, ∇ρ = b), and, with a collision, h* after it
-    with u = (Σ h c + shift·F)/ρ."""
+    with u = (Σ h c + shift·F)/ρ. The momentum's ρ is 1 + Σh unless ``rho`` is given
+    (the pressure formulation's f^eq, Σf^eq = 1 + Σh apart from ρ)."""
     q, dim = lat.q, lat.dim
     h_in, h_out, eq_even, eq_odd, s_even, s_odd, contrast = (ti.field(ti.f32, shape=q) for _ in range(7))
     a, b = (ti.Vector.field(dim, ti.f32, shape=()) for _ in range(2))
     collides = collision is not None
 
     @ti.kernel
-    def run(delta: ti.f32, tau: ti.f32, shift: ti.f32):
+    def run(delta: ti.f32, tau: ti.f32, shift: ti.f32, rho_given: ti.f32):
         drho, u, force = delta, a[None], b[None]
+        rho = 1 + drho
         h = ti.Vector([0.0] * q)
         if ti.static(collides):
             for i in ti.static(range(q)):
                 h[i] = h_in[i]
             drho = h.sum()
+            rho = ti.select(rho_given > 0, rho_given, 1 + drho)
             m = force * 0
             for i in ti.static(range(q)):
                 for d in ti.static(range(dim)):
                     m[d] += lat.c[i][d] * h[i]
-            u = (m + shift * force) / (1 + drho)
-        ee, eo = equilibrium(lat, drho, 1 + drho, u)
+            u = (m + shift * force) / rho
+        ee, eo = equilibrium(lat, drho, rho, u)
         se, so = guo_source(lat, u, force)
         sc = contrast_source(lat, u, force)
         for i in ti.static(range(q)):
             eq_even[i], eq_odd[i], s_even[i], s_odd[i], contrast[i] = ee[i], eo[i], se[i], so[i], sc[i]
         if ti.static(collides):
-            out = collision.collide(lat, h, ee, eo, se, so, tau, 1 + drho, u)
+            out = collision.collide(lat, h, ee, eo, se, so, tau, rho, u)
             for i in ti.static(range(q)):
                 h_out[i] = out[i]
 
-    def call(u=None, vec=None, drho=0.0, h=None, tau=1.0, shift=0.0):
+    def call(u=None, vec=None, drho=0.0, h=None, tau=1.0, shift=0.0, rho=0.0):
         a[None] = list(u if u is not None else [0.0] * dim)
         b[None] = list(vec if vec is not None else [0.0] * dim)
         if h is not None:
             h_in.from_numpy(np.asarray(h, np.float32))
-        run(drho, tau, shift)
+        run(drho, tau, shift, rho)
         fields = dict(eq_even=eq_even, eq_odd=eq_odd, s_even=s_even, s_odd=s_odd, contrast=contrast, h=h_out)
         out = {name: field.to_numpy().astype(float) for name, field in fields.items()}
         out["eq"] = out["eq_even"] + out["eq_odd"]
@@ -137,6 +143,45 @@ def test_collision_relaxation(lat, collision):
         assert np.abs(r["h"] - r["eq"] - expected).max() < TOL, tau
 
 
+def central_moments(lat, f, u):
+    """Σ f_i (c_i - u)^p over the central-moment basis."""
+    c = np.array(lat.c, float) - u
+    return np.array([f @ np.prod(c**p, axis=1) for p in moment_basis(lat)[0]])
+
+
+@pytest.mark.portable
+@LATTICES
+@pytest.mark.parametrize("bulk", [1.0, 0.7])
+@pytest.mark.parametrize("rho", [None, 3.0], ids=["sum", "pressure"])
+def test_central_moments_relax_each_order(lat, bulk, rho):
+    """About the cell's u, with k^eq_p = ρ G_p + (Σf^eq - ρ) Σ w (c - u)^p (G: the
+    Gaussian's central moments, c_s² on the diagonal, c_s⁴ for xxyy, 0 at odd order):
+    mass and momentum kept, the off-diagonal and deviatoric second moments' departure
+    from k^eq scaled by 1 - 1/τ, their trace's by 1 - bulk, every higher one's by 0; with
+    ρ = Σf (one fluid) and with ρ apart from Σf = 1 + Σh (the pressure formulation)."""
+    basis = moment_basis(lat)[0]
+    w, c = np.array(lat.w), np.array(lat.c, float)
+    h = random_cell(lat, seed=4)
+    momentum_density = 1 + h.sum() if rho is None else rho
+    u = h @ c / momentum_density
+    gauss = np.array([np.prod([0.0 if e % 2 else CS2 ** (e // 2) for e in p]) for p in basis])
+    k_eq = momentum_density * gauss + (1 + h.sum() - momentum_density) * central_moments(lat, w, u)
+    order = np.array([sum(p) for p in basis])
+    diagonal = np.array([sum(p) == 2 and max(p) == 2 for p in basis])
+    for tau in TAUS:
+        out = _one_cell(lat, CentralMoments(bulk=bulk))(h=h, tau=tau, rho=rho or 0.0)["h"]
+        before, after = (central_moments(lat, f + w, u) - k_eq for f in (h, out))
+        assert np.abs(after[order <= 1] - before[order <= 1]).max() < TOL
+        trace = before[diagonal].mean(), after[diagonal].mean()
+        assert abs(trace[1] - (1 - bulk) * trace[0]) < TOL, tau
+        deviator = before[diagonal] - trace[0], after[diagonal] - trace[1]
+        assert np.abs(deviator[1] - (1 - 1 / tau) * deviator[0]).max() < TOL, tau
+        shear = (order == 2) & ~diagonal
+        assert np.abs(after[shear] - (1 - 1 / tau) * before[shear]).max() < TOL, tau
+        assert np.abs(after[order > 2]).max() < TOL, tau
+        assert np.abs(before[order > 2]).max() > 1e-3  # there was something to relax
+
+
 @pytest.mark.portable
 @LATTICES
 def test_guo_source_moments(lat):
@@ -166,7 +211,11 @@ def test_contrast_source_moments(lat):
 
 @pytest.mark.portable
 @LATTICES
-@COLLISIONS
+@pytest.mark.parametrize(
+    "collision",
+    [BGK(), TRT(), TRT(magic=0.25), CentralMoments()],
+    ids=["BGK", "TRT-3/16", "TRT-1/4", "central"],
+)
 def test_forced_collision_momentum(lat, collision):
     """With Guo's source, an equilibrium cell h = f^eq(ρ, u) - w relaxed at that u gains momentum
     (1 - ω⁻/2) F, i.e. (1 - 1/(2τ)) F for BGK, and keeps Σh; with u = (Σ h c + F/2)/ρ, as the solvers
