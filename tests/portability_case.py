@@ -24,6 +24,18 @@ def cases():
         400,
     )
     yield (
+        "channel_central",
+        tf.Scene(
+            size=(1.2e-3, 0.8e-3),
+            fluids=[water],
+            boundary={"x": "periodic"},
+            gravity=(0.05, 0.0),
+            obstacles=[tf.Circle((0.3e-3, 0.45e-3), 0.12e-3)],
+        ),
+        dict(resolution=48, collision="central"),
+        400,
+    )
+    yield (
         "free_slip_trt",
         tf.Scene(
             size=(1e-3, 1e-3),

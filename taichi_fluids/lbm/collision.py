@@ -94,7 +94,9 @@ def moment_basis(lat):
     each exponent at most 2, at most two axes (D2Q9: 9, D3Q19: 19), ordered by
     degree; the raw-moment matrix M (Q x Q, entries 0 and ±1) and its inverse; and,
     per monomial p, the terms (r, p - r, Π binom(p, r)) of the binomial shift
-    between raw and central moments, Σ_i v_i (c_i - u)^p = Σ_r binom (-u)^(p-r) Σ_i v_i c_i^r."""
+    between raw and central moments, Σ_i v_i (c_i - u)^p = Σ_r binom (-u)^(p-r) Σ_i v_i c_i^r;
+    and the unit Gaussian's central moments G_p (variance c_s² per axis), which the
+    weights' raw moments Σ w c^p equal on the basis."""
     basis = [p for p in product(range(3), repeat=lat.dim) if sum(e > 0 for e in p) <= 2]
     basis.sort(key=lambda p: (sum(p), [-e for e in p]))
     raw = np.array([[prod(c[d] ** p[d] for d in range(lat.dim)) for c in lat.c] for p in basis])
@@ -110,17 +112,14 @@ def moment_basis(lat):
     matrix = tuple(tuple(int(x) for x in row) for row in raw)
     inv = tuple(tuple(float(round(x * 8) / 8) for x in row) for row in inverse)
     assert np.abs(np.array(inv) - inverse).max() < 1e-12  # entries are multiples of 1/8
-    return tuple(basis), matrix, inv, shift
+    gauss = tuple(prod(0.0 if e % 2 else CS2 ** (e // 2) for e in p) for p in basis)
+    assert np.abs(raw @ np.array(lat.w) - gauss).max() < 1e-12  # Σ w c^p: the Gaussian's
+    return tuple(basis), matrix, inv, shift, gauss
 
 
 def _diagonal(p):
     """The monomial is c_a² for one axis a."""
     return sorted(p) == [0] * (len(p) - 1) + [2]
-
-
-def _gaussian(p):
-    """Central moment p of the unit Gaussian of variance c_s² per axis."""
-    return prod(0.0 if e % 2 else CS2 ** (e // 2) for e in p)
 
 
 @ti.func
@@ -138,18 +137,20 @@ def _raw(lat: ti.template(), v):
 
 
 @ti.func
-def _shift(lat: ti.template(), m, v):
+def _shift(lat: ti.template(), m, v, identity: ti.template() = True):
     """Moments about -v from moments about 0: Σ_r binom(p, r) v^(p-r) m_r for each p
-    (v = -u: raw to central about u; v = u: central to raw)."""
+    (v = -u: raw to central about u; v = u: central to raw); without ``identity``,
+    less m itself (the terms r = p), so that only the terms in v remain."""
     shift = ti.static(moment_basis(lat)[3])
     out = m * 0
     for a in ti.static(range(lat.q)):
         for r, e, binom in ti.static(shift[a]):
-            term = m[r] * binom
-            for d in ti.static(range(lat.dim)):
-                for _ in ti.static(range(e[d])):
-                    term *= v[d]
-            out[a] += term
+            if ti.static(identity or r != a):
+                term = m[r] * binom
+                for d in ti.static(range(lat.dim)):
+                    for _ in ti.static(range(e[d])):
+                        term *= v[d]
+                out[a] += term
     return out
 
 
@@ -192,29 +193,31 @@ class CentralMoments:
         basis = ti.static(moment_basis(lat)[0])
         k = _shift(lat, _raw(lat, h), -u)
         k_s = _shift(lat, _raw(lat, s_even + s_odd), -u)
-        k_w = _shift(lat, _raw(lat, ti.Vector(lat.w)), -u)  # Σ w (c - u)^p
-        excess = eq_even.sum() - rho  # Σh^eq - ρ: Σf^eq - ρ less the 1 of Σw
+        gauss = ti.Vector(ti.static(moment_basis(lat)[4]))  # = Σ w c^p
+        drift = _shift(lat, gauss, -u, False)  # Σ w (c - u)^p - G: only terms in u
+        delta_eq, excess = eq_even.sum(), eq_even.sum() - rho  # Σh^eq; Σf^eq - ρ less Σw = 1
+        # k^eq of h = ρG + excess (G + drift) = Σh^eq G + excess drift: no O(1) terms cancel
+        ne = k - delta_eq * gauss - excess * drift
         omega, bulk = 1.0 / tau, ti.static(self.bulk)
         trace_ne, trace_s = k[0] * 0, k[0] * 0
         for a in ti.static(range(lat.q)):
             if ti.static(_diagonal(basis[a])):
-                trace_ne += (k[a] - rho * CS2 - excess * k_w[a]) / lat.dim
+                trace_ne += ne[a] / lat.dim
                 trace_s += k_s[a] / lat.dim
         dk = k * 0
         for a in ti.static(range(lat.q)):
             p = ti.static(basis[a])
-            ne = k[a] - rho * ti.static(_gaussian(p)) - excess * k_w[a]
             if ti.static(_diagonal(p)):  # diagonal: the deviator at ω, the trace at bulk
                 dk[a] = (
-                    -omega * (ne - trace_ne)
+                    -omega * (ne[a] - trace_ne)
                     - bulk * trace_ne
                     + (1 - omega / 2) * (k_s[a] - trace_s)
                     + (1 - bulk / 2) * trace_s
                 )
             elif ti.static(sum(p) == 2):
-                dk[a] = -omega * ne + (1 - omega / 2) * k_s[a]
+                dk[a] = -omega * ne[a] + (1 - omega / 2) * k_s[a]
             else:  # mass and momentum (any one rate conserves them) and the higher orders
-                dk[a] = -ne + k_s[a] / 2
+                dk[a] = -ne[a] + k_s[a] / 2
         return h + _populations(lat, _shift(lat, dk, u))
 
 

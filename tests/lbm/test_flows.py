@@ -8,6 +8,8 @@ import pytest
 from helpers import WATER, channel, poiseuille, rel_l2, run_python
 
 import taichi_fluids as tf
+from taichi_fluids.lbm.lattice import CS2
+from taichi_fluids.studies import validation
 
 H, G, NU = 1e-3, 1e-2, WATER.viscosity
 
@@ -43,7 +45,18 @@ def test_poiseuille_trt_exact_walls(dim):
 
 
 @pytest.mark.portable
-def test_taylor_green_decay_rate():
+def test_poiseuille_central_moments_second_order():
+    """The central moments' wall slip, with every higher order at rate 1, is O(Δx²) as
+    BGK's: 0.71 % on 8 cells, 0.18 % on 16, and D3Q19 as D2Q9 on 8 cells."""
+    errors = [poiseuille_error(2, n, "central") for n in (8, 16)]
+    assert errors[1] < 0.002, errors
+    assert abs(np.log2(errors[0] / errors[1]) - 2) < 0.1, errors
+    assert abs(poiseuille_error(3, 8, "central") / errors[0] - 1) < 0.02
+
+
+@pytest.mark.portable
+@pytest.mark.parametrize("collision", ["bgk", "central"])
+def test_taylor_green_decay_rate(collision):
     L, U, n = 1e-3, 1e-3, 32
     k = 2 * np.pi / L
 
@@ -54,7 +67,7 @@ def test_taylor_green_decay_rate():
     scene = tf.Scene(
         size=(L, L), fluids=[WATER], boundary={"x": "periodic", "y": "periodic"}, velocity=velocity
     )
-    sim = tf.simulate(scene, resolution=n, verbose=False)
+    sim = tf.simulate(scene, resolution=n, collision=collision, verbose=False)
     expected = 4 * NU * k * k  # kinetic energy ∝ exp(-4νk²t)
     times, energies = [], []
     for _ in range(8):
@@ -63,6 +76,39 @@ def test_taylor_green_decay_rate():
         energies.append(sim.diagnostics()["kinetic_energy"])
     rate = -np.polyfit(times, np.log(energies), 1)[0]
     assert abs(rate / expected - 1) < 0.01, rate / expected - 1
+
+
+@pytest.mark.parametrize("collision", ["trt", "central"])
+def test_sound_decays_at_the_bulk_rate(collision):
+    """A standing sound wave u_x = U sin(kx) (U = 10⁻³ lattice, 64 cells, τ = 0.55) decays at
+    α = k²[(1 - 1/D)ν + ν_t/D] with ν_t = c_s²(1/ω_b - ½): ω_b = 1/τ for TRT (α = νk²), the
+    central moments' trace rate 1 (5.5 times faster here); its frequency is c_s k within 1 %."""
+    n, dx, tau = 64, 1e-5, 0.55
+    dt = (tau - 0.5) * CS2 * dx**2 / NU
+    k = 2 * np.pi / (n * dx)
+    amplitude = 1e-3 * dx / dt
+
+    def velocity(p):
+        return np.stack([amplitude * np.sin(k * p[..., 0]), 0 * p[..., 1]], -1)
+
+    scene = tf.Scene(
+        size=(n * dx, 2 * dx),
+        fluids=[WATER],
+        boundary={"x": "periodic", "y": "periodic"},
+        velocity=velocity,
+    )
+    sim = tf.simulate(scene, resolution=n, collision=collision, dt=dt, verbose=False)
+    times, u = [], []
+    for _ in range(60):
+        sim.step(40)
+        times.append(sim.time)
+        u.append(sim.lattice_fields()["u"][n // 4, 0, 0])
+    omega, alpha = validation.damped_cosine(times, np.array(u) / 1e-3)
+    nu_lu = (tau - 0.5) * CS2
+    nu_trace = nu_lu if collision == "trt" else CS2 / 2
+    expected = (k * dx) ** 2 * ((1 - 1 / 2) * nu_lu + nu_trace / 2) / dt
+    assert abs(alpha / expected - 1) < 0.03, (alpha, expected)
+    assert abs(omega / (np.sqrt(CS2) * k * dx / dt) - 1) < 0.01, omega
 
 
 def _obstacle_channel():
