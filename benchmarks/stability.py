@@ -8,7 +8,9 @@ up front or not, stable or not. Writes ``stability.json``, ``stability.md`` and
 
     python benchmarks/stability.py [--only lbm|fall|sph] [--arch cuda]
 
-``--only`` runs that map again and keeps the others from the latest ``stability.json``.
+``--only`` runs that map again and keeps the others from the latest ``stability.json``;
+``--only lbm --collision C --formulation F`` (each repeatable) runs only those lattice
+points again and keeps the rest.
 """
 
 import argparse
@@ -115,9 +117,34 @@ def plot(points, path, x, y, panel, xlabel, ylabel):
     plt.close(fig)
 
 
+def merged(earlier, fresh):
+    """The lattice map's points in its order: ``fresh`` where they were run again, the
+    ``earlier`` ones (as stored) elsewhere."""
+
+    def key(inputs):
+        return tuple(inputs[k] for k in ("formulation", "collision", "sigma", "ratio", "tau_excess"))
+
+    points = {key(p["inputs"]): stability.Point(**p) for p in earlier}
+    points.update({key(p.inputs): p for p in fresh})
+    order = [
+        (f, c, s, r, t)
+        for f in stability.LATTICE_FORMULATIONS
+        for c in stability.COLLISIONS
+        for s in stability.SIGMAS
+        for r in stability.RATIOS
+        for t in stability.TAU_EXCESS
+    ]
+    missing = [k for k in order if k not in points]
+    if missing:
+        raise SystemExit(f"the lattice map lacks {len(missing)} points (e.g. {missing[0]}): run it whole")
+    return [points[k] for k in order]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", choices=tuple(MAPS), default=None)
+    ap.add_argument("--collision", action="append", choices=stability.COLLISIONS)
+    ap.add_argument("--formulation", action="append", choices=stability.LATTICE_FORMULATIONS)
     ap.add_argument("--arch", default=None)
     ap.add_argument("--out", default=str(RESULTS))
     args = ap.parse_args(argv)
@@ -131,7 +158,14 @@ def main(argv=None):
     )
     maps, lines = {}, ["Stability maps: S stable, U unstable, (…) refused up front.", ""]
     for name, (run, title, column, label, panel) in MAPS.items():
-        if args.only in (None, name):
+        if name == "lbm" and args.only == "lbm" and (args.collision or args.formulation):
+            t0 = time.perf_counter()
+            fresh = stability.lattice_map(
+                args.collision or stability.COLLISIONS, args.formulation or stability.LATTICE_FORMULATIONS
+            )
+            print(f"{name} map: {len(fresh)} points in {time.perf_counter() - t0:.0f} s")
+            points = maps[name] = merged(earlier.get(name, []), fresh)
+        elif args.only in (None, name):
             t0 = time.perf_counter()
             points = maps[name] = run()
             print(f"{name} map: {len(points)} points in {time.perf_counter() - t0:.0f} s")

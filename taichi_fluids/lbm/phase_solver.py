@@ -8,6 +8,7 @@ import taichi as ti
 
 from .. import runtime
 from ..simulation import Amount
+from . import units as lbm_units
 from .boundary import Boundaries, Neighbours, cells_field
 from .collision import equilibrium
 from .concentration import FIXED_POINT, TAU_G, ch_equilibrium
@@ -36,8 +37,9 @@ class PhaseFieldSolver(LatticeSolver):
     or miscible, wetting), three or more ``ConsistentEnergy`` (immiscible) or, where
     some of them mix, ``GroupedEnergy`` (phases of mixing fluids).
     ``formulation`` is 'pressure' (the default) or 'density' (``formulations``).
-    TRT is the default collision here: BGK lets the spurious currents of a static
-    drop at density ratio 1000 grow. Its kernels sweep cell by cell
+    TRT is the default collision here (BGK lets the spurious currents of a static
+    drop at density ratio 1000 grow), and the central moments where the stability
+    map refuses TRT and accepts them (``units.default_collision``). Its kernels sweep cell by cell
     (``SWEEP_ROWS``): a row-wise sweep compiles the fused step once per kind of
     cell (rows at a side, the two peeled ends, the inner cells), which took minutes
     for each variant of a scene. ``interface_width`` W is in cells;
@@ -66,7 +68,11 @@ class PhaseFieldSolver(LatticeSolver):
         if formulation not in FORMULATIONS:
             raise ValueError(f"formulation={formulation!r} is unknown; choose one of {tuple(FORMULATIONS)}")
         self.interface_width = float(interface_width)
-        options.setdefault("collision", "trt")
+        self.chosen_because = ""
+        if "collision" not in options:
+            options["collision"], self.chosen_because = lbm_units.default_collision(
+                scene, resolution, options.get("velocity"), options.get("dt"), formulation
+            )
         super().__init__(scene, resolution, formulation=formulation, **options)
         self.formulation = FORMULATIONS[formulation](contrast=self.plan.density_contrast)
         scene, un = self.scene, self.units
@@ -189,6 +195,7 @@ class PhaseFieldSolver(LatticeSolver):
             super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
             f"{self.energy.describe(self.plan.names)} (lattice); "
             f"density ratio {max(self.rho_k) / min(self.rho_k):.4g}, {self.formulation.key} formulation"
+            + (f"\n  central moments chosen: {self.chosen_because}" if self.chosen_because else "")
         )
 
     # ---------------------------------------------------------------- kernels

@@ -373,8 +373,10 @@ class LatticeSolver(Simulation):
         return (
             f"{what} at cell {cell}, x = {where} m",
             f"τ = {self.units.tau:.4f}, Ma planned {self.units.mach:.3f}: the flow is faster than "
-            "planned; pass a larger velocity= (smaller time step), raise the resolution, or use "
-            "collision='trt'",
+            "planned; pass a larger velocity= (smaller time step), raise the resolution"
+            + {"BGK": ", or use collision='trt'", "TRT": ", or use collision='central'"}.get(
+                self.collision.name, ""
+            ),
         )
 
 

@@ -193,8 +193,35 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
             "time step or a higher resolution"
         )
     if problems and refuse:
+        if (
+            collision == "trt"
+            and p.n_fluids > 1
+            and _accepted(scene, resolution, "central", velocity, dt, formulation)
+        ):
+            problems[0] += "; or use collision='central', which the stability map accepts here"
         raise UnstableParameters(problems[0])
     return LatticeUnits(dx=dx, dt=dt, rho0=rho0, tau=tau, velocity=u, mach=mach, overridden=tuple(problems))
+
+
+def _accepted(scene, resolution, collision, velocity, dt, formulation):
+    try:
+        choose(scene, resolution, collision, velocity=velocity, dt=dt, formulation=formulation)
+    except UnstableParameters:
+        return False
+    return True
+
+
+def default_collision(scene, resolution, velocity=None, dt=None, formulation="pressure"):
+    """The collision for two or more fluids when none is named, and why: TRT where the
+    stability map accepts the scene (its walls sit mid-link, and it costs least), else
+    the central moments where the map accepts them, else TRT (its refusal then says
+    what to change)."""
+    try:
+        choose(scene, resolution, "trt", velocity=velocity, dt=dt, formulation=formulation)
+    except UnstableParameters as refusal:
+        if _accepted(scene, resolution, "central", velocity, dt, formulation):
+            return "central", f"TRT would be refused: {str(refusal).split('; or use')[0]}"
+    return "trt", ""
 
 
 def capillary_speed_step(p, collision, dx, share=1.0):

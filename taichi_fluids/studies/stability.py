@@ -171,11 +171,11 @@ def particle_point(ratio, dt_factor, formulation, n=TANK_ACROSS):
     return point
 
 
-def lattice_map(**kw):
+def lattice_map(collisions=COLLISIONS, formulations=LATTICE_FORMULATIONS, **kw):
     return [
         lattice_point(t, r, s, c, f, **kw)
-        for f in LATTICE_FORMULATIONS
-        for c in COLLISIONS
+        for f in formulations
+        for c in collisions
         for s in SIGMAS
         for r in RATIOS
         for t in TAU_EXCESS

@@ -82,7 +82,8 @@ def test_taylor_green_decay_rate(collision):
 def test_sound_decays_at_the_bulk_rate(collision):
     """A standing sound wave u_x = U sin(kx) (U = 10⁻³ lattice, 64 cells, τ = 0.55) decays at
     α = k²[(1 - 1/D)ν + ν_t/D] with ν_t = c_s²(1/ω_b - ½): ω_b = 1/τ for TRT (α = νk²), the
-    central moments' trace rate 1 (5.5 times faster here); its frequency is c_s k within 1 %."""
+    central moments' trace rate 1 (5.5 times faster here): +0.2 % / -0.02 %; its frequency is
+    c_s k within 0.03 %."""
     n, dx, tau = 64, 1e-5, 0.55
     dt = (tau - 0.5) * CS2 * dx**2 / NU
     k = 2 * np.pi / (n * dx)
@@ -107,8 +108,8 @@ def test_sound_decays_at_the_bulk_rate(collision):
     nu_lu = (tau - 0.5) * CS2
     nu_trace = nu_lu if collision == "trt" else CS2 / 2
     expected = (k * dx) ** 2 * ((1 - 1 / 2) * nu_lu + nu_trace / 2) / dt
-    assert abs(alpha / expected - 1) < 0.03, (alpha, expected)
-    assert abs(omega / (np.sqrt(CS2) * k * dx / dt) - 1) < 0.01, omega
+    assert abs(alpha / expected - 1) < 0.01, (alpha, expected)
+    assert abs(omega / (np.sqrt(CS2) * k * dx / dt) - 1) < 0.005, omega
 
 
 def _obstacle_channel():

@@ -7,7 +7,7 @@ from helpers import WATER, channel
 
 import taichi_fluids as tf
 from taichi_fluids.lbm import units
-from taichi_fluids.studies import validation
+from taichi_fluids.studies import stability, validation
 
 
 def jet(speed=1.0, size=1e-2):
@@ -102,3 +102,21 @@ def test_a_step_past_the_mapped_capillary_speed_is_chosen_within_half_of_it():
     assert f"use a time step of at most {largest:.3g} s" in str(e.value)
     ok = units.choose(scene, 128, "trt", dt=largest, formulation="pressure")
     assert ok.surface_tension(validation.WAVE_SIGMA) / ok.viscosity(validation.WAVE_NU) == pytest.approx(2.9)
+
+
+@pytest.mark.parametrize(
+    "tau_excess, sigma, expected",
+    [(0.1, 0.01, "trt"), (0.01, 0.1, "central"), (0.001, 0.1, "trt")],
+)
+def test_several_fluids_take_the_central_moments_where_the_map_refuses_trt(tau_excess, sigma, expected):
+    """With no collision named, TRT where the stability map accepts it; the central
+    moments where it refuses TRT and accepts them (a drop in a shear flow at equal
+    densities with σ = 0.1 lattice: TRT blew up below τ - ½ = 0.3, the central moments
+    ran at 0.01); TRT, and its refusal, where both are refused (τ - ½ = 0.001)."""
+    scene, options, _ = stability.sheared_drop(tau_excess, 1.0, sigma, None)
+    collision, why = units.default_collision(scene, options["resolution"], dt=options["dt"])
+    assert collision == expected
+    assert (why != "") == (expected == "central") and ("TRT" in why or not why)
+    if expected == "trt" and tau_excess < 0.01:
+        with pytest.raises(tf.UnstableParameters, match="TRT"):
+            tf.simulate(scene, resolution=options["resolution"], dt=options["dt"], verbose=False)
