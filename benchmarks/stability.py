@@ -119,7 +119,7 @@ def plot(points, path, x, y, panel, xlabel, ylabel):
 
 def merged(earlier, fresh):
     """The lattice map's points in its order: ``fresh`` where they were run again, the
-    ``earlier`` ones (as stored) elsewhere."""
+    ``earlier`` ones (as stored) elsewhere; points in neither are left out, and said."""
 
     def key(inputs):
         return tuple(inputs[k] for k in ("formulation", "collision", "sigma", "ratio", "tau_excess"))
@@ -136,8 +136,8 @@ def merged(earlier, fresh):
     ]
     missing = [k for k in order if k not in points]
     if missing:
-        raise SystemExit(f"the lattice map lacks {len(missing)} points (e.g. {missing[0]}): run it whole")
-    return [points[k] for k in order]
+        print(f"the lattice map lacks {len(missing)} points (e.g. {missing[0]}): run them too")
+    return [points[k] for k in order if k in points]
 
 
 def main(argv=None):
