@@ -26,13 +26,14 @@ TAU_MAPPED = 1e-3  # τ - ½, the lowest mapped
 RATIO_TAU = {  # above each density ratio, at least this τ - ½ (infinite: refused at any τ)
     "bgk": ((1.0, 0.01), (10.0, 0.1)),
     "density": ((1.0, 0.1), (10.0, 0.3), (100.0, math.inf)),  # the density formulation, Σf = ρ
+    "density+central": ((100.0, math.inf),),  # the density formulation with the central moments
 }
 SIGMA_STRONG = 0.05  # σ/ρ̄ (lattice) past which the stricter limit holds
-CAPILLARY_SPEED = {
+CAPILLARY_SPEED = {  # σ/(ρ̄ν) up to / past SIGMA_STRONG
     "trt": (15.0, 2.9),
     "bgk": (math.inf, 5.5),
-    "central": (15.0, 2.9),
-}  # σ/(ρ̄ν) up to / past SIGMA_STRONG
+    "central": (100.0, 100.0),
+}
 CAPILLARY_TARGET = 0.5  # the share of those limits a chosen time step keeps to
 
 
@@ -252,21 +253,26 @@ def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_map):
     and one that ran. BGK with unequal densities blows up below τ - ½ = 0.01, and
     above a ratio of 10 below 0.1; the density formulation (Σf = ρ) with unequal
     densities below 0.1, above a ratio of 10 below 0.3, and above 100 at any τ
-    (``RATIO_TAU``; with either collision). A pair's capillary speed
+    (``RATIO_TAU``; with BGK or TRT). A pair's capillary speed
     σ/(ρ̄ν) (lattice units, ρ̄ its mean density) has a limit (``CAPILLARY_SPEED``):
     with σ/ρ̄ up to SIGMA_STRONG, TRT ran at 10 and blew up at 18 (BGK held 30);
     past it TRT ran at 1.0 and at 2.87 (the ink demo's oil drop at 64 cells) and
     blew up at 3.0 and 3.3 (the ink demo at 48 cells), BGK ran at 3 and blew up
-    at 10. ``dt_map``: the largest step the map accepts, named in the refusal (None
-    where it would put τ below its bound)."""
+    at 10. The central moments ran every point of the map with the pressure
+    formulation but one, a capillary speed of 300 at σ/ρ̄ = 0.1 (they ran 100 there,
+    and 55 at σ/ρ̄ = 0.018, the largest the map has below SIGMA_STRONG): their limit
+    is 100 either side; with the density formulation they ran every τ up to ratio
+    100 and blew up at 1000 at every τ. ``dt_map``: the largest step the map
+    accepts, named in the refusal (None where it would put τ below its bound)."""
     problems = []
     ratio = p.density_ratio
     fixes = {
         "bgk": ("BGK", "use collision='trt', or raise the viscosity"),
         "density": ("the density formulation (Σf = ρ)", "use formulation='pressure' (the default)"),
     }
-    for key in (collision, formulation):
-        steps = [(r, t) for r, t in RATIO_TAU.get(key, ()) if ratio > r * (1 + 1e-9)]
+    paired = f"{formulation}+{collision}"
+    for key, rule in ((collision, collision), (formulation, paired if paired in RATIO_TAU else formulation)):
+        steps = [(r, t) for r, t in RATIO_TAU.get(rule, ()) if ratio > r * (1 + 1e-9)]
         if not steps:
             continue
         (above, need), (what, fix) = steps[-1], fixes[key]
