@@ -178,8 +178,8 @@ class CentralMoments:
     are conserved by construction.
     k^eq is the Maxwellian's, k_p = ρ G_p with G the Gaussian's central moments
     (c_s² on the diagonal, c_s⁴ for xxyy, 0 at odd order), plus, for populations
-    that sum to more than ρ (the pressure formulation's Σf = 1 + p/c_s²), the
-    excess at rest, (Σf^eq - ρ) Σ w_i (c_i - u)^p. Up to second order these are
+    that do not sum to ρ (the pressure formulation's Σf = 1 + p/c_s²), the
+    difference at rest, (Σf^eq - ρ) Σ w_i (c_i - u)^p. Up to second order these are
     the discrete equilibrium's moments, above it the continuous ones (Fei, Luo,
     Li 2018, PRE 97, 053309, on why the discrete equilibrium's are inconsistent
     there)."""
