@@ -291,13 +291,15 @@ class LatticeSolver(Simulation):
         return f"cell {cell}, x = {tuple(round((k + 0.5) * self.units.dx, 6) for k in cell)} m"
 
     def _si(self, f):
+        """The read-out in SI units; overflow is left to ``_finite`` to report."""
         un = self.units
-        return {
-            "density": f["rho"] * un.rho0,
-            "velocity": f["u"] * un.dx / un.dt,
-            "pressure": f["p"] * un.rho0 * (un.dx / un.dt) ** 2,
-            "solid": f["solid"],
-        }
+        with np.errstate(over="ignore", invalid="ignore"):
+            return {
+                "density": f["rho"] * un.rho0,
+                "velocity": f["u"] * un.dx / un.dt,
+                "pressure": f["p"] * un.rho0 * (un.dx / un.dt) ** 2,
+                "solid": f["solid"],
+            }
 
     def populations(self):
         """The stored shifted populations h = f - w, shape (Q, *cells)."""

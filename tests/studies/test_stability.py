@@ -87,6 +87,9 @@ def test_the_recomputed_refusals_are_the_recorded_ones():
         (0.1, 100.0, 0.01, "trt", "density", True),
         (0.3, 100.0, 0.01, "trt", "density", False),
         (0.3, 1000.0, 0.01, "trt", "density", True),  # the density formulation's limits
+        (0.001, 1.0, 0.1, "central", "pressure", True),  # σ/(ρ̄ν) 300
+        (0.003, 1.0, 0.1, "central", "pressure", False),  # 100, where TRT needs τ - ½ = 0.3
+        (0.001, 100.0, 0.1, "central", "density", False),  # the density formulation at any τ
     ],
 )
 def test_lattice_refusals_match_the_runs(tau_excess, ratio, sigma, collision, formulation, refused):
