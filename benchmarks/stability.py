@@ -122,18 +122,11 @@ def merged(earlier, fresh):
     ``earlier`` ones (as stored) elsewhere; points in neither are left out, and said."""
 
     def key(inputs):
-        return tuple(inputs[k] for k in ("formulation", "collision", "sigma", "ratio", "tau_excess"))
+        return tuple(inputs[k] for k in ("tau_excess", "ratio", "sigma", "collision", "formulation"))
 
     points = {key(p["inputs"]): stability.Point(**p) for p in earlier}
     points.update({key(p.inputs): p for p in fresh})
-    order = [
-        (f, c, s, r, t)
-        for f in stability.LATTICE_FORMULATIONS
-        for c in stability.COLLISIONS
-        for s in stability.SIGMAS
-        for r in stability.RATIOS
-        for t in stability.TAU_EXCESS
-    ]
+    order = stability.lattice_inputs()
     missing = [k for k in order if k not in points]
     if missing:
         print(f"the lattice map lacks {len(missing)} points (e.g. {missing[0]}): run them too")

@@ -8,33 +8,22 @@ import numpy as np
 import taichi_fluids as tf
 
 
+def channel(*obstacles):
+    """A body-force-driven channel of water past a cylinder and ``obstacles``."""
+    return tf.Scene(
+        size=(1.2e-3, 0.8e-3),
+        fluids=[tf.Fluid("water", 1000.0, 1e-6)],
+        boundary={"x": "periodic"},
+        gravity=(0.05, 0.0),
+        obstacles=[tf.Circle((0.3e-3, 0.45e-3), 0.12e-3), *obstacles],
+    )
+
+
 def cases():
     water = tf.Fluid("water", 1000.0, 1e-6)
     wedge = tf.Wedge(tip=(0.6e-3, 0.4e-3), height=0.3e-3, half_angle=25)
-    yield (
-        "channel_bgk",
-        tf.Scene(
-            size=(1.2e-3, 0.8e-3),
-            fluids=[water],
-            boundary={"x": "periodic"},
-            gravity=(0.05, 0.0),
-            obstacles=[tf.Circle((0.3e-3, 0.45e-3), 0.12e-3), wedge],
-        ),
-        dict(resolution=48),
-        400,
-    )
-    yield (
-        "channel_central",
-        tf.Scene(
-            size=(1.2e-3, 0.8e-3),
-            fluids=[water],
-            boundary={"x": "periodic"},
-            gravity=(0.05, 0.0),
-            obstacles=[tf.Circle((0.3e-3, 0.45e-3), 0.12e-3)],
-        ),
-        dict(resolution=48, collision="central"),
-        400,
-    )
+    yield "channel_bgk", channel(wedge), dict(resolution=48), 400
+    yield "channel_central", channel(), dict(resolution=48, collision="central"), 400
     yield (
         "free_slip_trt",
         tf.Scene(

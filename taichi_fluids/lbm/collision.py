@@ -123,17 +123,15 @@ def _diagonal(p):
 
 
 @ti.func
-def _raw(lat: ti.template(), v):
-    """Raw moments Σ_i v_i c_i^p over the basis."""
-    matrix = ti.static(moment_basis(lat)[1])
-    m = ti.Vector([v[0] * 0] * lat.q)
+def _times(lat: ti.template(), rows: ti.template(), v):
+    """The constant Q x Q matrix ``rows`` times v, over its non-zero entries: the raw
+    moments Σ_i v_i c_i^p (M) or the populations of raw moments (M⁻¹)."""
+    out = ti.Vector([v[0] * 0] * lat.q)
     for a in ti.static(range(lat.q)):
         for i in ti.static(range(lat.q)):
-            if ti.static(matrix[a][i] == 1):
-                m[a] += v[i]
-            elif ti.static(matrix[a][i] == -1):
-                m[a] -= v[i]
-    return m
+            if ti.static(rows[a][i] != 0):
+                out[a] += rows[a][i] * v[i]
+    return out
 
 
 @ti.func
@@ -152,18 +150,6 @@ def _shift(lat: ti.template(), m, v, identity: ti.template() = True):
                         term *= v[d]
                 out[a] += term
     return out
-
-
-@ti.func
-def _populations(lat: ti.template(), m):
-    """Populations of the raw moments m: M⁻¹ m."""
-    inv = ti.static(moment_basis(lat)[2])
-    v = ti.Vector([m[0] * 0] * lat.q)
-    for i in ti.static(range(lat.q)):
-        for a in ti.static(range(lat.q)):
-            if ti.static(inv[i][a] != 0):
-                v[i] += inv[i][a] * m[a]
-    return v
 
 
 @ti.data_oriented
@@ -190,10 +176,10 @@ class CentralMoments:
 
     @ti.func
     def collide(self, lat: ti.template(), h, eq_even, eq_odd, s_even, s_odd, tau, rho, u):
-        basis = ti.static(moment_basis(lat)[0])
-        k = _shift(lat, _raw(lat, h), -u)
-        k_s = _shift(lat, _raw(lat, s_even + s_odd), -u)
-        gauss = ti.Vector(ti.static(moment_basis(lat)[4]))  # = Σ w c^p
+        basis, raw, inverse, _, g = ti.static(moment_basis(lat))
+        k = _shift(lat, _times(lat, raw, h), -u)
+        k_s = _shift(lat, _times(lat, raw, s_even + s_odd), -u)
+        gauss = ti.Vector(g)  # = Σ w c^p
         drift = _shift(lat, gauss, -u, False)  # Σ w (c - u)^p - G: only terms in u
         delta_eq, excess = eq_even.sum(), eq_even.sum() - rho  # Σh^eq; Σf^eq - ρ less Σw = 1
         # k^eq of h = ρG + excess (G + drift) = Σh^eq G + excess drift: no O(1) terms cancel
@@ -218,7 +204,7 @@ class CentralMoments:
                 dk[a] = -omega * ne[a] + (1 - omega / 2) * k_s[a]
             else:  # mass and momentum (any one rate conserves them) and the higher orders
                 dk[a] = -ne[a] + k_s[a] / 2
-        return h + _populations(lat, _shift(lat, dk, u))
+        return h + _times(lat, inverse, _shift(lat, dk, u))
 
 
 COLLISIONS = {"bgk": BGK, "trt": TRT, "central": CentralMoments}

@@ -217,11 +217,9 @@ def default_collision(scene, resolution, velocity=None, dt=None, formulation="pr
     stability map accepts the scene (its walls sit mid-link, and it costs least), else
     the central moments where the map accepts them, else TRT (its refusal then says
     what to change)."""
-    try:
-        choose(scene, resolution, "trt", velocity=velocity, dt=dt, formulation=formulation)
-    except UnstableParameters as refusal:
-        if _accepted(scene, resolution, "central", velocity, dt, formulation):
-            return "central", f"TRT would be refused: {str(refusal).split('; or use')[0]}"
+    trt = choose(scene, resolution, "trt", velocity=velocity, dt=dt, refuse=False, formulation=formulation)
+    if trt.overridden and _accepted(scene, resolution, "central", velocity, dt, formulation):
+        return "central", f"TRT would be refused: {trt.overridden[0]}"
     return "trt", ""
 
 

@@ -171,15 +171,20 @@ def particle_point(ratio, dt_factor, formulation, n=TANK_ACROSS):
     return point
 
 
-def lattice_map(collisions=COLLISIONS, formulations=LATTICE_FORMULATIONS, **kw):
+def lattice_inputs(collisions=COLLISIONS, formulations=LATTICE_FORMULATIONS):
+    """The lattice map's points in its order, as (τ - ½, ratio, σ, collision, formulation)."""
     return [
-        lattice_point(t, r, s, c, f, **kw)
+        (t, r, s, c, f)
         for f in formulations
         for c in collisions
         for s in SIGMAS
         for r in RATIOS
         for t in TAU_EXCESS
     ]
+
+
+def lattice_map(collisions=COLLISIONS, formulations=LATTICE_FORMULATIONS, **kw):
+    return [lattice_point(*inputs, **kw) for inputs in lattice_inputs(collisions, formulations)]
 
 
 def falling_map():
