@@ -30,6 +30,12 @@ class Shape:
     def inside(self, points):
         return self.sdf(points) < 0.0
 
+    def meeting(self, size):
+        """The shape as the initial profile of a domain [0, size] sees it: a face that
+        lies on a side of the domain (or beyond it) is no interface; a box moves such
+        faces out of reach, other shapes stay as they are."""
+        return self
+
 
 @dataclass(frozen=True)
 class Box(Shape):
@@ -55,6 +61,16 @@ class Box(Shape):
 
     def bounds(self, dim):
         return _extrude(self.lo, self.hi, dim)
+
+    def meeting(self, size):
+        lo, hi = list(self.lo), list(self.hi)
+        for d in range(min(len(lo), len(size))):
+            reach, slack = 2 * size[d], 1e-9 * size[d]
+            if lo[d] <= slack:
+                lo[d] = min(lo[d], -reach)
+            if hi[d] >= size[d] - slack:
+                hi[d] = max(hi[d], size[d] + reach)
+        return Box(tuple(lo), tuple(hi))
 
 
 @dataclass(frozen=True)

@@ -159,13 +159,16 @@ class PhaseFieldSolver(LatticeSolver):
 
     def _initial_concentration(self):
         """c of the first N-1 fluids from the regions: ½(1 - tanh(2d/W)) of the signed
-        distance d to that fluid's regions; the fill takes the rest."""
+        distance d to that fluid's regions (a box's faces on the domain's sides are no
+        interface: a column in a corner is water up to its walls); the fill takes the
+        rest."""
         p = self.cell_centres()
         width = self.interface_width * self.units.dx
         names = self.plan.names
         distance = {}
         for r in self.scene.regions:
-            distance[r.fluid] = np.minimum(distance.get(r.fluid, np.inf), r.shape.sdf(p))
+            d = r.shape.meeting(self.scene.size).sdf(p)
+            distance[r.fluid] = np.minimum(distance.get(r.fluid, np.inf), d)
         share = np.zeros(self.shape + (len(names),))
         for name, d in distance.items():
             share[..., names.index(name)] = 0.5 * (1 - np.tanh(2 * d / width))

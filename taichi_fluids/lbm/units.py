@@ -75,18 +75,20 @@ class LatticeUnits:
 def expected_speed(scene):
     """A bound on the flow speed the scene can reach, m/s.
 
-    The largest initial speed; for gravity along walled axes, free fall over
-    the domain, √(2|g|L); for gravity along periodic axes (a body-force-driven
+    The largest initial speed; for gravity along walled axes, free fall through
+    the domain's largest drop in potential, √(2 Σ|g_a| L_a) over those axes (a
+    column collapsing in a long tank falls its height, not the tank's length);
+    for gravity along periodic axes (a body-force-driven
     channel), viscous channel flow between the walls, |g| H²/(8ν), which is
     unbounded without walls.
     """
     speed = scene.initial_speed()
     periodic = [scene.periodic(a) for a in range(scene.dim)]
-    g_walled = math.sqrt(sum(g * g for g, p in zip(scene.gravity, periodic) if not p))
+    fall = sum(abs(g) * s for g, s, p in zip(scene.gravity, scene.size, periodic) if not p)  # m²/s²
     g_periodic = math.sqrt(sum(g * g for g, p in zip(scene.gravity, periodic) if p))
     walled = [s for s, p in zip(scene.size, periodic) if not p]
-    if g_walled > 0:
-        speed = max(speed, math.sqrt(2 * g_walled * max(walled)))
+    if fall > 0:
+        speed = max(speed, math.sqrt(2 * fall))
     if g_periodic > 0:
         nu = min(f.viscosity for f in scene.fluids)
         speed = max(speed, g_periodic * min(walled) ** 2 / (8 * nu) if walled else math.inf)
@@ -130,7 +132,7 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
             "gravity along a periodic axis with no walls accelerates the flow without bound; "
             "pass velocity= (the top speed you expect, m/s) or add walls or obstacles"
         )
-    tau_min = TAU_MIN[collision]
+    tau_min = TAU_MIN[collision] if p.n_fluids == 1 else 0.5 + TAU_MAPPED  # the map's floor
 
     def tau_of(step, nu):
         return nu * step / dx**2 / CS2 + 0.5
@@ -150,13 +152,12 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
         dt = max(dt, dt_tau_min)
     tau, mach = tau_of(dt, nu_lo), mach_of(dt)
     problems = []
-    floor = tau_min if p.n_fluids == 1 else 0.5 + TAU_MAPPED
-    if tau < floor * (1 - 1e-12):
+    if tau < tau_min * (1 - 1e-12):
         problems.append(
-            f"relaxation time τ = {tau:.4f} is below the safe bound {floor:.4g} for {collision.upper()} "
+            f"relaxation time τ = {tau:.4f} is below the safe bound {tau_min:.4g} for {collision.upper()} "
             + ("" if p.n_fluids == 1 else "(the lowest the stability map covers) ")
             + f"(ν = {nu_lo:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
-            f"{(floor - 0.5) * CS2 * dx**2 / nu_lo:.3g} s (or leave dt unset), a finer resolution"
+            f"{(tau_min - 0.5) * CS2 * dx**2 / nu_lo:.3g} s (or leave dt unset), a finer resolution"
             + (", or collision='trt'" if p.n_fluids == 1 and collision == "bgk" else "")
             + " (τ - ½ = ν Δt / (c_s² Δx²))"
         )

@@ -311,6 +311,55 @@ def capillary_wave(n=128, width=4.0, mobility_factor=1.0, dt=None, periods=2.0, 
     )
 
 
+# Martin & Moyce (1952), Phil. Trans. R. Soc. Lond. A 244, 312-324, Fig. 3: the surge
+# front Z = x/a of a water column a = 2.25 in wide and 2a high (n² = 2) collapsing
+# on a dry floor, against T = t√(2g/a).
+MARTIN_MOYCE = np.array(
+    [(0.832, 1.217), (1.219, 1.474), (1.997, 2.292), (2.547, 2.995), (3.345, 4.134), (4.034, 4.944)]
+)
+COLUMN = 0.05715  # m, a
+
+
+def dam_break_scene(ratio=833.0, nu_water=1e-6, tank=(8.0, 2.5)):
+    """A water column a = 2.25 in wide and 2a high in the corner of a walled tank
+    (``tank``: length and height in units of a) under air ``ratio`` times lighter,
+    air's kinematic viscosity 15 times water's ``nu_water``, σ = 0.072 N/m."""
+    water = tf.Fluid("water", RHO, nu_water)
+    air = tf.Fluid("air", RHO / ratio, 15 * nu_water)
+    return tf.Scene(
+        size=(tank[0] * COLUMN, tank[1] * COLUMN),
+        fluids=[water, air],
+        fill="air",
+        pairs={("water", "air"): tf.Immiscible(0.072)},
+        regions=[tf.Region("water", tf.Box((0.0, 0.0), (COLUMN, 2 * COLUMN)))],
+        gravity=(0.0, -9.81),
+    )
+
+
+def dam_break(n=16, ratio=833.0, nu_water=1e-6, until=3.3, samples=33, **options):
+    """``dam_break_scene`` at ``n`` cells per column width, to T = ``until``. The front
+    is the furthest cell of the lowest quarter column width that is more water than
+    air. Error: its largest relative distance from Martin & Moyce's front
+    (``MARTIN_MOYCE``, linearly interpolated) from T = 1.5 to 3.3; details: the
+    front's T and Z."""
+    scene = dam_break_scene(ratio, nu_water)
+    sim = tf.simulate(scene, resolution=round(scene.size[0] / COLUMN * n), verbose=False, **options)
+    scale = math.sqrt(COLUMN / (2 * 9.81))
+    low = max(1, n // 4)
+    times, fronts, clock = [], [], Stopwatch()
+    for _ in sim.chunks(until * scale, samples):
+        water = sim.lattice_fields()["concentration"]["water"][:, :low] > 0.5
+        times.append(sim.time / scale)
+        fronts.append((np.nonzero(water.any(axis=1))[0].max() + 1) / n)
+        clock.lap(sim)
+    seconds, work = clock.result(sim)
+    t, z = np.array(times), np.array(fronts)
+    compared = (t >= 1.5) & (t <= 3.3)
+    expected = np.interp(t[compared], *MARTIN_MOYCE.T)
+    error = float(np.max(np.abs(z[compared] / expected - 1)))
+    return Result(error, seconds, work, sim, {"T": t, "Z": z})
+
+
 def contact_angle(theta=60.0, n=128, floor="wall"):
     """A half-disc drop (radius 20/128 of the box's width, on its floor, box twice
     as wide as high, periodic along x) relaxes to a cap meeting the floor at θ:

@@ -17,6 +17,8 @@ from taichi_fluids.studies.validation import (
     capillary_wave,
     capillary_wave_amplitude,
     contact_angle,
+    dam_break,
+    dam_break_scene,
     damped_cosine,
     diffused_layer,
     drop,
@@ -411,6 +413,39 @@ def test_capillary_wave_follows_prosperetti():
     r = capillary_wave(128, width=5.0, mobility_factor=2.0)
     assert r.frequency_error < 0.03 and r.error < 0.10, (r.frequency_error, r.error)
     assert r.rms < 0.1, r.rms
+
+
+def test_a_box_on_the_domain_sides_has_no_interface_there():
+    """A column in the corner of a walled tank (its faces on the floor and the left
+    wall) is water up to those walls, its top and side the ½(1 - tanh(2d/W)) profile; a
+    layer spanning a periodic axis has no interface at the seam. (The faces on the
+    sides used to start as interfaces: c = 0.62 in the cells along them.)"""
+    sim = tf.simulate(dam_break_scene(100.0, 1e-4), resolution=64, verbose=False)
+    c = sim.lattice_fields()["concentration"]["water"]
+    a = sim.scene.size[0] / 8
+    d = tf.Box((-1.0, -1.0), (a, 2 * a)).sdf(sim.cell_centres())  # the column's top and side
+    # the read-out streams the populations once: one Cahn-Hilliard step off the profile
+    assert np.abs(c - 0.5 * (1 - np.tanh(2 * d / (4 * sim.units.dx)))).max() < 0.02
+    assert c[0, :8].min() > 0.999  # along the wall, a W and more below the top (the old start: 0.62)
+    layer = tf.Scene(
+        size=(1e-3, 1e-3),
+        fluids=[tf.Fluid("a"), tf.Fluid("b")],
+        regions=[tf.Region("a", tf.Box((0.0, 0.0), (1e-3, 4e-4)))],
+        pairs={("a", "b"): tf.Immiscible(0.01)},
+        boundary={"x": "periodic"},
+    )
+    c = tf.simulate(layer, resolution=32, verbose=False).lattice_fields()["concentration"]["a"]
+    assert np.allclose(c, c[16][None, :], atol=1e-6)
+
+
+def test_dam_break_at_ratio_100_follows_martin_moyce():
+    """A water column (a wide, 2a high, 24 cells per a) collapsing under a fluid 100
+    times lighter, central moments, water's viscosity raised to 5.4·10⁻⁵ m²/s
+    (Re = √(ga) a/ν = 790): the surge front within 10 % of Martin & Moyce (1952)
+    from T = t√(2g/a) = 1.5 to 3.3 (6.6 % at 24 cells, 3.5 % at 32)."""
+    r = dam_break(24, ratio=100.0, nu_water=5.4e-5, collision="central")
+    assert r.error < 0.10, (r.error, r.T, r.Z)
+    assert r.Z[-1] > 3.6, r.Z  # it ran to T = 3.3
 
 
 @pytest.mark.parametrize(
