@@ -4,8 +4,10 @@
 stability: the largest step with τ ≤ 1 and a lattice Mach number ≤ 0.05 at the
 expected speed within the capillary limit (and, where that step would pass the
 capillary speed the stability map holds, within half of it), never a step that
-puts τ below the collision's safe bound or the Mach number above 0.1. Requests that cannot meet both are refused with the
-numbers and what to change, before any field is allocated.
+puts τ below the safe bound (one fluid: the collision's; two or more: the lowest
+τ the stability map covers) or the Mach number above 0.1. Requests that cannot
+meet both are refused with the numbers and what to change, before any field is
+allocated.
 
 Lattice relations (docs/references.md §1): ν_lu = ν Δt/Δx², τ = ν_lu/c_s² + ½,
 u_lu = u Δt/Δx, Ma = u_lu/c_s, g_lu = g Δt²/Δx.
