@@ -67,6 +67,11 @@ class Simulation:
         """(what went wrong and where, what to change), or None for a healthy state."""
         raise NotImplementedError
 
+    def _hot_spot(self) -> str:
+        """Where the present (restored) state is fastest, as a clause for the divergence
+        message ("" where a solver does not say): the place a blow-up grew from."""
+        return ""
+
     def steps_in(self, duration: float) -> Optional[int]:
         """Steps covering ``duration`` seconds with a fixed time step; None when adaptive."""
         return None
@@ -228,7 +233,7 @@ class Simulation:
         step, t = self.steps_done, self.time
         raise SimulationDiverged(
             f"the run diverged by step {step + self.check_every} (t > {t:.4g} s): {what}; "
-            f"state of step {step} restored. {fix}"
+            f"state of step {step} restored{self._hot_spot()}. {fix}"
         )
 
     def _finite(self, fields: dict, place) -> dict:

@@ -285,6 +285,13 @@ class LatticeSolver(Simulation):
         is not finite is refused (``Simulation._finite``)."""
         return self._finite(self._si(self.lattice_fields()), self._cell)
 
+    def _hot_spot(self):
+        f = self.lattice_fields()
+        speed = np.sqrt((f["u"].astype(np.float64) ** 2).sum(-1))
+        speed[f["solid"]] = 0
+        index = np.unravel_index(int(np.argmax(speed)), speed.shape)
+        return f", fastest at {self._cell(tuple(int(k) for k in index))} ({speed[index]:.3g}, lattice)"
+
     def _cell(self, index):
         """Where entry ``index`` of a read-out array is: its cell and the cell's centre."""
         cell = index[: self.scene.dim]

@@ -141,17 +141,22 @@ def test_free_slip_walls_accelerate_freely():
 
 def test_blow_up_is_reported_and_state_kept():
     """A flow far faster than the step was planned for is caught at the next check
-    with the step and the place, and the last good state comes back."""
+    with the step and the place, and the last good state comes back, with the place
+    where it is fastest (where a blow-up grows from)."""
     scene = channel(2, 16, H, 0.5)  # strong forcing; the step is planned for 1 mm/s
     sim = tf.simulate(scene, resolution=2, velocity=1e-3, check_every=50, verbose=False)
     with pytest.raises(
         tf.SimulationDiverged,
-        match=r"diverged by step 150 .* at cell \(0, \d+\), x = .* state of step 100 restored",
-    ):
+        match=r"diverged by step 150 .* at cell \(0, \d+\), x = .* state of step 100 restored, "
+        r"fastest at cell \(\d, \d+\), x = .* m \(0\.\d+, lattice\)",
+    ) as e:
         sim.step(10_000)
     assert sim.steps_done == 100
     f = sim.lattice_fields()
-    assert np.isfinite(f["rho"]).all() and np.sqrt((f["u"] ** 2).sum(-1)).max() < 0.3
+    speed = np.sqrt((f["u"] ** 2).sum(-1))
+    assert np.isfinite(f["rho"]).all() and speed.max() < 0.3
+    fastest = tuple(int(k) for k in np.unravel_index(speed.argmax(), speed.shape))
+    assert f"fastest at cell {fastest}" in str(e.value)  # where the restored state is fastest
     sim.step(49)  # the restored state runs on
 
 
