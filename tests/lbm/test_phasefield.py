@@ -425,7 +425,7 @@ def test_a_box_on_the_domain_sides_has_no_interface_there():
     a = sim.scene.size[0] / 8
     d = tf.Box((-1.0, -1.0), (a, 2 * a)).sdf(sim.cell_centres())  # the column's top and side
     # the read-out streams the populations once: one Cahn-Hilliard step off the profile
-    assert np.abs(c - 0.5 * (1 - np.tanh(2 * d / (4 * sim.units.dx)))).max() < 0.02
+    assert np.abs(c - 0.5 * (1 - np.tanh(2 * d / (sim.interface_width * sim.units.dx)))).max() < 0.02
     assert c[0, :8].min() > 0.999  # along the wall, a W and more below the top (the old start: 0.62)
     layer = tf.Scene(
         size=(1e-3, 1e-3),
