@@ -150,6 +150,17 @@ CASES = (
         32,
     ),
     Case(
+        "dam_break",
+        "Dam break at density ratio 100, water's viscosity raised to what the grid holds (lattice)",
+        "Martin & Moyce (1952), surge front",
+        "largest |Z/Z_MM - 1|, T = 1.5-3.3",
+        "cells per column width",
+        lambda n, **o: validation.dam_break(n, ratio=100.0, **o),
+        {"central moments": {"collision": "central"}, "TRT": {"collision": "trt"}},
+        (16, 24, 32),
+        16,
+    ),
+    Case(
         "tank_sph",
         "Two-layer hydrostatic tank, density ratio 10 (particles)",
         "two-layer hydrostatic pressure",

@@ -336,13 +336,15 @@ def dam_break_scene(ratio=833.0, nu_water=1e-6, tank=(8.0, 2.5)):
     )
 
 
-def dam_break(n=16, ratio=833.0, nu_water=1e-6, until=3.3, samples=33, **options):
-    """``dam_break_scene`` at ``n`` cells per column width, to T = ``until``. The front
+def dam_break(n=16, ratio=833.0, nu_water=None, until=3.3, samples=33, **options):
+    """``dam_break_scene`` at ``n`` cells per column width, to T = ``until``; water's
+    viscosity ``nu_water`` (m²/s; None: 1.28·10⁻³/n, about the least that n cells hold
+    at τ ≥ 0.501 and Ma ≤ 0.05: 8·10⁻⁵ at 16, 4·10⁻⁵ at 32). The front
     is the furthest cell of the lowest quarter column width that is more water than
     air. Error: its largest relative distance from Martin & Moyce's front
-    (``MARTIN_MOYCE``, linearly interpolated) from T = 1.5 to 3.3; details: the
-    front's T and Z."""
-    scene = dam_break_scene(ratio, nu_water)
+    (``MARTIN_MOYCE``, linearly interpolated) from T = 1.5 to 3.3; details: the last
+    T and the front Z there."""
+    scene = dam_break_scene(ratio, 1.28e-3 / n if nu_water is None else nu_water)
     sim = tf.simulate(scene, resolution=round(scene.size[0] / COLUMN * n), verbose=False, **options)
     scale = math.sqrt(COLUMN / (2 * 9.81))
     low = max(1, n // 4)
@@ -357,7 +359,7 @@ def dam_break(n=16, ratio=833.0, nu_water=1e-6, until=3.3, samples=33, **options
     compared = (t >= 1.5) & (t <= 3.3)
     expected = np.interp(t[compared], *MARTIN_MOYCE.T)
     error = float(np.max(np.abs(z[compared] / expected - 1)))
-    return Result(error, seconds, work, sim, {"T": t, "Z": z})
+    return Result(error, seconds, work, sim, {"T": float(t[-1]), "front": float(z[-1])})
 
 
 def contact_angle(theta=60.0, n=128, floor="wall"):
