@@ -16,6 +16,8 @@ u_lu = u Δt/Δx, Ma = u_lu/c_s, g_lu = g Δt²/Δx.
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..physics import UnstableParameters, plan
 from .lattice import CS2
 
@@ -48,6 +50,7 @@ class LatticeUnits:
     velocity: float  # the speed the step was chosen for, m/s
     mach: float  # lattice Mach number at that speed
     overridden: tuple = ()  # refusals passed over with refuse=False
+    capillary: float = 0.0  # m/s, ``capillary_speed`` (said where no other speed is expected)
 
     def speed(self, u):
         return u * self.dt / self.dx
@@ -68,10 +71,18 @@ class LatticeUnits:
         return max(0, round(t / self.dt))
 
     def describe(self):
-        return (
+        text = (
             f"Δx = {self.dx:.4g} m, Δt = {self.dt:.4g} s, τ = {self.tau:.4f}, "
             f"Ma = {self.mach:.3f} at {self.velocity:.3g} m/s"
         )
+        if self.velocity == 0 and self.capillary > 0:
+            mach = self.speed(self.capillary) / CS2**0.5
+            text += (
+                f" (no gravity or initial speed; capillarity at √(σ/ρ̄R) = {self.capillary:.3g} m/s "
+                f"over the smallest region would be Ma {mach:.3f}: pass velocity= if shapes start "
+                "far from rest)"
+            )
+        return text
 
 
 def expected_speed(scene):
@@ -95,6 +106,26 @@ def expected_speed(scene):
         nu = min(f.viscosity for f in scene.fluids)
         speed = max(speed, g_periodic * min(walled) ** 2 / (8 * nu) if walled else math.inf)
     return speed
+
+
+def capillary_speed(scene, p):
+    """The inertial capillary speed √(σ/(ρ̄R)) of the plan ``p``'s immiscible pairs, m/s
+    (ρ̄ the pair's mean density, R half the smallest extent within the domain of the
+    scene's regions, or a tenth of the domain's smallest side without bounded
+    regions): the speed a drop of that size reaches from a shape far from rest."""
+    extents = [
+        float(np.min(hi - lo)) / 2
+        for lo, hi in (scene._region_box(r) for r in scene.regions if r.shape.bounds(scene.dim) is not None)
+    ]
+    radius = min(extents, default=min(scene.size) / 10)
+    return max(
+        (
+            math.sqrt(p.sigma[i][j] / ((p.density[i] + p.density[j]) / 2 * radius))
+            for i, j in p.pairs()
+            if p.sigma[i][j] > 0
+        ),
+        default=0.0,
+    )
 
 
 def capillary_step(p, dx):
@@ -204,7 +235,16 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
         ):
             problems[0] += "; or use collision='central', which the stability map accepts here"
         raise UnstableParameters(problems[0])
-    return LatticeUnits(dx=dx, dt=dt, rho0=rho0, tau=tau, velocity=u, mach=mach, overridden=tuple(problems))
+    return LatticeUnits(
+        dx=dx,
+        dt=dt,
+        rho0=rho0,
+        tau=tau,
+        velocity=u,
+        mach=mach,
+        overridden=tuple(problems),
+        capillary=capillary_speed(scene, p) if p.n_fluids > 1 else 0.0,
+    )
 
 
 def _accepted(scene, resolution, collision, velocity, dt, formulation):

@@ -137,3 +137,26 @@ def test_the_expected_speed_is_free_fall_through_the_height_along_gravity():
     assert u.dt == pytest.approx(units.TAU_MAPPED * units.CS2 * u.dx**2 / 2e-5)
     one = tf.Scene(size=scene.size, fluids=[tf.Fluid("water", 1000.0, 2e-5)], gravity=scene.gravity)
     assert units.choose(one, 256, "trt", refuse=False).tau == pytest.approx(units.TAU_MIN["trt"])
+
+
+def test_a_scene_moved_by_capillarity_alone_says_its_capillary_mach_number():
+    """No gravity and no initial speed: the step has no speed to plan for (Ma = 0),
+    and the plan says what capillarity would reach, √(σ/ρ̄R) over the smallest
+    region (R = 1 mm, σ = 0.01 N/m: 0.1 m/s), and its Mach number at that step."""
+    a, b = tf.Fluid("a", 1000.0, 1e-6), tf.Fluid("b", 1000.0, 1e-6)
+    scene = tf.Scene(
+        size=(1e-2, 1e-2),
+        fluids=[a, b],
+        fill="b",
+        pairs={("a", "b"): tf.Immiscible(0.01)},
+        regions=[
+            tf.Region("a", tf.Circle((5e-3, 5e-3), 1e-3)),
+            tf.Region("a", tf.Circle((2e-3, 2e-3), 1.5e-3)),
+        ],
+    )
+    u = units.choose(scene, 64, "trt")
+    assert u.mach == 0 and u.capillary == pytest.approx(0.1)
+    mach = 0.1 * u.dt / u.dx / math.sqrt(units.CS2)
+    assert f"√(σ/ρ̄R) = 0.1 m/s over the smallest region would be Ma {mach:.3f}" in u.describe()
+    moving = units.choose(jet(0.01), 400)
+    assert moving.capillary == 0 and "capillarity" not in moving.describe()
