@@ -151,7 +151,7 @@ CASES = (
     ),
     Case(
         "dam_break",
-        "Dam break at density ratio 100, water's viscosity raised to what the grid holds (lattice)",
+        "Dam break, ratio 100, water's viscosity 1.28e-3/n m²/s (lattice)",
         "Martin & Moyce (1952), surge front",
         "largest |Z/Z_MM - 1|, T = 1.5-3.3",
         "cells per column width",
