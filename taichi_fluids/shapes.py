@@ -30,10 +30,11 @@ class Shape:
     def inside(self, points):
         return self.sdf(points) < 0.0
 
-    def meeting(self, size):
-        """The shape as the initial profile of a domain [0, size] sees it: a face that
-        lies on a side of the domain (or beyond it) is no interface; a box moves such
-        faces out of reach, other shapes stay as they are."""
+    def meeting(self, size, periodic=()):
+        """The shape as the initial profile of a domain [0, size] sees it (``periodic``:
+        per axis, whether it wraps): a face on a wall (or beyond it) is no interface,
+        nor are the faces of a box spanning a periodic axis; a box moves such faces out
+        of reach, other shapes stay as they are."""
         return self
 
 
@@ -62,13 +63,16 @@ class Box(Shape):
     def bounds(self, dim):
         return _extrude(self.lo, self.hi, dim)
 
-    def meeting(self, size):
+    def meeting(self, size, periodic=()):
         lo, hi = list(self.lo), list(self.hi)
         for d in range(min(len(lo), len(size))):
             reach, slack = 2 * size[d], 1e-9 * size[d]
-            if lo[d] <= slack:
+            low, high = lo[d] <= slack, hi[d] >= size[d] - slack
+            if d < len(periodic) and periodic[d]:  # a seam is an interface unless the box spans it
+                low = high = low and high
+            if low:
                 lo[d] = min(lo[d], -reach)
-            if hi[d] >= size[d] - slack:
+            if high:
                 hi[d] = max(hi[d], size[d] + reach)
         return Box(tuple(lo), tuple(hi))
 

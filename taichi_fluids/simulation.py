@@ -69,7 +69,8 @@ class Simulation:
 
     def _hot_spot(self) -> str:
         """Where the present (restored) state is fastest, as a clause for the divergence
-        message ("" where a solver does not say): the place a blow-up grew from."""
+        messages ("" where a solver does not say, or nothing moves): often where a
+        blow-up grows from."""
         return ""
 
     def steps_in(self, duration: float) -> Optional[int]:
@@ -252,7 +253,7 @@ class Simulation:
                 raise SimulationDiverged(
                     f"the state of step {step} (t = {t:.4g} s) is not finite: {name} at "
                     f"{place(index)}; the run diverged after step {self.steps_done}, the last "
-                    f"check (every {self.check_every} steps), whose state is restored"
+                    f"check (every {self.check_every} steps), whose state is restored{self._hot_spot()}"
                 )
         return fields
 

@@ -3,6 +3,8 @@ integer lattices, the chemical potentials, then one fused kernel for the flow
 lattice (``formulations``) and every concentration lattice (``concentration``).
 """
 
+import itertools
+
 import numpy as np
 import taichi as ti
 
@@ -159,15 +161,20 @@ class PhaseFieldSolver(LatticeSolver):
 
     def _initial_concentration(self):
         """c of the first N-1 fluids from the regions: ½(1 - tanh(2d/W)) of the signed
-        distance d to that fluid's regions (a box's faces on the domain's sides are no
-        interface: a column in a corner is water up to its walls); the fill takes the
-        rest."""
+        distance d to that fluid's regions and their images across periodic sides (a
+        box's faces on walls, or spanning a periodic axis, are no interface: a column
+        in a corner is water up to its walls); the fill takes the rest."""
         p = self.cell_centres()
         width = self.interface_width * self.units.dx
         names = self.plan.names
+        scene = self.scene
+        periodic = [scene.periodic(a) for a in range(scene.dim)]
+        images = itertools.product(*[(0.0, -s, s) if w else (0.0,) for s, w in zip(scene.size, periodic)])
+        shifts = [np.array(i) for i in images]
         distance = {}
-        for r in self.scene.regions:
-            d = r.shape.meeting(self.scene.size).sdf(p)
+        for r in scene.regions:
+            shape = r.shape.meeting(scene.size, periodic)
+            d = np.min([shape.sdf(p + shift) for shift in shifts], axis=0)
             distance[r.fluid] = np.minimum(distance.get(r.fluid, np.inf), d)
         share = np.zeros(self.shape + (len(names),))
         for name, d in distance.items():

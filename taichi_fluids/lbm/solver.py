@@ -290,6 +290,8 @@ class LatticeSolver(Simulation):
         speed = np.sqrt((f["u"].astype(np.float64) ** 2).sum(-1))
         speed[f["solid"]] = 0
         index = np.unravel_index(int(np.argmax(speed)), speed.shape)
+        if not speed[index] > 0:
+            return ""
         return f", fastest at {self._cell(tuple(int(k) for k in index))} ({speed[index]:.3g}, lattice)"
 
     def _cell(self, index):

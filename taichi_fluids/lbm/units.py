@@ -4,8 +4,9 @@
 stability: the largest step with τ ≤ 1 and a lattice Mach number ≤ 0.05 at the
 expected speed within the capillary limit (and, where that step would pass the
 capillary speed the stability map holds, within half of it), never a step that
-puts τ below the safe bound (one fluid: the collision's; two or more: the lowest
-τ the stability map covers) or the Mach number above 0.1. Requests that cannot
+puts τ below the safe bound (one fluid: the collision's; two or more: the least
+the stability map accepts at their density ratio, 0.501 without contrast) or the
+Mach number above 0.1. Requests that cannot
 meet both are refused with the numbers and what to change, before any field is
 allocated.
 
@@ -165,7 +166,7 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
             "gravity along a periodic axis with no walls accelerates the flow without bound; "
             "pass velocity= (the top speed you expect, m/s) or add walls or obstacles"
         )
-    tau_min = TAU_MIN[collision] if p.n_fluids == 1 else 0.5 + TAU_MAPPED  # the map's floor
+    tau_min = TAU_MIN[collision] if p.n_fluids == 1 else 0.5 + _mapped_floor(p, collision, formulation)
 
     def tau_of(step, nu):
         return nu * step / dx**2 / CS2 + 0.5
@@ -287,6 +288,26 @@ def capillary_speed_step(p, collision, dx, share=1.0):
     return min(steps, default=math.inf)
 
 
+def _ratio_rules(p, collision, formulation):
+    """The ``RATIO_TAU`` rules that the plan ``p``'s density ratio meets, as (key, the
+    ratio they hold above, the least τ - ½ there; infinite: refused at any τ)."""
+    paired = f"{formulation}+{collision}"
+    rules = []
+    for key, rule in ((collision, collision), (formulation, paired if paired in RATIO_TAU else formulation)):
+        steps = [(r, t) for r, t in RATIO_TAU.get(rule, ()) if p.density_ratio > r * (1 + 1e-9)]
+        if steps:
+            rules.append((key, *steps[-1]))
+    return rules
+
+
+def _mapped_floor(p, collision, formulation):
+    """The least τ - ½ the stability map accepts for two or more fluids: TAU_MAPPED, or
+    more where the density ratio needs it."""
+    return max(
+        [TAU_MAPPED] + [need for _, _, need in _ratio_rules(p, collision, formulation) if math.isfinite(need)]
+    )
+
+
 def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_map):
     """Refusals of two or more fluids from the stability map (``stability``: a drop
     in a sheared periodic box, τ - ½ from 10⁻³ to 0.3, density ratio 1 to 1000, σ
@@ -311,12 +332,8 @@ def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_map):
         "bgk": ("BGK", "use collision='trt', or raise the viscosity"),
         "density": ("the density formulation (Σf = ρ)", "use formulation='pressure' (the default)"),
     }
-    paired = f"{formulation}+{collision}"
-    for key, rule in ((collision, collision), (formulation, paired if paired in RATIO_TAU else formulation)):
-        steps = [(r, t) for r, t in RATIO_TAU.get(rule, ()) if ratio > r * (1 + 1e-9)]
-        if not steps:
-            continue
-        (above, need), (what, fix) = steps[-1], fixes[key]
+    for key, above, need in _ratio_rules(p, collision, formulation):
+        what, fix = fixes[key]
         if math.isinf(need):
             problems.append(f"{what} blows up above density ratio {above:g} (here {ratio:.4g}): {fix}")
         elif tau - 0.5 < need * (1 - 1e-9):

@@ -338,12 +338,14 @@ def dam_break_scene(ratio=833.0, nu_water=1e-6, tank=(8.0, 2.5)):
 
 def dam_break(n=16, ratio=833.0, nu_water=None, until=3.3, samples=33, **options):
     """``dam_break_scene`` at ``n`` cells per column width, to T = ``until``; water's
-    viscosity ``nu_water`` (m²/s; None: 1.28·10⁻³/n, about the least that n cells hold
-    at τ ≥ 0.501 and Ma ≤ 0.05: 8·10⁻⁵ at 16, 4·10⁻⁵ at 32). The front
+    viscosity ``nu_water`` (m²/s; None: 1.28·10⁻³/n, near the least that n cells hold at
+    τ ≥ 0.501 and Ma ≤ 0.05, 1.1·10⁻³/n: 8·10⁻⁵ at 16, 4·10⁻⁵ at 32). The front
     is the furthest cell of the lowest quarter column width that is more water than
     air. Error: its largest relative distance from Martin & Moyce's front
     (``MARTIN_MOYCE``, linearly interpolated) from T = 1.5 to 3.3; details: the last
     T and the front Z there."""
+    if until < 3.3:
+        raise ValueError(f"until={until}: the front is compared with Martin & Moyce from T = 1.5 to 3.3")
     scene = dam_break_scene(ratio, 1.28e-3 / n if nu_water is None else nu_water)
     sim = tf.simulate(scene, resolution=round(scene.size[0] / COLUMN * n), verbose=False, **options)
     scale = math.sqrt(COLUMN / (2 * 9.81))
@@ -356,7 +358,7 @@ def dam_break(n=16, ratio=833.0, nu_water=None, until=3.3, samples=33, **options
         clock.lap(sim)
     seconds, work = clock.result(sim)
     t, z = np.array(times), np.array(fronts)
-    compared = (t >= 1.5) & (t <= 3.3)
+    compared = (t >= 1.5 - 1e-3) & (t <= 3.3 + 1e-3)  # the samples fall within round-off of T
     expected = np.interp(t[compared], *MARTIN_MOYCE.T)
     error = float(np.max(np.abs(z[compared] / expected - 1)))
     return Result(error, seconds, work, sim, {"T": float(t[-1]), "front": float(z[-1])})

@@ -1,6 +1,7 @@
 """Two fluids on the lattice: the Cahn-Hilliard phase field against analytic
 results (docs/references.md §1, LBM validation cases)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -419,7 +420,8 @@ def test_a_box_on_the_domain_sides_has_no_interface_there():
     """A column in the corner of a walled tank (its faces on the floor and the left
     wall) is water up to those walls, its top and side the ½(1 - tanh(2d/W)) profile; a
     layer spanning a periodic axis has no interface at the seam. (The faces on the
-    sides used to start as interfaces: c = 0.62 in the cells along them.)"""
+    sides used to start as interfaces: c = 0.62 in the cells along them.) A box up to
+    a periodic seam has its interface there, through its periodic image."""
     sim = tf.simulate(dam_break_scene(100.0, 1e-4), resolution=64, verbose=False)
     c = sim.lattice_fields()["concentration"]["water"]
     a = sim.scene.size[0] / 8
@@ -430,19 +432,26 @@ def test_a_box_on_the_domain_sides_has_no_interface_there():
     layer = tf.Scene(
         size=(1e-3, 1e-3),
         fluids=[tf.Fluid("a"), tf.Fluid("b")],
+        fill="b",
         regions=[tf.Region("a", tf.Box((0.0, 0.0), (1e-3, 4e-4)))],
         pairs={("a", "b"): tf.Immiscible(0.01)},
         boundary={"x": "periodic"},
     )
     c = tf.simulate(layer, resolution=32, verbose=False).lattice_fields()["concentration"]["a"]
     assert np.allclose(c, c[16][None, :], atol=1e-6)
+    # a box up to the seam but not across the axis: its face there is an interface,
+    # centred on the seam through the periodic image (0.62 and 0.38 either side)
+    half = dataclasses.replace(layer, regions=[tf.Region("a", tf.Box((0.0, 0.0), (5e-4, 1e-3)))])
+    c = tf.simulate(half, resolution=32, verbose=False).lattice_fields()["concentration"]["a"]
+    side = 0.5 * (1 + math.tanh(1 / 4))
+    assert np.abs(c[0] - side).max() < 0.01 and np.abs(c[-1] - (1 - side)).max() < 0.01
 
 
 def test_dam_break_at_ratio_100_follows_martin_moyce():
     """A water column (a wide, 2a high, 24 cells per a) collapsing under a fluid 100
     times lighter, central moments, water's viscosity raised to 5.3·10⁻⁵ m²/s
     (Re = √(ga) a/ν = 800): the surge front within 10 % of Martin & Moyce (1952)
-    from T = t√(2g/a) = 1.5 to 3.3 (6.6 % at 24 cells, 3.5 % at 32)."""
+    from T = t√(2g/a) = 1.5 to 3.3 (7.9 % at 24 cells, 3.5 % at 32)."""
     r = dam_break(24, ratio=100.0, collision="central")
     assert r.error < 0.10, r.details
     assert r.T > 3.29 and r.front > 3.6, r.details  # it ran to T = 3.3 (front 3.75; Martin & Moyce 4.07)

@@ -126,7 +126,8 @@ def test_the_expected_speed_is_free_fall_through_the_height_along_gravity():
     """A column collapsing in a tank 8a long and 2.5a high falls 2.5a at most:
     √(2g·2.5a) = 1.67 m/s, not free fall along the tank's length (3.0 m/s); tilted
     gravity falls Σ|g_a|L_a. Two fluids take the map's floor τ = 0.501 where the
-    Mach number needs it (one fluid: the collision's, 0.505 for TRT)."""
+    Mach number needs it, or what the map needs at their density ratio (BGK: 0.51
+    above ratio 1, 0.6 above 10; one fluid: the collision's, 0.505 for TRT)."""
     scene = validation.dam_break_scene(833.0, 2e-5)
     a = validation.COLUMN
     assert units.expected_speed(scene) == pytest.approx(math.sqrt(2 * 9.81 * 2.5 * a))
@@ -135,6 +136,9 @@ def test_the_expected_speed_is_free_fall_through_the_height_along_gravity():
     u = units.choose(scene, 256, "central")
     assert u.tau == pytest.approx(0.5 + units.TAU_MAPPED) and u.mach < units.MACH_MAX
     assert u.dt == pytest.approx(units.TAU_MAPPED * units.CS2 * u.dx**2 / 2e-5)
+    for ratio, bgk in ((5.0, 0.51), (50.0, 0.6)):  # BGK's own floor above ratio 1 and 10
+        contrast = validation.dam_break_scene(ratio, 1e-4)
+        assert units.choose(contrast, 128, "bgk", refuse=False).tau == pytest.approx(bgk)
     one = tf.Scene(size=scene.size, fluids=[tf.Fluid("water", 1000.0, 2e-5)], gravity=scene.gravity)
     assert units.choose(one, 256, "trt", refuse=False).tau == pytest.approx(units.TAU_MIN["trt"])
 
