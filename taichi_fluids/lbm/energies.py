@@ -31,7 +31,7 @@ import taichi as ti
 from ..physics import spreading_coefficients
 from .stencils import laplacian_eigenvalues
 
-DEFAULT_GROWTH = 0.5  # default M: half the explicit step's stability limit
+DEFAULT_GROWTH = 0.5  # default M: half the largest accepted, a quarter of the explicit step's stability limit
 MISCIBLE_MOBILITY = 0.05  # default M without gradient energy
 
 

@@ -45,7 +45,7 @@ class PhaseFieldSolver(LatticeSolver):
     (``SWEEP_ROWS``): a row-wise sweep compiles the fused step once per kind of
     cell (rows at a side, the two peeled ends, the inner cells), which took minutes
     for each variant of a scene. ``interface_width`` W is in cells;
-    ``mobility`` (default: half the explicit step's stability limit) and
+    ``mobility`` (default: a quarter of the explicit step's stability limit) and
     ``kappa`` (the gradient energy of a miscible pair) in lattice units.
     """
 
