@@ -257,7 +257,9 @@ class Scene:
             inside |= o.inside(points)
         return inside
 
-    def _region_box(self, region):
+    def region_box(self, region):
+        """The part of ``region``'s bounding box inside the domain, (lo, hi) in metres
+        (the whole domain for a shape without bounds)."""
         b = region.shape.bounds(self.dim)
         lo, hi = (np.zeros(self.dim), np.array(self.size)) if b is None else b
         return np.maximum(lo, 0.0), np.minimum(hi, self.size)
@@ -265,7 +267,7 @@ class Scene:
     def _check_regions(self):
         boxes = []
         for i, r in enumerate(self.regions):
-            lo, hi = self._region_box(r)
+            lo, hi = self.region_box(r)
             if np.any(lo >= hi) or not r.shape.inside(self.sample_points(lo, hi)).any():
                 raise ValueError(
                     f"Scene.regions[{i}] ({r.fluid!r}, {type(r.shape).__name__}) "

@@ -116,7 +116,7 @@ def capillary_speed(scene, p):
     regions): the speed a drop of that size reaches from a shape far from rest."""
     extents = [
         float(np.min(hi - lo)) / 2
-        for lo, hi in (scene._region_box(r) for r in scene.regions if r.shape.bounds(scene.dim) is not None)
+        for lo, hi in (scene.region_box(r) for r in scene.regions if r.shape.bounds(scene.dim) is not None)
     ]
     radius = min(extents, default=min(scene.size) / 10)
     return max(
@@ -189,7 +189,7 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
     if tau < tau_min * (1 - 1e-12):
         problems.append(
             f"relaxation time τ = {tau:.4f} is below the safe bound {tau_min:.4g} for {collision.upper()} "
-            + ("" if p.n_fluids == 1 else "(the lowest the stability map covers) ")
+            + ("" if p.n_fluids == 1 else "(the least the stability map accepts at this density ratio) ")
             + f"(ν = {nu_lo:.3g} m²/s, Δx = {dx:.3g} m, Δt = {dt:.3g} s): use a time step of at least "
             f"{(tau_min - 0.5) * CS2 * dx**2 / nu_lo:.3g} s (or leave dt unset), a finer resolution"
             + (", or collision='trt'" if p.n_fluids == 1 and collision == "bgk" else "")

@@ -348,7 +348,7 @@ def dam_break(n=16, ratio=833.0, nu_water=None, until=3.3, samples=33, **options
         raise ValueError(f"until={until}: the front is compared with Martin & Moyce from T = 1.5 to 3.3")
     scene = dam_break_scene(ratio, 1.28e-3 / n if nu_water is None else nu_water)
     sim = tf.simulate(scene, resolution=round(scene.size[0] / COLUMN * n), verbose=False, **options)
-    scale = math.sqrt(COLUMN / (2 * 9.81))
+    scale = math.sqrt(COLUMN / (2 * abs(scene.gravity[1])))
     low = max(1, n // 4)
     times, fronts, clock = [], [], Stopwatch()
     for _ in sim.chunks(until * scale, samples):
