@@ -11,6 +11,11 @@ writes PNG snapshots.
     python demos/drop_split.py                   # 2D, CPU, about 15 s on two cores
     python demos/drop_split.py --dim 3 --arch gpu
     python demos/drop_split.py --method sph      # particles, 2D, CPU, about 4 minutes
+    python demos/drop_split.py --ratio 1000 --viscosity-ratio 15   # water in air
+
+Above a density ratio of 100 the lattice's phase field follows the conservative
+Allen-Cahn equation (``phase_equation``), which holds water in air where the
+Cahn-Hilliard step blows up in flight (docs/stability.md).
 """
 
 import dataclasses
@@ -24,13 +29,18 @@ BASE, RUN, RESOLUTION = common.scene_file("drop_split", lbm_3d=96, sph_3d=32)
 WIDTH = BASE.size[0]  # m
 DURATION = RUN["duration"]  # s
 RATIO = BASE.fluids[0].density / BASE.fluids[1].density  # drop / light fluid
+ALLEN_CAHN_ABOVE = 100  # density ratio
 
 
-def scene(dim, ratio):
-    """The scene file's, with the light fluid ``ratio`` times lighter than the drop;
-    in 3D extruded by half its width along z (periodic), the drop in the middle."""
+def scene(dim, ratio, viscosity_ratio=1.0):
+    """The scene file's, with the light fluid ``ratio`` times lighter than the drop and
+    ``viscosity_ratio`` times its kinematic viscosity; in 3D extruded by half its width
+    along z (periodic), the drop in the middle."""
     drop, light = BASE.fluids
-    fluids = [drop, dataclasses.replace(light, density=drop.density / ratio)]
+    fluids = [
+        drop,
+        dataclasses.replace(light, density=drop.density / ratio, viscosity=drop.viscosity * viscosity_ratio),
+    ]
     if dim == 2:
         return dataclasses.replace(BASE, fluids=fluids)
     return common.extrude(BASE, WIDTH / 2, periodic=True, fluids=fluids)
@@ -41,12 +51,21 @@ def main(argv=None):
     ap.add_argument(
         "--ratio", type=float, default=RATIO, help=f"density ratio drop/light fluid (default {RATIO:g})"
     )
+    ap.add_argument(
+        "--viscosity-ratio",
+        type=float,
+        default=1.0,
+        help="kinematic viscosity light/drop fluid (default 1; air over water: 15)",
+    )
     args = ap.parse_args(argv)
 
     arch = tf.init(args.arch)
-    sc = scene(args.dim, args.ratio)
-    print(f"density ratio {args.ratio:g}")
-    run = common.Run(sc, args, RESOLUTION, RUN)
+    sc = scene(args.dim, args.ratio, args.viscosity_ratio)
+    print(f"density ratio {args.ratio:g}, viscosity ratio {args.viscosity_ratio:g}")
+    settings = RUN
+    if args.ratio > ALLEN_CAHN_ABOVE:
+        settings = {**RUN, "lbm": {**RUN["lbm"], "phase_equation": "allen-cahn"}}
+    run = common.Run(sc, args, RESOLUTION, settings)
     history = []
     for steps, _ in run:
         c, solid = run.snapshot("drop")

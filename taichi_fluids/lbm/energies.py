@@ -19,6 +19,15 @@ the amounts add up, and a fluid absent at the start has no flux: the model
 reduces to the two-fluid one wherever a fluid is missing. Each fluid pair then
 has exactly the two-fluid σ_ij, W and the effective mobility M_0/(2σ_ij).
 
+Two immiscible fluids may instead follow the conservative Allen-Cahn equation
+(``AllenCahnEnergy``; Chiu & Lin, J. Comput. Phys. 230, 2011; its lattice form
+Geier, Fakhari & Lee, Phys. Rev. E 91, 2015):
+∂_t c + ∇·(cu) = ∇·M[∇c - (4/W) c(1-c) n], n = ∇c/|∇c|, whose flux vanishes on
+the equilibrium profile, so the interface keeps its width at any mobility while
+the capillary force is the same μ∇c. Its mobility is a diffusivity, free of β:
+where σ is large in lattice units the Cahn-Hilliard step's stability bound
+(M ∝ 1/β) leaves the interface too slow to follow the flow.
+
 Three or more fluids of which some mix: ``GroupedEnergy``.
 """
 
@@ -29,6 +38,7 @@ import numpy as np
 import taichi as ti
 
 from ..physics import spreading_coefficients
+from .concentration import TAU_G
 from .stencils import laplacian_eigenvalues
 
 DEFAULT_GROWTH = 0.5  # default M: half the largest accepted, a quarter of the explicit step's stability limit
@@ -98,6 +108,7 @@ class FluidVariables:
         return (False,) * self.n_potentials
 
     drifts = fickian
+    sharpens = False  # the lattices carry no sharpening flux (``AllenCahnEnergy``)
 
     @property
     def phase_groups(self):
@@ -184,6 +195,63 @@ class FreeEnergy(FluidVariables):
         """The potential each concentration lattice diffuses down (M∇² of it): μ plus the
         Fickian part -(D/2M)(1 - 2c)."""
         return mu - self.mixing * (1 - 2 * c[0])
+
+
+@dataclass(frozen=True)
+class AllenCahnEnergy(FreeEnergy):
+    """An immiscible pair's free energy (its μ drives the capillary force) with the
+    conservative Allen-Cahn equation for c: the lattice diffuses c itself at the
+    mobility M (a diffusivity, lattice units) against the sharpening flux
+    B = M (4/W) c(1-c) n up the gradient of c. Its step is stable for M below ``MOBILITY_LIMIT`` of
+    the rest population (g_0^eq ≥ 0); the default M = ``MOBILITY`` puts the
+    interface's own speed M/W above the flows a lattice at Ma ≤ 0.1 carries
+    (Péclet number U W/M ≤ 1 at U = 0.05 and W = 4: Fakhari et al., Phys. Rev. E 96,
+    2017, use M = 0.02 to 0.1)."""
+
+    width: float = 4.0
+    MOBILITY = 0.1
+
+    @classmethod
+    def for_pair(cls, plan, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
+        if plan.miscible[0][1]:
+            raise ValueError(
+                "phase_equation='allen-cahn' holds an immiscible pair only; a miscible pair "
+                "needs the default phase_equation='cahn-hilliard'"
+            )
+        sigma = units.surface_tension(plan.sigma[0][1])
+        mobility = cls.MOBILITY if mobility is None else float(mobility)
+        limit = cls.mobility_limit(scalar_lattice)
+        if not 0 < mobility <= limit:
+            raise ValueError(
+                f"mobility={mobility:.3g} makes the Allen-Cahn step unstable: use a positive "
+                f"mobility up to {limit:.3g} (lattice units)"
+            )
+        return cls(12 * sigma / width, 1.5 * sigma * width, 0.0, mobility, float(width))
+
+    @staticmethod
+    def mobility_limit(scalar_lattice):
+        """The largest M that keeps the rest population's equilibrium c(1 - (1 - w_0)Γ)
+        non-negative, Γ = M/(c_s²(τ_g - ½))."""
+        return scalar_lattice.cs2 * (TAU_G - 0.5) / (1 - scalar_lattice.w[0])
+
+    sharpens = True
+
+    @ti.func
+    def potential(self, c, mu):
+        """The lattice diffuses c itself."""
+        return c
+
+    @ti.func
+    def sharpening(self, c, grad):
+        """B = M (4/W) c(1-c) ∇c/|∇c| of the evolved fluid (``grad``: ∇c, 1×dim), as rows."""
+        g = ti.Vector([grad[0, d] for d in ti.static(range(grad.m))])
+        norm = ti.sqrt(g.dot(g))
+        n = g / ti.max(norm, 1e-12)
+        x = ti.min(ti.max(c[0], 0.0), 1.0)
+        return ti.Matrix.rows([self.mobility * (4 / self.width) * x * (1 - x) * n])
+
+    def describe(self, names):
+        return "Allen-Cahn, " + super().describe(names)
 
 
 @dataclass(frozen=True)
@@ -322,6 +390,7 @@ class GroupedEnergy:
     members: tuple  # (fluid, phase) of each evolved member, after the G-1 phases
     diffusivity: tuple  # D_A per phase (lattice units)
     mobility: tuple  # M_A per phase
+    sharpens = False
     FLOOR = 1e-6  # φ below which y is taken over FLOOR
     DRIFT_FLOOR = 0.05  # φ below which v_A is taken over DRIFT_FLOOR
 
@@ -517,9 +586,24 @@ class GroupedEnergy:
         return self.diffusivity[a] * ti.min(share[j], share_near[j]) * (y_near[j] - y[j])
 
 
-def energy_for(plan, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
+PHASE_EQUATIONS = ("cahn-hilliard", "allen-cahn")
+
+
+def energy_for(
+    plan, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None, equation="cahn-hilliard"
+):
     """The free energy the plan's fluids need: ``FreeEnergy`` for two, ``ConsistentEnergy``
-    for three or more immiscible ones, ``GroupedEnergy`` when some of three or more mix."""
+    for three or more immiscible ones, ``GroupedEnergy`` when some of three or more mix;
+    with ``equation='allen-cahn'`` (two immiscible fluids) ``AllenCahnEnergy``."""
+    if equation not in PHASE_EQUATIONS:
+        raise ValueError(f"phase_equation={equation!r} is unknown; choose one of {PHASE_EQUATIONS}")
+    if equation == "allen-cahn":
+        if plan.n_fluids != 2:
+            raise ValueError(
+                f"phase_equation='allen-cahn' holds two fluids; {plan.n_fluids} need the default "
+                "phase_equation='cahn-hilliard'"
+            )
+        return AllenCahnEnergy.for_pair(plan, units, width, flow_lattice, scalar_lattice, mobility)
     if plan.n_fluids == 2:
         return FreeEnergy.for_pair(plan, units, width, flow_lattice, scalar_lattice, mobility, kappa)
     if any(plan.miscible[i][j] for i, j in plan.pairs()):

@@ -38,6 +38,8 @@ class PhaseFieldSolver(LatticeSolver):
     lattice each), the last is 1 - Σc. Two fluids use ``FreeEnergy`` (immiscible
     or miscible, wetting), three or more ``ConsistentEnergy`` (immiscible) or, where
     some of them mix, ``GroupedEnergy`` (phases of mixing fluids).
+    ``phase_equation`` 'allen-cahn' (two immiscible fluids, no wetting) evolves c by
+    the conservative Allen-Cahn equation instead (``energies.AllenCahnEnergy``).
     ``formulation`` is 'pressure' (the default) or 'density' (``formulations``).
     TRT is the default collision here (BGK lets the spurious currents of a static
     drop at density ratio 1000 grow), and the central moments where the stability
@@ -59,6 +61,7 @@ class PhaseFieldSolver(LatticeSolver):
         interface_width=4.0,
         mobility=None,
         kappa=None,
+        phase_equation="cahn-hilliard",
         formulation="pressure",
         verbose=True,
         **options,
@@ -81,8 +84,13 @@ class PhaseFieldSolver(LatticeSolver):
         self.n_evolved = k = self.plan.n_fluids - 1
         self.scalar = scalar_for_dim(scene.dim)
         self.energy = energy_for(
-            self.plan, un, self.interface_width, self.lattice, self.scalar, mobility, kappa
+            self.plan, un, self.interface_width, self.lattice, self.scalar, mobility, kappa, phase_equation
         )
+        if self.energy.sharpens and self.plan.wetting:
+            raise ValueError(
+                "phase_equation='allen-cahn' has no wetting walls yet; scenes with contact angles "
+                "need the default phase_equation='cahn-hilliard'"
+            )
         self.gamma = tuple(m / (self.scalar.cs2 * (TAU_G - 0.5)) for m in self.energy.mobilities)
         self.rho_k = tuple(rho / un.rho0 for rho in self.plan.density)
         self.nu_k = tuple(un.viscosity(nu) for nu in self.plan.viscosity)
@@ -224,14 +232,22 @@ class PhaseFieldSolver(LatticeSolver):
             if self._is_fluid(x):
                 v = ti.Vector([u[x, d] for d in ti.static(range(self.lattice.dim))])
                 total = ti.cast(ti.round(self.c[x][k] * FIXED_POINT), ti.i32)
-                self._ch_write(dst, b, x, total, k, self.c[x], self.mu[x], v)
+                grad_c = gradient(self.lattice, self, x, False)
+                self._ch_write(dst, b, x, total, k, self.c[x], self.mu[x], v, grad_c)
 
     @ti.func
-    def _ch_write(self, dst: ti.template(), b, x, total, k: ti.template(), c, mu, u):
-        """Fixed-point g^eq of fluid k at x into buffer b; the rest population keeps the
+    def _ch_write(self, dst: ti.template(), b, x, total, k: ti.template(), c, mu, u, grad_c):
+        """Fixed-point g^eq of fluid k at x into buffer b (advected by u, with the
+        energy's sharpening flux where it has one); the rest population keeps the
         integer total."""
         gm = self.gamma[k] * self.energy.potential(c, mu)[k]
-        geq = ch_equilibrium(self.scalar, total / FIXED_POINT, gm, u)
+        ck = total / FIXED_POINT
+        j = ck * u
+        if ti.static(self.energy.sharpens):
+            j += ti.Vector(
+                [self.energy.sharpening(c, grad_c)[k, d] for d in ti.static(range(self.lattice.dim))]
+            )
+        geq = ch_equilibrium(self.scalar, ck, gm, j)
         moving = 0
         for i in ti.static(range(1, self.scalar.q)):
             gi = ti.cast(ti.round(geq[i] * FIXED_POINT), ti.i32)
@@ -337,7 +353,7 @@ class PhaseFieldSolver(LatticeSolver):
         force = self.formulation.force(force, grad_rho)
         u = (j + force / 2) / rho
         p = self.formulation.pressure(delta, rho, rho_c, u, grad_rho)
-        return h, delta, rho, u, force, tau, grad_rho, p
+        return h, delta, rho, u, force, tau, grad_rho, p, grad_c
 
     @ti.func
     def _phase_cell(self, step: ti.template(), x, interior: ti.template()):
@@ -345,7 +361,7 @@ class PhaseFieldSolver(LatticeSolver):
         its ρ, p and u into ``moments`` too."""
         b, dst, out = step
         if self._is_fluid(x):
-            h, delta, rho, u, force, tau, grad_rho, p = self._flow(b, x, interior)
+            h, delta, rho, u, force, tau, grad_rho, p, grad_c = self._flow(b, x, interior)
             if out:
                 self.moments[x] = ti.Vector([rho, p] + [u[d] for d in ti.static(range(self.lattice.dim))])
             s_even, s_odd = guo_source(self.lattice, u, force)
@@ -364,7 +380,7 @@ class PhaseFieldSolver(LatticeSolver):
                 uk = u
                 if ti.static(self.energy.drifts[k]):
                     uk += self.energy.drift(self.c[x], grad_mu, k)
-                self._ch_write(self.g[k], dst, x, total, k, self.c[x], self.mu[x], uk)
+                self._ch_write(self.g[k], dst, x, total, k, self.c[x], self.mu[x], uk, grad_c)
 
     def _build_kernels(self):
         """The step's three kernels, with no template argument (a graph runs them):

@@ -265,7 +265,7 @@ def capillary_wave_scene():
     )
 
 
-def capillary_wave(n=128, width=4.0, mobility_factor=1.0, dt=None, periods=2.0, samples=100):
+def capillary_wave(n=128, width=4.0, mobility_factor=1.0, dt=None, periods=2.0, samples=100, **solver):
     """``capillary_wave_scene`` for ``periods`` inviscid periods, ``n`` cells per
     wavelength, interface width ``width`` (cells), the default mobility times
     ``mobility_factor`` (2: the explicit step's refusal limit). Its amplitude is the
@@ -276,7 +276,9 @@ def capillary_wave(n=128, width=4.0, mobility_factor=1.0, dt=None, periods=2.0, 
     exact one (``rms``)."""
     k = 2 * math.pi / WAVE_LENGTH
     scene = capillary_wave_scene()
-    options = dict(resolution=n, interface_width=width, verbose=False, **({} if dt is None else {"dt": dt}))
+    options = dict(
+        resolution=n, interface_width=width, verbose=False, **({} if dt is None else {"dt": dt}), **solver
+    )
     sim = tf.simulate(scene, **options)
     if mobility_factor != 1.0:
         sim = tf.simulate(scene, mobility=mobility_factor * sim.energy.mobility, **options)

@@ -65,6 +65,34 @@ def test_drop_split_smoke_2d_and_3d(tmp_path, arch):
         assert len(list(out.glob("view_*.png"))) == (2 if dim == 3 else 0)
 
 
+def drop_history(stdout):
+    """The demo's drop counts over time and its amount-drift line."""
+    history = stdout.split("drops over time:")[1].splitlines()[0]
+    return [int(part.split(":")[1]) for part in history.split(",")], stdout.split("amount drift:")[
+        1
+    ].splitlines()[0]
+
+
+def test_a_water_drop_in_air_falls_lands_and_splits_on_a_coarse_grid(tmp_path, arch):
+    """The demo at density ratio 1000 with air's kinematic viscosity (15 times the
+    drop's) for the whole 90 ms, 64 cells across in 2D and 32 in 3D: the conservative
+    Allen-Cahn phase field carries it through flight and landing (the Cahn-Hilliard
+    step blew up in flight at every resolution), one drop until it reaches the wedge,
+    two at the end (from 67 ms; in 3D fragments at 67 ms join by 79 ms), the amounts
+    exact."""
+    for dim, resolution in ((2, 64), (3, 32)):
+        r = run(
+            "demos/drop_split.py",
+            *("--ratio", "1000", "--viscosity-ratio", "15", "--dim", str(dim)),
+            *("--resolution", str(resolution), "--arch", arch, "--out", str(tmp_path / f"d{dim}")),
+        )
+        assert r.returncode == 0, r.stderr[-3000:]
+        assert "Allen-Cahn" in r.stdout
+        counts, drift = drop_history(r.stdout)
+        assert counts[:5] == [1] * 5 and counts[-2:] == [2, 2], (dim, counts)
+        assert "exact totals equal" in drift, drift
+
+
 def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
     for dim, res in ((2, 32), (3, 16)):
         out = tmp_path / f"p{dim}"
@@ -141,10 +169,8 @@ def test_drop_split_default_run_splits_the_drop(tmp_path, arch):
     """The headline demo as README runs it: one drop, then two, no amount lost."""
     r = run("demos/drop_split.py", "--arch", arch, "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr[-3000:]
-    history = r.stdout.split("drops over time:")[1].splitlines()[0]
-    counts = [int(part.split(":")[1]) for part in history.split(",")]
-    assert counts[0] == 1 and counts[-1] == 2, history
-    drift = r.stdout.split("amount drift:")[1].splitlines()[0]
+    counts, drift = drop_history(r.stdout)
+    assert counts[0] == 1 and counts[-1] == 2, counts
     assert all(float(v) < 1e-5 for v in drift.split("(")[0].replace(",", " ").split()[1::2]), drift
 
 

@@ -1,0 +1,111 @@
+"""The conservative Allen-Cahn phase field (``phase_equation='allen-cahn'``): its
+interface profile, Laplace's law, exact amounts, water in air, and its refusals."""
+
+import numpy as np
+import pytest
+from helpers import exact
+from scipy.optimize import curve_fit
+
+import taichi_fluids as tf
+from taichi_fluids.studies.validation import (
+    NU,
+    RHO,
+    dam_break,
+    drop,
+    laplace_lattice,
+    max_speed,
+    pressure_jump,
+    sigma_si,
+)
+
+AC = {"phase_equation": "allen-cahn"}
+
+
+def layer(n=80):
+    """A flat interface across a periodic column 16 cells wide, n cells high."""
+    dx = 1e-4
+    return tf.Scene(
+        size=(16 * dx, n * dx),
+        fluids=[tf.Fluid("lower", RHO, NU), tf.Fluid("upper", RHO, NU)],
+        pairs={("lower", "upper"): tf.Immiscible(0.01)},
+        fill="upper",
+        regions=[tf.Region("lower", tf.SDF(lambda p: p[..., 1] - (n / 2 + 0.3) * dx))],
+        boundary={"x": "periodic"},
+    )
+
+
+def test_a_flat_interface_keeps_its_width_and_bounds():
+    """Against the sharpening flux a flat interface relaxes to the tanh profile of the
+    width asked for (4.055 cells for W = 4 after 4000 steps; the Cahn-Hilliard step's
+    own minimiser is 3.90), c stays in [0, 1] to 5·10⁻⁴ (1 + 1.1·10⁻⁴ at the wall) and the
+    amounts are exact."""
+    sim = tf.simulate(layer(), resolution=16, velocity=0.05, verbose=False, **AC)
+    totals = exact(sim.amounts())
+    sim.step(4000)
+    c = sim.lattice_fields()["concentration"]["lower"]
+    y = np.arange(80) + 0.5
+    (_, width), _ = curve_fit(lambda y, y0, w: 0.5 * (1 - np.tanh(2 * (y - y0) / w)), y, c[8], p0=(40, 4))
+    assert width == pytest.approx(4.0, rel=0.02), width
+    assert c.min() > -5e-4 and c.max() < 1 + 5e-4, (c.min(), c.max())
+    assert np.abs(c - c[:1]).max() < 1e-6  # still flat
+    assert exact(sim.amounts()) == totals
+    assert "Allen-Cahn, M = 0.1" in sim.describe()
+
+
+@pytest.mark.parametrize("ratio", [1.0, 1000.0])
+def test_laplace_law_and_a_quiet_drop(ratio):
+    """A drop of radius 16 at rest: Δp is 6.4 % below σ/R at ratio 1 and 1000 alike
+    (the Cahn-Hilliard step: 0.8 %; the sharpened profile is not the free energy's
+    minimiser), spurious speeds below 10⁻⁴ (lattice)."""
+    if ratio == 1.0:
+        r = laplace_lattice(16, **AC)
+        error, spurious = r.error, r.spurious
+    else:
+        sim = tf.simulate(drop(64, 16, ratio=ratio), resolution=64, velocity=0.0, verbose=False, **AC)
+        sim.step(10_000)
+        error = abs(pressure_jump(sim) / (sim.energy.surface_tension() / 16) - 1)
+        spurious = max_speed(sim)
+    assert 0.03 < error < 0.08 and spurious < 1e-4, (error, spurious)
+
+
+def test_water_column_collapses_in_air_like_martin_and_moyce():
+    """The dam break at density ratio 833 (air's kinematic viscosity 15 times water's,
+    water's raised to 5.3·10⁻⁵ m²/s at 24 cells per column width) with the central
+    moments runs to T = 3.3, its surge front within 10 % of Martin & Moyce from T = 1.5
+    (5.8 %); with Cahn-Hilliard it blew up by T = 0.6 in every setting."""
+    r = dam_break(24, 833.0, collision="central", **AC)
+    assert r.details["T"] > 3.29 and r.error < 0.10, (r.details, r.error)
+
+
+def test_allen_cahn_refuses_what_it_does_not_hold():
+    """Two immiscible fluids only, no wetting walls, a mobility within the rest
+    population's bound."""
+    s = sigma_si(0.01, RHO)
+    three = tf.Scene(
+        size=(32e-4, 32e-4),
+        fluids=[tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU), tf.Fluid("c", RHO, NU)],
+        pairs={p: tf.Immiscible(s) for p in (("a", "b"), ("a", "c"), ("b", "c"))},
+        boundary={"x": "periodic", "y": "periodic"},
+    )
+    mixing = tf.Scene(
+        size=(32e-4, 32e-4),
+        fluids=[tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU)],
+        pairs={("a", "b"): tf.Miscible(1e-9)},
+    )
+    wetting = tf.Scene(
+        size=(32e-4, 32e-4),
+        fluids=[tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU)],
+        pairs={("a", "b"): tf.Immiscible(s)},
+        contact_angles={"a": 60.0},
+    )
+    for scene, message in (
+        (three, "holds two fluids; 3 need the default phase_equation='cahn-hilliard'"),
+        (mixing, "holds an immiscible pair only"),
+        (wetting, "has no wetting walls yet"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            tf.simulate(scene, resolution=32, velocity=0.0, verbose=False, **AC)
+    with pytest.raises(ValueError, match=r"mobility=0.3 makes the Allen-Cahn step unstable: .* up to 0.25"):
+        tf.simulate(drop(32, 8), resolution=32, velocity=0.0, verbose=False, mobility=0.3, **AC)
+    with pytest.raises(ValueError, match="phase_equation='cahn' is unknown"):
+        tf.simulate(drop(32, 8), resolution=32, velocity=0.0, verbose=False, phase_equation="cahn")
