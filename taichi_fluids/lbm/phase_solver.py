@@ -117,9 +117,7 @@ class PhaseFieldSolver(LatticeSolver):
             self.wall_normal = cells_field(runtime.real(), self.shape, scene.dim, self.rows)
             self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
         self._build_kernels()
-        u = self._initial_velocity()
-        self._init_kernel(self.f, self.current, np.zeros(self.shape, self.dtype), u)
-        self._load_concentration(self._initial_concentration(), u)
+        self._load_concentration(self._initial_concentration(), self._initial_velocity(), flow=True)
         self._ready(verbose)
 
     def _wall_normals(self):
@@ -153,16 +151,18 @@ class PhaseFieldSolver(LatticeSolver):
                 )
         return v
 
-    def _load_concentration(self, c, u):
+    def _load_concentration(self, c, u, flow):
         """The first N-1 fluids' c (cells × N-1; 0 in solids) as the evolved variables,
-        μ, and g at equilibrium; with the density formulation also f, at rest density ρ(c)."""
+        μ, and g at equilibrium; with ``flow`` also f, at p = 0 (the density formulation:
+        at rest density ρ(c)) with the momentum ρ(c) u."""
         c = self.energy.to_variables(c)
         c = np.where(self.solid_mask()[..., None], 0, c).astype(self.dtype)
         self.c.from_numpy(c)
-        if self.formulation.rest_density_in_populations:
-            drho = np.zeros(self.shape, self.dtype)
-            self._rest_density_kernel(drho)
-            self._init_kernel(self.f, self.current, drho, np.asarray(u, self.dtype))
+        if flow:
+            rho = np.ones(self.shape, self.dtype)
+            self._density_kernel(rho)
+            drho = rho - 1 if self.formulation.rest_density_in_populations else np.zeros_like(rho)
+            self._init_kernel(self.f, self.current, drho, rho, np.asarray(u, self.dtype))
         self._potential_kernel()
         for k in range(self.n_evolved):
             self._ch_init_kernel(self.g[k], self.current, u, k)
@@ -205,7 +205,9 @@ class PhaseFieldSolver(LatticeSolver):
             raise ValueError(
                 f"concentration of shape {c.shape} given; expected {self.shape + (self.n_evolved,)}"
             )
-        self._load_concentration(c, self.lattice_fields()["u"])
+        self._load_concentration(
+            c, self.lattice_fields()["u"], flow=self.formulation.rest_density_in_populations
+        )
         self._keep_good()
 
     def describe(self):
@@ -218,13 +220,11 @@ class PhaseFieldSolver(LatticeSolver):
 
     # ---------------------------------------------------------------- kernels
     @ti.kernel
-    def _rest_density_kernel(self, drho: ti.types.ndarray()):
-        """ρ(c) - 1 of the loaded concentrations, 0 in solids (the density formulation's
-        flow populations start at rest at it)."""
+    def _density_kernel(self, rho: ti.types.ndarray()):
+        """ρ(c) of the loaded concentrations in the fluid cells (solids keep theirs)."""
         for x in ti.grouped(ti.ndrange(*self.shape)):
             if self._is_fluid(x):
-                rho, _ = self._mixture(self.energy.fluids(self.c[x]))
-                drho[x] = rho - 1
+                rho[x] = self._density(self.c[x])
 
     @ti.kernel
     def _ch_init_kernel(self, dst: ti.template(), b: ti.i32, u: ti.types.ndarray(), k: ti.template()):

@@ -189,12 +189,21 @@ class LatticeSolver(Simulation):
         return u
 
     @ti.kernel
-    def _init_kernel(self, dst: ti.template(), b: ti.i32, drho: ti.types.ndarray(), u: ti.types.ndarray()):
+    def _init_kernel(
+        self,
+        dst: ti.template(),
+        b: ti.i32,
+        drho: ti.types.ndarray(),
+        rho: ti.types.ndarray(),
+        u: ti.types.ndarray(),
+    ):
+        """f at equilibrium with Σf - 1 = ``drho`` and momentum ``rho`` u (the density the
+        momentum uses: 1 + drho for one fluid, ρ(c) for the phase field)."""
         for x in ti.grouped(ti.ndrange(*self.shape)):
             v = ti.Vector([u[x, d] for d in ti.static(range(self.lattice.dim))])
             if ti.static(self.plan.gravity):
                 v -= ti.Vector(self.gravity) / 2  # so that (Σ f c + F/2)/ρ = u at t = 0
-            even, odd = equilibrium(self.lattice, drho[x], 1 + drho[x], v)
+            even, odd = equilibrium(self.lattice, drho[x], rho[x], v)
             for i in ti.static(range(self.lattice.q)):
                 dst[b, i, x] = even[i] + odd[i]
 
@@ -406,7 +415,13 @@ class LBMSolver(LatticeSolver):
             solver.boundaries.cells(solver._step_cell, (src, dst))
 
         self._step_kernel = step
-        self._init_kernel(self.f, self.current, np.zeros(self.shape, self.dtype), self._initial_velocity())
+        self._init_kernel(
+            self.f,
+            self.current,
+            np.zeros(self.shape, self.dtype),
+            np.ones(self.shape, self.dtype),
+            self._initial_velocity(),
+        )
         self._ready(verbose)
 
     @ti.func

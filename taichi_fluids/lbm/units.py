@@ -321,9 +321,12 @@ def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_map):
     past it TRT ran at 1.0 and at 2.87 (the ink demo's oil drop at 64 cells) and
     blew up at 3.0 and 3.3 (the ink demo at 48 cells), BGK ran at 3 and blew up
     at 10. The central moments ran every point of the map with the pressure
-    formulation but one, a capillary speed of 300 at σ/ρ̄ = 0.1 (they ran 100 there,
-    and 55 at σ/ρ̄ = 0.018, the largest the map has below SIGMA_STRONG): their limit
-    is 100 either side; with the density formulation they ran every τ up to ratio
+    formulation at ratios 1 and 10 but one, a capillary speed of 300 at σ/ρ̄ = 0.1
+    (they ran 100 there, and 55 at σ/ρ̄ = 0.018, the largest the map has below
+    SIGMA_STRONG): their limit is 100 either side. The map's heavy drop spinning in
+    the shear blows up at ratio 100 below τ - ½ = 0.01 and at 1000 up to 0.1 with
+    every collision, where falling drops and dam breaks run: not refused
+    (docs/stability.md); with the density formulation they ran every τ up to ratio
     100 and blew up at 1000 at every τ. ``dt_map``: the largest step the map
     accepts, named in the refusal (None where it would put τ below its bound)."""
     problems = []

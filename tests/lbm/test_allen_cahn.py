@@ -12,6 +12,8 @@ from taichi_fluids.studies.validation import (
     RHO,
     dam_break,
     drop,
+    film_splash,
+    film_splash_scene,
     laplace_lattice,
     max_speed,
     pressure_jump,
@@ -75,6 +77,23 @@ def test_water_column_collapses_in_air_like_martin_and_moyce():
     (5.8 %); with Cahn-Hilliard it blew up by T = 0.6 in every setting."""
     r = dam_break(24, 833.0, collision="central", **AC)
     assert r.details["T"] > 3.29 and r.error < 0.10, (r.details, r.error)
+
+
+def test_a_drop_splashing_on_a_film_spreads_like_josserand_and_zaleski():
+    """A drop (64 cells across) hitting a film 0.2 D deep of its own liquid in air
+    (ratio 1000, air's viscosity 15 times the liquid's), Re = 300, We = 1000, the
+    central moments: after contact (delayed to Ut/D = 0.10 by the gas cushion) the
+    neck spreads as r/D = C √(Ut/D) with C = 1.17 against Josserand & Zaleski's 1.1
+    until the ejecta sheet lands on the film (Ut/D = 0.54); the free fit's exponent
+    is 0.39. Amounts exact, the run finite to Ut/D = 1."""
+    r = film_splash(64, re=300.0, we=1000.0)
+    assert r.error < 0.10, r.details["C_half"]
+    assert 0.4 < r.details["until"] and 0.25 < r.details["exponent"] < 0.6, r.details
+    assert r.details["t"][-1] > 0.99 and r.details["speed"] < 0.2
+    start = tf.simulate(
+        film_splash_scene(300.0, 1000.0), resolution=192, verbose=False, collision="central", **AC
+    )
+    assert exact(r.sim.amounts()) == exact(start.amounts())
 
 
 def test_allen_cahn_refuses_what_it_does_not_hold():

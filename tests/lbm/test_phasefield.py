@@ -75,6 +75,29 @@ def test_static_drop_at_density_ratio(ratio):
     assert abs(pressure_jump(sim) / (sim.energy.surface_tension() / 16) - 1) < 0.05
 
 
+@pytest.mark.parametrize("formulation, ratio", [("pressure", 1000.0), ("density", 100.0)])
+def test_a_dense_drop_starts_at_its_initial_velocity(formulation, ratio):
+    """A drop 1000 (100) times denser than its host, everything moving at U: the flow
+    reads U inside the drop, and the total momentum is U Σρ, from the start (the pressure formulation's
+    populations once carried the host's momentum in the drop too: U/1000 there), and
+    the drop travels U t."""
+    u0 = 0.01 * DX / DT
+    scene = drop(64, 16, ratio=ratio, velocity=lambda p: 0 * p + [u0, 0.0])
+    sim = tf.simulate(scene, resolution=64, formulation=formulation, velocity=u0, verbose=False)
+    f = sim.lattice_fields()
+    c = f["concentration"]["drop"]
+    inside = c > 0.999
+    assert np.abs(f["u"][..., 0][inside] / sim.units.speed(u0) - 1).max() < 0.02
+    momentum = (f["rho"] * f["u"][..., 0]).sum() / (f["rho"].sum() * sim.units.speed(u0))
+    assert momentum == pytest.approx(1.0, abs=1e-4), momentum  # the half-forces sum to 0
+    x = (np.arange(64) + 0.5)[:, None] * np.ones((1, 64))
+    start = (c * x).sum() / c.sum()
+    sim.step(400)
+    c = sim.lattice_fields()["concentration"]["drop"]
+    moved = ((c * x).sum() / c.sum() - start) * sim.units.dx
+    assert moved == pytest.approx(u0 * sim.time, rel=0.02), (moved, u0 * sim.time)
+
+
 def test_simple_density_formulation_is_the_measured_baseline():
     """Σf = ρ with the c_s²∇ρ(c) force: the same Laplace pressure as the pressure
     formulation at ratio 1 (0.8 % at R = 16), off by several times σ/R at ratio 10
