@@ -151,14 +151,33 @@ CASES = (
     ),
     Case(
         "dam_break",
-        "Dam break, ratio 100, water's viscosity 1.28e-3/n m²/s (lattice)",
+        "Dam break, ratio 100 and 833, water's viscosity 1.28e-3/n m²/s (lattice)",
         "Martin & Moyce (1952), surge front",
         "largest |Z/Z_MM - 1|, T = 1.5-3.3",
         "cells per column width",
-        lambda n, **o: validation.dam_break(n, ratio=100.0, **o),
-        {"central moments": {"collision": "central"}, "TRT": {"collision": "trt"}},
+        lambda n, ratio=100.0, **o: validation.dam_break(n, ratio=ratio, **o),
+        {
+            "central moments": {"collision": "central"},
+            "TRT": {"collision": "trt"},
+            "ratio 833, Allen-Cahn, central moments": {
+                "ratio": 833.0,
+                "collision": "central",
+                "phase_equation": "allen-cahn",
+            },
+        },
         (16, 24, 32),
         16,
+    ),
+    Case(
+        "film_splash",
+        "Drop splash on a thin film in air, ratio 1000, We 1000 (lattice, Allen-Cahn, central moments)",
+        "Josserand & Zaleski (2003), neck r/D = 1.1 √(Ut/D)",
+        "|C_half/1.1 - 1|, C_half the mean r/D over √(Ut/D)",
+        "cells per diameter",
+        lambda n, **o: validation.film_splash(n, **o),
+        {"Re 100": {"re": 100.0}, "Re 300": {"re": 300.0}, "Re 1000": {"re": 1000.0}},
+        (32, 64),
+        32,
     ),
     Case(
         "tank_sph",
@@ -289,7 +308,9 @@ def markdown(report):
             if r["status"] != "ok":
                 lines.append(f"| {r['option']} | {r['size']} | — | — | — | {r['status'][:90]} |")
                 continue
-            notes = ", ".join(f"{k} {_short(v)}" for k, v in r["details"].items())
+            notes = ", ".join(
+                f"{k} {_short(v)}" for k, v in r["details"].items() if not isinstance(v, (list, dict))
+            )
             lines.append(
                 f"| {r['option']} | {r['size']} | {r['error']:.3g} | {r['seconds']:.3g} | "
                 f"{r['throughput'] / 1e6:.3g} {r['unit']} | {notes} |"
