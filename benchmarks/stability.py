@@ -9,8 +9,8 @@ up front or not, stable or not. Writes ``stability.json``, ``stability.md`` and
     python benchmarks/stability.py [--only lbm|fall|sph] [--arch cuda]
 
 ``--only`` runs that map again and keeps the others from the latest ``stability.json``;
-``--only lbm --collision C --formulation F`` (each repeatable) runs only those lattice
-points again and keeps the rest.
+``--only lbm --collision C --formulation F --ratio R`` (each repeatable) runs only
+those lattice points again and keeps the rest.
 """
 
 import argparse
@@ -138,6 +138,7 @@ def main(argv=None):
     ap.add_argument("--only", choices=tuple(MAPS), default=None)
     ap.add_argument("--collision", action="append", choices=stability.COLLISIONS)
     ap.add_argument("--formulation", action="append", choices=stability.LATTICE_FORMULATIONS)
+    ap.add_argument("--ratio", action="append", type=float, choices=stability.RATIOS)
     ap.add_argument("--arch", default=None)
     ap.add_argument("--out", default=str(RESULTS))
     args = ap.parse_args(argv)
@@ -151,10 +152,12 @@ def main(argv=None):
     )
     maps, lines = {}, ["Stability maps: S stable, U unstable, (…) refused up front.", ""]
     for name, (run, title, column, label, panel) in MAPS.items():
-        if name == "lbm" and args.only == "lbm" and (args.collision or args.formulation):
+        if name == "lbm" and args.only == "lbm" and (args.collision or args.formulation or args.ratio):
             t0 = time.perf_counter()
             fresh = stability.lattice_map(
-                args.collision or stability.COLLISIONS, args.formulation or stability.LATTICE_FORMULATIONS
+                args.collision or stability.COLLISIONS,
+                args.formulation or stability.LATTICE_FORMULATIONS,
+                args.ratio or stability.RATIOS,
             )
             print(f"{name} map: {len(fresh)} points in {time.perf_counter() - t0:.0f} s")
             points = maps[name] = merged(earlier.get(name, []), fresh)

@@ -14,7 +14,7 @@ from . import units as lbm_units
 from .boundary import Boundaries, Neighbours, cells_field
 from .collision import equilibrium
 from .concentration import FIXED_POINT, TAU_G, ch_equilibrium
-from .energies import energy_for
+from .energies import default_width, energy_for
 from .forcing import guo_source
 from .formulations import FORMULATIONS
 from .lattice import CS2, scalar_for_dim
@@ -46,7 +46,8 @@ class PhaseFieldSolver(LatticeSolver):
     map refuses TRT and accepts them (``units.default_collision``). Its kernels sweep cell by cell
     (``SWEEP_ROWS``): a row-wise sweep compiles the fused step once per kind of
     cell (rows at a side, the two peeled ends, the inner cells), which took minutes
-    for each variant of a scene. ``interface_width`` W is in cells;
+    for each variant of a scene. ``interface_width`` W is in cells
+    (default ``energies.default_width``: 4 up to 82 cells along x, growing as √N);
     ``mobility`` (default: a quarter of the explicit step's stability limit) and
     ``kappa`` (the gradient energy of a miscible pair) in lattice units.
     """
@@ -58,7 +59,7 @@ class PhaseFieldSolver(LatticeSolver):
         self,
         scene,
         resolution,
-        interface_width=4.0,
+        interface_width=None,
         mobility=None,
         kappa=None,
         phase_equation="cahn-hilliard",
@@ -66,9 +67,11 @@ class PhaseFieldSolver(LatticeSolver):
         verbose=True,
         **options,
     ):
+        if interface_width is None:
+            interface_width = default_width(phase_equation, resolution)
         if not interface_width >= 2:
             raise ValueError(
-                f"interface_width={interface_width} cells is too thin to resolve; use 3 to 5 cells"
+                f"interface_width={interface_width} cells is too thin to resolve; use 4 or more (or leave it unset)"
             )
         if formulation not in FORMULATIONS:
             raise ValueError(f"formulation={formulation!r} is unknown; choose one of {tuple(FORMULATIONS)}")

@@ -133,8 +133,8 @@ def falling_scene(ratio):
 def falling_point(ratio, resolution):
     """The demo's drop (``scenes/drop_split.toml``) at density ``ratio`` to the fill
     falling onto the wedge for its 90 ms at ``resolution`` cells across, with the
-    time step the solver picks (τ at its floor 0.505 and Ma = 0.099 at 32 cells,
-    Ma falling as 1/N to 0.05 at 64, τ - ½ = 0.01 at 128 where Ma sets the step); stable when every |u| stays below twice the
+    time step the solver picks (Ma = 0.05 at each resolution, τ - ½ from 0.0025 at
+    32 cells to 0.01 at 128); stable when every |u| stays below twice the
     free-fall speed √(2gH) the step was chosen for."""
     scene, duration = falling_scene(ratio)
     point = Point({"ratio": ratio, "resolution": resolution})
@@ -171,20 +171,20 @@ def particle_point(ratio, dt_factor, formulation, n=TANK_ACROSS):
     return point
 
 
-def lattice_inputs(collisions=COLLISIONS, formulations=LATTICE_FORMULATIONS):
+def lattice_inputs(collisions=COLLISIONS, formulations=LATTICE_FORMULATIONS, ratios=RATIOS):
     """The lattice map's points in its order, as (τ - ½, ratio, σ, collision, formulation)."""
     return [
         (t, r, s, c, f)
         for f in formulations
         for c in collisions
         for s in SIGMAS
-        for r in RATIOS
+        for r in ratios
         for t in TAU_EXCESS
     ]
 
 
-def lattice_map(collisions=COLLISIONS, formulations=LATTICE_FORMULATIONS, **kw):
-    return [lattice_point(*inputs, **kw) for inputs in lattice_inputs(collisions, formulations)]
+def lattice_map(collisions=COLLISIONS, formulations=LATTICE_FORMULATIONS, ratios=RATIOS, **kw):
+    return [lattice_point(*inputs, **kw) for inputs in lattice_inputs(collisions, formulations, ratios)]
 
 
 def falling_map():

@@ -265,7 +265,7 @@ def capillary_wave_scene():
     )
 
 
-def capillary_wave(n=128, width=4.0, mobility_factor=1.0, dt=None, periods=2.0, samples=100, **solver):
+def capillary_wave(n=128, width=None, mobility_factor=1.0, dt=None, periods=2.0, samples=100, **solver):
     """``capillary_wave_scene`` for ``periods`` inviscid periods, ``n`` cells per
     wavelength, interface width ``width`` (cells), the default mobility times
     ``mobility_factor`` (2: the explicit step's refusal limit). Its amplitude is the

@@ -427,16 +427,21 @@ def test_prosperetti_amplitude_has_its_limits():
         assert abs(omega / w0 - 1) < 0.002, (eps, omega)
 
 
-def test_capillary_wave_follows_prosperetti():
-    """A capillary wave (λ = 10 mm, a₀ = 0.02 λ, equal densities and viscosities,
-    128 cells per wavelength, the solver's own step) against Prosperetti's exact
-    solution over two periods, with the interface 5 cells wide and the mobility at
-    the explicit step's limit (twice the default): frequency within 3 % (2.3 %),
-    damping rate within 10 % (0.5 %). At the default W = 4 the same wave decays
-    twice as fast (docs/validation.md, "Capillary waves")."""
-    r = capillary_wave(128, width=5.0, mobility_factor=2.0)
-    assert r.frequency_error < 0.03 and r.error < 0.10, (r.frequency_error, r.error)
-    assert r.rms < 0.1, r.rms
+def test_capillary_wave_follows_prosperetti_and_converges():
+    """A capillary wave (λ = 10 mm, a₀ = 0.02 λ, equal densities and viscosities, the
+    solver's own step and defaults) against Prosperetti's exact solution over two
+    periods at 128 and 192 cells per wavelength: the interface widens as √N (5 and
+    6.12 cells), and both errors fall with N (frequency -1.7 %, -1.2 %; damping
+    +11.5 %, +5.1 %). With W = 4 at every resolution the wave at 128 cells decayed
+    twice as fast (+102 %) and at 192 three times (+201 %)."""
+    coarse, fine = capillary_wave(128), capillary_wave(192)
+    assert (coarse.sim.interface_width, fine.sim.interface_width) == pytest.approx((5.0, 6.124), abs=1e-3)
+    assert fine.frequency_error < coarse.frequency_error < 0.03, (
+        coarse.frequency_error,
+        fine.frequency_error,
+    )
+    assert fine.error < coarse.error < 0.15 and fine.error < 0.07, (coarse.error, fine.error)
+    assert fine.rms < coarse.rms < 0.1, (coarse.rms, fine.rms)
 
 
 def test_a_box_on_the_domain_sides_has_no_interface_there():
