@@ -3,7 +3,7 @@
 Δx comes from the resolution (cells along x). Δt is chosen for accuracy and
 stability: the largest step with τ ≤ 1 and a lattice Mach number ≤ 0.05 at the
 expected speed within the capillary limit (and, where that step would pass the
-capillary speed the stability map holds, within half of it), never a step that
+capillary speeds and tensions the stability map holds, within half of them), never a step that
 puts τ below the safe bound (one fluid: the collision's; two or more: the least
 the stability map accepts at their density ratio, 0.501 without contrast) or the
 Mach number above 0.1. Requests that cannot
@@ -273,8 +273,11 @@ def capillary_speed_step(p, collision, dx, share=1.0):
     ``collision`` holds (``CAPILLARY_SPEED``, ``_mapped_limits``), s; infinite
     without surface tension.
     In lattice units σ/ρ̄ grows as Δt² and σ/(ρ̄ν) as Δt: the step is the larger of
-    the one that keeps σ/ρ̄ under SIGMA_STRONG and σ/(ρ̄ν) under the weaker limit,
-    and the one that keeps σ/(ρ̄ν) under the stricter limit."""
+    the one that keeps σ/ρ̄ under ``share`` of SIGMA_STRONG and σ/(ρ̄ν) under the
+    weaker limit, and the one that keeps σ/(ρ̄ν) under the stricter limit. (A chosen
+    step at SIGMA_STRONG itself sat on the unmapped border between the two: a
+    capillary wave at 64 cells per wavelength there, σ/(ρ̄ν) = 3.3, blew up as the
+    stricter limit says, and ran at half of it.)"""
     weak, strong = (share * limit for limit in CAPILLARY_SPEED[collision])
     steps = []
     for i, j in p.pairs():
@@ -283,7 +286,7 @@ def capillary_speed_step(p, collision, dx, share=1.0):
             continue
         mean = (p.density[i] + p.density[j]) / 2
         per_speed = mean * min(p.viscosity[i], p.viscosity[j]) * dx / sigma  # Δt per unit σ/(ρ̄ν)
-        weak_regime = min(math.sqrt(SIGMA_STRONG * mean * dx**3 / sigma), weak * per_speed)
+        weak_regime = min(math.sqrt(share * SIGMA_STRONG * mean * dx**3 / sigma), weak * per_speed)
         steps.append(max(weak_regime, strong * per_speed) * (1 - 1e-9))
     return min(steps, default=math.inf)
 

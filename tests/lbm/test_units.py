@@ -85,7 +85,7 @@ def test_a_step_past_the_mapped_capillary_speed_is_chosen_within_half_of_it():
     """A capillary wave at 128 cells per wavelength (σ = 0.141 N/m, ν = 10⁻⁵ m²/s):
     the capillary limit's step would put σ/(ρ̄ν) at 4.2 (lattice units, σ/ρ̄ = 0.16)
     past the 2.9 TRT holds, so the solver takes the step that keeps within half of
-    the map's limits (σ/ρ̄ = 0.05, σ/(ρ̄ν) = 1.3 ≤ 7.5); a forced step past the map
+    the map's limits (σ/ρ̄ = 0.025, half of SIGMA_STRONG, and σ/(ρ̄ν) ≤ 7.5); a forced step past the map
     is refused with the largest step that the map accepts, and that step is accepted."""
     scene = validation.capillary_wave_scene()
     p = tf.physics.plan(scene)
@@ -93,7 +93,7 @@ def test_a_step_past_the_mapped_capillary_speed_is_chosen_within_half_of_it():
     u = units.choose(scene, 128, "trt", formulation="pressure")
     sigma_lu = u.surface_tension(validation.WAVE_SIGMA)
     speed = sigma_lu / u.viscosity(validation.WAVE_NU)
-    assert sigma_lu == pytest.approx(units.SIGMA_STRONG, rel=1e-6) and speed < 7.5
+    assert sigma_lu == pytest.approx(units.CAPILLARY_TARGET * units.SIGMA_STRONG, rel=1e-6) and speed < 7.5
     assert u.dt == pytest.approx(units.capillary_speed_step(p, "trt", dx, units.CAPILLARY_TARGET))
     largest = units.capillary_speed_step(p, "trt", dx)
     with pytest.raises(tf.UnstableParameters) as e:

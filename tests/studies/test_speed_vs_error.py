@@ -38,8 +38,7 @@ def test_quick_report_runs_every_case_and_option(tmp_path):
     assert ok["laplace_lbm", "TRT"]["error"] < 0.1 and ok["laplace_lbm", "TRT, ratio 1000"]["error"] < 0.1
     assert ok["fickian_mixing", "TRT, W = 4"]["error"] < 0.02
     assert ok["capillary_wave", "TRT, W ∝ √N, mobility at the limit"]["error"] < 0.5  # over one period
-    # at 64 cells the default mobility lets the wave blow up, or leaves no damped cosine to fit
-    assert runs["capillary_wave", "TRT, defaults (W ∝ √N)"]["status"] != "ok"
+    assert ok["capillary_wave", "TRT, defaults (W ∝ √N)"]["error"] < 0.5
     assert ok["tank_sph", "SP08"]["error"] < 0.05
     assert ok["laplace_sph", "SP08"]["error"] < 0.2 and ok["laplace_sph", "MCG03"]["error"] > 0.5
     assert "diverged" in runs["tank_sph", "MCG03"]["status"]
