@@ -591,14 +591,12 @@ PHASE_EQUATIONS = ("cahn-hilliard", "allen-cahn")
 
 
 def default_width(equation, resolution):
-    """The interface width W (cells) at ``resolution`` cells along x. Cahn-Hilliard's
-    grows as √N from 4 cells (N ≤ 82) to 5 at 128 and 7.07 at 256: the sharp-interface
-    limit needs the interface to narrow against the flow (the Cahn number W/N → 0)
-    and to widen in cells, for a thinner profile is pinned to the lattice (a moving
-    capillary wave's excess damping +1051 %, +102 %, +10 % at W = 3, 4, 5 cells and
-    128 cells per wavelength). With W ∝ √N, Cn ∝ N^(-1/2), the wave converges in
-    frequency and damping (docs/validation.md, "Capillary waves"). Allen-Cahn keeps 4
-    cells (its sharpening holds the profile)."""
+    """The interface width W (cells) at ``resolution`` N cells along x. Cahn-Hilliard's
+    grows as √N from 4 cells (N ≤ 82; 5 at 128): the sharp-interface limit needs the
+    interface to narrow against the flow (the Cahn number W/N → 0, here as N^(-1/2))
+    and to widen in cells, for the lattice holds a thin moving profile (Jacqmin 1999,
+    JCP 155; the capillary wave's measurements in docs/validation.md). Allen-Cahn
+    keeps 4 cells (its sharpening holds the profile)."""
     if equation == "allen-cahn":
         return 4.0
     return max(4.0, 5.0 * math.sqrt(resolution / 128))

@@ -274,10 +274,9 @@ def capillary_speed_step(p, collision, dx, share=1.0):
     without surface tension.
     In lattice units σ/ρ̄ grows as Δt² and σ/(ρ̄ν) as Δt: the step is the larger of
     the one that keeps σ/ρ̄ under ``share`` of SIGMA_STRONG and σ/(ρ̄ν) under the
-    weaker limit, and the one that keeps σ/(ρ̄ν) under the stricter limit. (A chosen
-    step at SIGMA_STRONG itself sat on the unmapped border between the two: a
-    capillary wave at 64 cells per wavelength there, σ/(ρ̄ν) = 3.3, blew up as the
-    stricter limit says, and ran at half of it.)"""
+    weaker limit, and the one that keeps σ/(ρ̄ν) under the stricter limit (a chosen
+    step keeps off the unmapped border SIGMA_STRONG between the two:
+    docs/validation.md, "Capillary waves")."""
     weak, strong = (share * limit for limit in CAPILLARY_SPEED[collision])
     steps = []
     for i, j in p.pairs():
