@@ -174,7 +174,7 @@ CASES = (
         "Josserand & Zaleski (2003), neck r/D = 1.1 √(Ut/D)",
         "|C_half/1.1 - 1|, C_half the mean r/D over √(Ut/D)",
         "cells per diameter",
-        lambda n, **o: validation.film_splash(n, **o),
+        validation.film_splash,
         {"Re 100": {"re": 100.0}, "Re 300": {"re": 300.0}, "Re 1000": {"re": 1000.0}},
         (32, 64),
         32,
