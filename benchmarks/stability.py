@@ -1,12 +1,14 @@
 """Stability maps (``taichi_fluids.studies.stability``): the lattice over τ - ½, density
 ratio and surface tension for BGK, TRT and central moments and both formulations (pressure, density); the
-demo's falling drop over density ratio and resolution; particles over density
+demo's falling drop over density ratio and resolution; the capillary wave over a
+forced time step (σ/ρ̄ in lattice units) and the mobility at 64 and 128 cells per
+wavelength for BGK, TRT and central moments; particles over density
 ratio and the time-step factor for the three formulations. Each point: refused
 up front or not, stable or not. Writes ``stability.json``, ``stability.md`` and
-``stability_lbm.png`` / ``stability_fall.png`` / ``stability_sph.png`` under
+``stability_<map>.png`` under
 ``--out`` (default benchmarks/results).
 
-    python benchmarks/stability.py [--only lbm|fall|sph] [--arch cuda]
+    python benchmarks/stability.py [--only lbm|fall|wave|sph] [--arch cuda]
 
 ``--only`` runs that map again and keeps the others from the latest ``stability.json``;
 ``--only lbm --collision C --formulation F --ratio R`` (each repeatable) runs only
@@ -33,10 +35,12 @@ MARKS = {  # (refused, stable): marker, colour, label
 }
 
 
-MAPS = {  # name: (run, title, column input, its label, panel of a point)
+MAPS = {  # name: (run, title, row input, its label, column input, its label, panel of a point)
     "lbm": (
         stability.lattice_map,
         "Lattice: a drop in a shear flow",
+        "ratio",
+        "density ratio",
         "tau_excess",
         "τ - ½",
         lambda p: f"{p.inputs['collision'].upper()}, {p.inputs['formulation']}, σ = {p.inputs['sigma']:g}",
@@ -44,13 +48,26 @@ MAPS = {  # name: (run, title, column input, its label, panel of a point)
     "fall": (
         stability.falling_map,
         "Lattice: the demo's drop falling onto its wedge",
+        "ratio",
+        "density ratio",
         "resolution",
         "cells across",
         lambda p: "TRT, pressure formulation, the solver's time step",
     ),
+    "wave": (
+        stability.wave_map,
+        "Lattice: the capillary wave with a forced time step and mobility",
+        "growth",
+        "mobility growth g = M λ_g(2β + κλ_μ)",
+        "sigma",
+        "σ/ρ̄ (lattice units)",
+        lambda p: f"{p.inputs['collision'].upper()}, {p.inputs['resolution']} cells per wavelength",
+    ),
     "sph": (
         stability.particle_map,
         "Particles: the two-layer tank",
+        "ratio",
+        "density ratio",
         "dt_factor",
         "time-step factor",
         lambda p: p.inputs["formulation"].upper(),
@@ -151,7 +168,7 @@ def main(argv=None):
         else {}
     )
     maps, lines = {}, ["Stability maps: S stable, U unstable, (…) refused up front.", ""]
-    for name, (run, title, column, label, panel) in MAPS.items():
+    for name, (run, title, row, row_label, column, label, panel) in MAPS.items():
         if name == "lbm" and args.only == "lbm" and (args.collision or args.formulation or args.ratio):
             t0 = time.perf_counter()
             fresh = stability.lattice_map(
@@ -169,16 +186,16 @@ def main(argv=None):
             points = maps[name] = [stability.Point(**p) for p in earlier[name]]
         else:
             continue
-        lines += [f"{title}, rows density ratio, columns {label}", ""]
-        lines += table(points, lambda p: p.inputs["ratio"], lambda p, c=column: p.inputs[c], panel)
+        lines += [f"{title}, rows {row_label}, columns {label}", ""]
+        lines += table(points, lambda p, r=row: p.inputs[r], lambda p, c=column: p.inputs[c], panel)
         plot(
             points,
             out / f"stability_{name}.png",
             lambda p, c=column: p.inputs[c],
-            lambda p: p.inputs["ratio"],
+            lambda p, r=row: p.inputs[r],
             panel,
             label,
-            "density ratio",
+            row_label,
         )
     for name, points in maps.items():
         wrong = [p for p in points if not p.agrees]

@@ -42,8 +42,19 @@ from ..physics import spreading_coefficients
 from .concentration import TAU_G
 from .stencils import laplacian_eigenvalues
 
-DEFAULT_GROWTH = 0.5  # default M: half the largest accepted, a quarter of the explicit step's stability limit
 MISCIBLE_MOBILITY = 0.05  # default M without gradient energy
+
+
+def default_growth(plan):
+    """The default Cahn-Hilliard mobility as its growth factor g = M λ_g (2β + κλ_μ) on
+    the grid-scale mode (1 the largest accepted, 2 the explicit step's stability limit),
+    (1 + ρ_min/ρ_max)/2: 1 at equal densities, falling to ½ at a large density contrast.
+    The explicit step leaves 1 - g of a checkerboard of c each step; along a flat
+    interface the capillary force feeds that mode back, and a small capillary wave
+    blew up at g = ½ once σ/ρ̄ passed 0.04-0.07 in lattice units and ran to 0.1 at
+    g = 1, where the damping rate was also nearer the exact one; the stability maps at
+    density ratios of 100 and more were measured at ½ (docs/stability.md)."""
+    return (1 + 1 / plan.density_ratio) / 2
 
 
 class Energy(Protocol):
@@ -130,6 +141,7 @@ class FreeEnergy(FluidVariables):
     kappa: float
     diffusivity: float  # Fickian D of a miscible pair
     mobility: float
+    growth: float = 0.0  # M λ_g (2β + κλ_μ), the explicit step's factor on the grid-scale mode
 
     @classmethod
     def for_pair(cls, plan, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
@@ -138,7 +150,7 @@ class FreeEnergy(FluidVariables):
         step damps the checkerboard mode only while M λ_g (2β + κ λ_μ) < 2, with
         λ_g, λ_μ the largest eigenvalues of the concentration lattice's and the
         chemical potential's Laplacians; an M past 1 (half the limit) is refused.
-        The default M puts it at DEFAULT_GROWTH, M ∝ 1/β, so the interface keeps
+        The default M puts it at ``default_growth``, M ∝ 1/β, so the interface keeps
         its profile against advection whatever σ is in lattice units."""
         if not plan.miscible[0][1]:
             sigma = units.surface_tension(plan.sigma[0][1])
@@ -149,17 +161,17 @@ class FreeEnergy(FluidVariables):
         lam_g, lam_mu = laplacian_eigenvalues(flow_lattice, scalar_lattice)
         stiffness = lam_g * (2 * beta + kappa * lam_mu)
         if mobility is None:
-            mobility = DEFAULT_GROWTH / stiffness if stiffness > 0 else MISCIBLE_MOBILITY
+            mobility = default_growth(plan) / stiffness if stiffness > 0 else MISCIBLE_MOBILITY
         if not mobility > 0:
             raise ValueError(f"mobility={mobility} must be positive (lattice units)")
         growth = mobility * stiffness
-        if growth > 1.0:
+        if growth > 1 + 1e-9:  # 1 within round-off
             raise ValueError(
                 f"mobility={mobility:.3g} makes the Cahn-Hilliard step unstable "
                 f"(M λ_g (2β + κ λ_μ) = {growth:.3g} > 1): use a mobility below "
                 f"{mobility / growth:.3g}"
             )
-        return cls(beta=beta, kappa=kappa, diffusivity=diffusivity, mobility=float(mobility))
+        return cls(beta=beta, kappa=kappa, diffusivity=diffusivity, mobility=float(mobility), growth=growth)
 
     @property
     def mixing(self):
@@ -263,19 +275,21 @@ class ConsistentEnergy(FluidVariables):
     spread: tuple  # Σ_i, lattice units, all N fluids
     width: float
     m0: float
+    growth: float  # as ``FreeEnergy.growth``, of every fluid
 
     @classmethod
-    def for_tensions(cls, sigma, width, flow_lattice, scalar_lattice, mobility=None):
-        """From the symmetric matrix ``sigma`` of pair tensions (lattice units)."""
+    def for_tensions(cls, sigma, width, flow_lattice, scalar_lattice, growth, mobility=None):
+        """From the symmetric matrix ``sigma`` of pair tensions (lattice units); ``growth``
+        the default mobility's (``default_growth``)."""
         lam_g, lam_mu = laplacian_eigenvalues(flow_lattice, scalar_lattice)
         stiffness = lam_g * (24 / width + 1.5 * width * lam_mu) / 2
-        m0 = DEFAULT_GROWTH / stiffness if mobility is None else float(mobility)
-        if not 0 < m0 * stiffness <= 1.0:
+        m0 = growth / stiffness if mobility is None else float(mobility)
+        if not 0 < m0 * stiffness <= 1 + 1e-9:
             raise ValueError(
                 f"mobility={m0:.3g} makes the Cahn-Hilliard step unstable: use a "
                 f"positive mobility below {1 / stiffness:.3g}"
             )
-        return cls(spreading_coefficients(sigma), float(width), m0)
+        return cls(spreading_coefficients(sigma), float(width), m0, m0 * stiffness)
 
     @property
     def mobilities(self):
@@ -409,7 +423,9 @@ class GroupedEnergy:
                 ]
                 for a, ga in enumerate(groups)
             ]
-            phases = ConsistentEnergy.for_tensions(sigma, width, flow_lattice, scalar_lattice, mobility)
+            phases = ConsistentEnergy.for_tensions(
+                sigma, width, flow_lattice, scalar_lattice, default_growth(plan), mobility
+            )
             mobilities = tuple(phases.m0 / s for s in phases.spread)
         limit = 1 / (4 * plan.dim)
         diffusivity = []
@@ -429,6 +445,11 @@ class GroupedEnergy:
         return cls(phases, groups, members, tuple(diffusivity), tuple(mobilities))
 
     # ------------------------------------------------ variables and fluids
+    @property
+    def growth(self):
+        """The phases' mobility growth factor (``FreeEnergy.growth``); 0 for one phase."""
+        return self.phases.growth if self.phases is not None else 0.0
+
     @property
     def n_phases(self):
         return len(self.groups)
@@ -622,4 +643,6 @@ def energy_for(
     if any(plan.miscible[i][j] for i, j in plan.pairs()):
         return GroupedEnergy.for_plan(plan, units, width, flow_lattice, scalar_lattice, mobility)
     sigma = [[units.surface_tension(s) for s in row] for row in plan.sigma]
-    return ConsistentEnergy.for_tensions(sigma, width, flow_lattice, scalar_lattice, mobility)
+    return ConsistentEnergy.for_tensions(
+        sigma, width, flow_lattice, scalar_lattice, default_growth(plan), mobility
+    )

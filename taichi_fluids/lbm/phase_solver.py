@@ -3,12 +3,14 @@ integer lattices, the chemical potentials, then one fused kernel for the flow
 lattice (``formulations``) and every concentration lattice (``concentration``).
 """
 
+import dataclasses
 import itertools
 
 import numpy as np
 import taichi as ti
 
 from .. import runtime
+from ..physics import UnstableParameters
 from ..simulation import Amount
 from . import units as lbm_units
 from .boundary import Boundaries, Neighbours, cells_field
@@ -89,6 +91,7 @@ class PhaseFieldSolver(LatticeSolver):
         self.energy = energy_for(
             self.plan, un, self.interface_width, self.lattice, self.scalar, mobility, kappa, phase_equation
         )
+        self._check_mobility(mobility, options["collision"], options.get("refuse_unstable", True))
         if self.energy.sharpens and self.plan.wetting:
             raise ValueError(
                 "phase_equation='allen-cahn' has no wetting walls yet; scenes with contact angles "
@@ -122,6 +125,18 @@ class PhaseFieldSolver(LatticeSolver):
         self._build_kernels()
         self._load_concentration(self._initial_concentration(), self._initial_velocity(), flow=True)
         self._ready(verbose)
+
+    def _check_mobility(self, mobility, collision, refuse):
+        """A Cahn-Hilliard mobility given below the default is put to the capillary
+        coupling's bound at its own growth factor (``units.coupling_limits``), before
+        any population is set."""
+        growth = getattr(self.energy, "growth", None)
+        if mobility is None or not growth or growth >= lbm_units.default_growth(self.plan):
+            return
+        problems = lbm_units.coupling_limits(self.plan, collision, self.units.dt, self.units.dx, growth)
+        if problems and refuse:
+            raise UnstableParameters(problems[0])
+        self.units = dataclasses.replace(self.units, overridden=self.units.overridden + tuple(problems))
 
     def _wall_normals(self):
         """Unit normals pointing from the nearest solid (obstacle or wall) into the fluid,

@@ -3,7 +3,7 @@
 Δx comes from the resolution (cells along x). Δt is chosen for accuracy and
 stability: the largest step with τ ≤ 1 and a lattice Mach number ≤ 0.05 at the
 expected speed within the capillary limit (and, where that step would pass the
-capillary speeds and tensions the stability map holds, within half of them), never a step that
+capillary coupling the stability maps hold, within half of it), never a step that
 puts τ below the safe bound (one fluid: the collision's; two or more: the least
 the stability map accepts at their density ratio, 0.501 without contrast) or the
 Mach number above 0.1. Requests that cannot
@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics import UnstableParameters, plan
+from .energies import default_growth
 from .lattice import CS2
 
 MACH_MAX = 0.1
@@ -33,13 +34,12 @@ RATIO_TAU = {  # above each density ratio, at least this τ - ½ (infinite: refu
     "density": ((1.0, 0.1), (10.0, 0.3), (100.0, math.inf)),  # the density formulation, Σf = ρ
     "density+central": ((100.0, math.inf),),  # the density formulation with the central moments
 }
-SIGMA_STRONG = 0.05  # σ/ρ̄ (lattice) past which the stricter limit holds
-CAPILLARY_SPEED = {  # σ/(ρ̄ν) up to / past SIGMA_STRONG
-    "trt": (15.0, 2.9),
-    "bgk": (math.inf, 5.5),
-    "central": (100.0, 100.0),
+COUPLING = {  # K = (σ/ρ̄)(σ/(ρ̄ν))/g² up to which the maps ran: below g = ½, from it
+    "trt": (0.5, 0.5),
+    "bgk": (0.5, 1.5),
+    "central": (6.5, 40.0),
 }
-CAPILLARY_TARGET = 0.5  # the share of those limits a chosen time step keeps to
+CAPILLARY_TARGET = 0.5  # the share of that limit a chosen time step keeps to
 
 
 @dataclass(frozen=True)
@@ -141,12 +141,15 @@ def capillary_step(p, dx):
     return min(limits, default=math.inf)
 
 
-def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=True, formulation=None):
+def choose(
+    scene, resolution, collision="bgk", velocity=None, dt=None, refuse=True, formulation=None, growth=None
+):
     """Lattice units for ``scene`` at ``resolution`` cells along x.
 
     ``velocity`` (m/s) overrides the estimated top speed; ``dt`` (s) forces the
     time step; ``formulation`` is the phase field's ('pressure' or 'density'; None
-    for one fluid).
+    for one fluid); ``growth`` the Cahn-Hilliard mobility's growth factor
+    (``energies.default_growth`` by default).
     τ ≤ 1 applies to the most viscous fluid, the safe bound on τ to
     the least viscous one, the capillary limit to every immiscible pair.
     Raises UnstableParameters with the reason and the fix; ``refuse=False``
@@ -176,13 +179,14 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
 
     dt_tau_min = (tau_min - 0.5) * CS2 * dx**2 / nu_lo
     dt_cap = capillary_step(p, dx)
-    dt_map = capillary_speed_step(p, collision, dx)  # the largest the map accepts
+    growth = default_growth(p) if growth is None else growth
+    dt_map = coupling_step(p, collision, dx, growth)  # the largest the map accepts
     if dt is None:
         dt = min((1.0 - 0.5) * CS2 * dx**2 / nu_hi, dt_cap)
         if u > 0:
             dt = min(dt, MACH_TARGET * math.sqrt(CS2) * dx / u)
         if dt > dt_map:  # past the map: keep well within it
-            dt = capillary_speed_step(p, collision, dx, CAPILLARY_TARGET)
+            dt = coupling_step(p, collision, dx, growth, CAPILLARY_TARGET)
         dt = max(dt, dt_tau_min)
     tau, mach = tau_of(dt, nu_lo), mach_of(dt)
     problems = []
@@ -217,8 +221,9 @@ def choose(scene, resolution, collision="bgk", velocity=None, dt=None, refuse=Tr
             )
         )
     if p.n_fluids > 1:
-        problems += _mapped_limits(
-            p, collision, formulation, tau, dt, dx, dt_map if dt_map >= dt_tau_min * (1 - 1e-9) else None
+        problems += _mapped_limits(p, collision, formulation, tau)
+        problems += coupling_limits(
+            p, collision, dt, dx, growth, dt_map if dt_map >= dt_tau_min * (1 - 1e-9) else None
         )
     walled = [(g, s) for g, s, a in zip(scene.gravity, scene.size, range(scene.dim)) if not scene.periodic(a)]
     hydro = sum(abs(g) * s for g, s in walled) * dt**2 / dx**2 / CS2
@@ -267,27 +272,71 @@ def default_collision(scene, resolution, velocity=None, dt=None, formulation="pr
     return "trt", ""
 
 
-def capillary_speed_step(p, collision, dx, share=1.0):
-    """The largest time step at which every immiscible pair of the plan ``p`` keeps
-    its capillary speed σ/(ρ̄ν) (lattice units) within ``share`` of what
-    ``collision`` holds (``CAPILLARY_SPEED``, ``_mapped_limits``), s; infinite
-    without surface tension.
-    In lattice units σ/ρ̄ grows as Δt² and σ/(ρ̄ν) as Δt: the step is the larger of
-    the one that keeps σ/ρ̄ under ``share`` of SIGMA_STRONG and σ/(ρ̄ν) under the
-    weaker limit, and the one that keeps σ/(ρ̄ν) under the stricter limit (a chosen
-    step keeps off the unmapped border SIGMA_STRONG between the two:
-    docs/validation.md, "Capillary waves")."""
-    weak, strong = (share * limit for limit in CAPILLARY_SPEED[collision])
-    steps = []
-    for i, j in p.pairs():
-        sigma = p.sigma[i][j]
-        if not sigma > 0:
-            continue
-        mean = (p.density[i] + p.density[j]) / 2
-        per_speed = mean * min(p.viscosity[i], p.viscosity[j]) * dx / sigma  # Δt per unit σ/(ρ̄ν)
-        weak_regime = min(math.sqrt(share * SIGMA_STRONG * mean * dx**3 / sigma), weak * per_speed)
-        steps.append(max(weak_regime, strong * per_speed) * (1 - 1e-9))
+def coupling(p, i, j, dt, dx, growth):
+    """(K, σ/ρ̄, σ/(ρ̄ν)) of the plan ``p``'s pair (i, j) at step ``dt`` and cell ``dx``
+    (lattice units; ρ̄ the pair's mean density, ν the less viscous one's): the capillary
+    coupling K = (σ/ρ̄)(σ/(ρ̄ν))/g² = σ²Δt³/(ρ̄²Δx⁴ν g²), with g the Cahn-Hilliard
+    mobility's growth factor on the grid-scale mode (``_mapped_limits``)."""
+    mean = (p.density[i] + p.density[j]) / 2
+    sigma = p.sigma[i][j] * dt**2 / (mean * dx**3)
+    speed = sigma / (min(p.viscosity[i], p.viscosity[j]) * dt / dx**2)
+    return sigma * speed / growth**2, sigma, speed
+
+
+def coupling_limit(collision, growth):
+    """The largest capillary coupling K the stability maps hold for ``collision`` at the
+    mobility's ``growth`` (``COUPLING``)."""
+    return COUPLING[collision][growth >= 0.5 * (1 - 1e-9)]
+
+
+def coupling_step(p, collision, dx, growth, share=1.0):
+    """The largest time step at which every immiscible pair of the plan ``p`` keeps its
+    capillary coupling K (``coupling``) within ``share`` of what ``collision`` holds at
+    the mobility's ``growth``, s; infinite without surface tension. At a fixed growth
+    K grows as Δt³."""
+    limit = share * coupling_limit(collision, growth)
+    steps = [
+        (limit / coupling(p, i, j, 1.0, dx, growth)[0]) ** (1 / 3) * (1 - 1e-9)
+        for i, j in p.pairs()
+        if p.sigma[i][j] > 0
+    ]
     return min(steps, default=math.inf)
+
+
+def coupling_limits(p, collision, dt, dx, growth, dt_map=None):
+    """Refusals of the capillary coupling K = (σ/ρ̄)(σ/(ρ̄ν))/g² (``coupling``; lattice
+    units) past the stability maps' bound (``COUPLING``): a drop in a sheared periodic
+    box at density ratios 1 and 10 (g = 1 and 0.55) ran TRT to 0.33 and blew up from 1,
+    BGK ran 1 and blew up at 3, the central moments ran every point (to 30; at g = ½ 40
+    ran and 120 blew up); a small capillary wave on a flat interface over the mobility
+    (g from 0.05 to 1) and the time step, where a checkerboard along the interface grows
+    unless the Cahn-Hilliard step damps it, ran TRT to 0.47 and blew up from 0.55, BGK
+    from g = ½ to 1.33 (blew up at 1.88) and below it to 0.66 at g = ¼ but not 0.67 at
+    g = ⅛ (held to TRT's bound there), and below g = ½ the central moments to 6.2
+    (blew up from 7.5).
+    ``dt_map``: the largest step within the bound, named in the refusal (None where it
+    would put τ below its bound)."""
+    problems = []
+    limit = coupling_limit(collision, growth)
+    for i, j in p.pairs():
+        if not p.sigma[i][j] > 0:
+            continue
+        k, sigma, speed = coupling(p, i, j, dt, dx, growth)
+        if k > limit:
+            step = f"use a time step of at most {dt_map:.3g} s (or leave dt unset), " if dt_map else ""
+            problems.append(
+                f"the capillary coupling (σ/ρ̄)(σ/(ρ̄ν))/g² of {p.names[i]}/{p.names[j]} is {k:.3g} in "
+                f"lattice units (σ/ρ̄ = {sigma:.3g}, σ/(ρ̄ν) = {speed:.3g}, Δt = {dt:.3g} s, the mobility's "
+                f"growth g = {growth:.3g}), over the {limit:g} that {collision.upper()} holds there: {step}"
+                + (
+                    f"raise the mobility (to a growth g of {growth * math.sqrt(k / limit):.3g}; 1 at most), "
+                    if growth * math.sqrt(k / limit) <= 1
+                    else ""
+                )
+                + ("raise the resolution, " if not dt_map else "")
+                + "raise the viscosity, or lower σ"
+            )
+    return problems
 
 
 def _ratio_rules(p, collision, formulation):
@@ -310,27 +359,18 @@ def _mapped_floor(p, collision, formulation):
     )
 
 
-def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_map):
+def _mapped_limits(p, collision, formulation, tau):
     """Refusals of two or more fluids from the stability map (``stability``: a drop
     in a sheared periodic box, τ - ½ from 10⁻³ to 0.3, density ratio 1 to 1000, σ
     from 10⁻³ to 0.1 in lattice units), each threshold between a run that blew up
     and one that ran. BGK with unequal densities blows up below τ - ½ = 0.01, and
     above a ratio of 10 below 0.1; the density formulation (Σf = ρ) with unequal
     densities below 0.1, above a ratio of 10 below 0.3, and above 100 at any τ
-    (``RATIO_TAU``; with BGK or TRT). A pair's capillary speed
-    σ/(ρ̄ν) (lattice units, ρ̄ its mean density) has a limit (``CAPILLARY_SPEED``):
-    with σ/ρ̄ up to SIGMA_STRONG, TRT ran at 10 and blew up at 18 (BGK held 30);
-    past it TRT ran at 1.0 and at 2.87 (the ink demo's oil drop at 64 cells) and
-    blew up at 3.0 and 3.3 (the ink demo at 48 cells), BGK ran at 3 and blew up
-    at 10. The central moments ran every point of the map with the pressure
-    formulation at ratios 1 and 10 but one, a capillary speed of 300 at σ/ρ̄ = 0.1
-    (they ran 100 there, and 55 at σ/ρ̄ = 0.018, the largest the map has below
-    SIGMA_STRONG): their limit is 100 either side. The map's heavy drop spinning in
-    the shear blows up at ratio 100 below τ - ½ = 0.01 and at 1000 up to 0.1 with
-    every collision, where falling drops and dam breaks run: not refused
-    (docs/stability.md); with the density formulation they ran every τ up to ratio
-    100 and blew up at 1000 at every τ. ``dt_map``: the largest step the map
-    accepts, named in the refusal (None where it would put τ below its bound)."""
+    (``RATIO_TAU``; with BGK or TRT); the capillary coupling is ``coupling_limits``'.
+    The map's heavy drop spinning in the shear blows up at ratio 100 below τ - ½ =
+    0.01 and at 1000 up to 0.1 with every collision, where falling drops and dam breaks
+    run: not refused (docs/stability.md); with the density formulation they ran every
+    τ up to ratio 100 and blew up at 1000 at every τ."""
     problems = []
     ratio = p.density_ratio
     fixes = {
@@ -345,23 +385,6 @@ def _mapped_limits(p, collision, formulation, tau, dt, dx, dt_map):
             problems.append(
                 f"{what} at density ratio {ratio:.3g} blows up below τ = {0.5 + need:g} "
                 f"(here τ = {tau:.4f}): {fix}" + ("" if key == "bgk" else ", or raise the viscosity")
-            )
-    rho0 = p.density[p.fill]
-    for i, j in p.pairs():
-        if not p.sigma[i][j] > 0:
-            continue
-        a, b = p.names[i], p.names[j]
-        sigma = p.sigma[i][j] * dt**2 / (rho0 * dx**3)
-        mean = (p.density[i] + p.density[j]) / 2 / rho0
-        nu = min(p.viscosity[i], p.viscosity[j]) * dt / dx**2
-        limit = CAPILLARY_SPEED[collision][sigma > SIGMA_STRONG * mean]
-        if sigma / (mean * nu) > limit:
-            step = f"use a time step of at most {dt_map:.3g} s (or leave dt unset), " if dt_map else ""
-            problems.append(
-                f"the capillary speed σ/(ρ̄ν) of {a}/{b} is {sigma / (mean * nu):.3g} in lattice units "
-                f"(σ/ρ̄ = {sigma / mean:.3g}, Δt = {dt:.3g} s), over the {limit:g} that "
-                f"{collision.upper()} holds there: {step}raise the resolution (it falls as Δx), "
-                "raise the viscosity, or lower σ"
             )
     return problems
 

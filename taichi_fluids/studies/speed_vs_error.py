@@ -130,9 +130,9 @@ CASES = (
         "cells per wavelength",
         validation.capillary_wave,
         {
-            "TRT, defaults (W ∝ √N)": {},
-            "TRT, W ∝ √N, mobility at the limit": {"mobility_factor": 2.0},
-            "TRT, W = 4 (the former default)": {"width": 4.0},
+            "TRT, defaults (W ∝ √N, g = 1)": {},
+            "TRT, W ∝ √N, half the mobility (g = ½, the former default)": {"growth": 0.5},
+            "TRT, W = 4, g = ½ (the defaults before)": {"width": 4.0, "growth": 0.5},
         },
         (64, 96, 128, 192, 256),
         64,

@@ -44,6 +44,10 @@ COLLISIONS = ("bgk", "trt", "central")
 LATTICE_FORMULATIONS = ("pressure", "density")
 FALL_RATIOS = (10.0, 100.0, 1000.0)
 FALL_RESOLUTIONS = (32, 48, 64, 128)
+WAVE_RESOLUTIONS = (64, 128)
+WAVE_SIGMAS = (0.01, 0.025, 0.044, 0.07, 0.1)  # σ/ρ̄ in lattice units, from a forced step
+WAVE_GROWTHS = (0.05, 0.125, 0.25, 0.5, 1.0)  # M λ_g (2β + κλ_μ): the mobility's share of its limit
+WAVE_COLLISIONS = ("bgk", "trt", "central")
 DT_FACTORS = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 FORMULATIONS = ("sp08", "mon92", "mcg03")
 ADVECTION = 0.02  # lattice units
@@ -156,6 +160,44 @@ def falling_point(ratio, resolution):
     return point
 
 
+def wave_options(resolution, sigma_lu, growth, collision):
+    """The wave map's ``validation.capillary_wave`` options: the step that puts σ/ρ̄
+    (lattice units) at ``sigma_lu`` at ``resolution`` cells per wavelength, and the
+    mobility's growth factor ``growth`` (1 the largest accepted)."""
+    dx = validation.WAVE_LENGTH / resolution
+    dt = math.sqrt(sigma_lu * validation.RHO * dx**3 / validation.WAVE_SIGMA)
+    return dict(n=resolution, dt=dt, growth=growth, collision=collision)
+
+
+def wave_point(resolution, sigma_lu, growth, collision="trt"):
+    """The capillary wave (``validation.capillary_wave``, two inviscid periods) with a
+    forced step and mobility (``wave_options``); stable when it runs its time with every
+    |u| below ten times the inviscid wave's crest speed a₀ω₀, the frequency and
+    damping errors noted."""
+    point = Point({"resolution": resolution, "sigma": sigma_lu, "growth": growth, "collision": collision})
+    point.refused = refusal("wave", point.inputs)
+    if point.refused is not None:
+        point.refused = point.refused.split(":")[0]
+    try:
+        r = validation.capillary_wave(
+            **wave_options(resolution, sigma_lu, growth, collision), refuse_unstable=False
+        )
+    except tf.SimulationDiverged as e:
+        point.reason = str(e).split(";")[0]
+        return point
+    sim = r.sim
+    u = sim.lattice_fields()["u"]
+    k = 2 * math.pi / validation.WAVE_LENGTH
+    crest = validation.WAVE_AMPLITUDE * math.sqrt(validation.WAVE_SIGMA * k**3 / (2 * validation.RHO))
+    fastest = float(np.sqrt((u**2).sum(-1)).max()) / sim.units.speed(crest)
+    point.stable = bool(np.isfinite(u).all()) and fastest < 10
+    point.reason = (
+        f"|u| ≤ {fastest:.2g} a₀ω₀, frequency {r.details['omega'] / r.details['exact_omega'] - 1:+.1%}, "
+        f"damping {r.details['gamma'] / r.details['exact_gamma'] - 1:+.1%}"
+    )
+    return point
+
+
 def particle_point(ratio, dt_factor, formulation, n=TANK_ACROSS):
     point = Point({"ratio": ratio, "dt_factor": dt_factor, "formulation": formulation})
     try:
@@ -191,13 +233,28 @@ def falling_map():
     return [falling_point(r, n) for r in FALL_RATIOS for n in FALL_RESOLUTIONS]
 
 
+def wave_inputs():
+    """The wave map's points in its order, as (resolution, σ/ρ̄, growth, collision)."""
+    return [
+        (n, s, g, c)
+        for c in WAVE_COLLISIONS
+        for n in WAVE_RESOLUTIONS
+        for g in WAVE_GROWTHS
+        for s in WAVE_SIGMAS
+    ]
+
+
+def wave_map(collisions=WAVE_COLLISIONS):
+    return [wave_point(*inputs) for inputs in wave_inputs() if inputs[3] in collisions]
+
+
 def particle_map(**kw):
     return [particle_point(r, f, m, **kw) for m in FORMULATIONS for r in RATIOS for f in DT_FACTORS]
 
 
 def refusal(name, inputs):
     """The refusal the current code gives the point of ``inputs`` of the map ``name``
-    ('lbm', 'fall' or 'sph'), as its message, or None: the solvers' own up-front checks
+    ('lbm', 'fall', 'wave' or 'sph'), as its message, or None: the solvers' own up-front checks
     (``lbm.units.choose``, ``sph.parameters.choose``), without a field or a step."""
     try:
         if name == "lbm":
@@ -214,6 +271,18 @@ def refusal(name, inputs):
                 options["collision"],
                 dt=options["dt"],
                 formulation=options["formulation"],
+            )
+        elif name == "wave":
+            options = wave_options(
+                inputs["resolution"], inputs["sigma"], inputs["growth"], inputs["collision"]
+            )
+            units.choose(
+                validation.capillary_wave_scene(),
+                inputs["resolution"],
+                inputs["collision"],
+                dt=options["dt"],
+                formulation="pressure",
+                growth=inputs["growth"],
             )
         elif name == "fall":
             units.choose(

@@ -24,6 +24,7 @@ from scipy.special import erfc, wofz
 import taichi_fluids as tf
 
 from ..analysis import cap_contact_angle, count_drops, fluid_fractions
+from ..lbm import units
 
 DX, NU, RHO = 1e-4, 1e-6, 1000.0
 DT = DX * DX / (6 * NU)
@@ -85,9 +86,11 @@ def drop(n, radius, dim=2, ratio=1.0, sigma_lu=0.01, **scene):
 
 
 def pressure_jump(sim):
+    """The mean pressure where c > 0.99 (the drop) less where c is within 0.01 of its
+    least (the host, whose c rises as a small drop dissolves into it)."""
     f = sim.lattice_fields()
     c = f["concentration"]["drop"]
-    return f["p"][c > 0.99].mean() - f["p"][c < 0.01].mean()
+    return f["p"][c > 0.99].mean() - f["p"][c < float(c.min()) + 0.01].mean()
 
 
 def max_speed(sim):
@@ -265,23 +268,29 @@ def capillary_wave_scene():
     )
 
 
-def capillary_wave(n=128, width=None, mobility_factor=1.0, dt=None, periods=2.0, samples=100, **solver):
+def capillary_wave(n=128, width=None, growth=None, dt=None, periods=2.0, samples=100, **solver):
     """``capillary_wave_scene`` for ``periods`` inviscid periods, ``n`` cells per
-    wavelength, interface width ``width`` (cells), the default mobility times
-    ``mobility_factor`` (2: the explicit step's refusal limit). Its amplitude is the
-    first Fourier mode of the interface height, each column's amount of the lower
-    fluid. Error: the fitted damping rate's relative distance from Prosperetti's
-    (``capillary_wave_amplitude``, fitted alike); details: the frequency's
-    (``frequency_error``), both fits, and the RMS distance of a(t)/a₀ from the
-    exact one (``rms``)."""
+    wavelength, interface width ``width`` (cells), the mobility whose growth factor is
+    ``growth`` (``energies.default_growth``: 1 here, the largest accepted). Its
+    amplitude is the first Fourier mode of the interface height, each column's amount
+    of the lower fluid. Error: the fitted damping rate's relative distance from
+    Prosperetti's (``capillary_wave_amplitude``, fitted alike); details: the
+    frequency's (``frequency_error``), both fits, and the RMS distance of a(t)/a₀ from
+    the exact one (``rms``)."""
     k = 2 * math.pi / WAVE_LENGTH
     scene = capillary_wave_scene()
     options = dict(
         resolution=n, interface_width=width, verbose=False, **({} if dt is None else {"dt": dt}), **solver
     )
     sim = tf.simulate(scene, **options)
-    if mobility_factor != 1.0:
-        sim = tf.simulate(scene, mobility=mobility_factor * sim.energy.mobility, **options)
+    if growth is not None and not math.isclose(growth, sim.energy.growth, rel_tol=1e-9):
+        if dt is None:  # the step the solver takes for that mobility
+            collision = sim.collision.name.lower()
+            options["dt"] = units.choose(
+                scene, n, collision, formulation=sim.formulation.key, growth=growth
+            ).dt
+            sim = tf.simulate(scene, **options)
+        sim = tf.simulate(scene, mobility=growth / sim.energy.growth * sim.energy.mobility, **options)
     x = (np.arange(n) + 0.5) * sim.units.dx
 
     def amplitude():

@@ -155,8 +155,12 @@ def test_blow_up_is_reported_and_state_kept():
     f = sim.lattice_fields()
     speed = np.sqrt((f["u"] ** 2).sum(-1))
     assert np.isfinite(f["rho"]).all() and speed.max() < 0.3
-    fastest = tuple(int(k) for k in np.unravel_index(speed.argmax(), speed.shape))
-    assert f"fastest at cell {fastest}" in str(e.value)  # where the restored state is fastest
+    fastest = [
+        tuple(int(k) for k in cell) for cell in np.argwhere(speed == speed.max())
+    ]  # ties: the mid-channel pair
+    assert any(f"fastest at cell {c}" in str(e.value) for c in fastest), (
+        fastest
+    )  # where the restored state is fastest
     sim.step(49)  # the restored state runs on
 
 

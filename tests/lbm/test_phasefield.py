@@ -431,17 +431,18 @@ def test_capillary_wave_follows_prosperetti_and_converges():
     """A capillary wave (λ = 10 mm, a₀ = 0.02 λ, equal densities and viscosities, the
     solver's own step and defaults) against Prosperetti's exact solution over two
     periods at 64, 96, 128 and 192 cells per wavelength: the interface widens as √N
-    (4, 4.33, 5 and 6.12 cells), the frequency error falls with N (-4.9, -2.7, -2.1,
-    -1.4 %) and the damping's from 96 cells (-5.1, +11.5, +5.6, +2.3 %). With W = 4
-    at every resolution and σ/ρ̄ at 0.05 in lattice units the wave at 128 cells
-    decayed twice as fast (+109 %), at 192 three times, and blew up at 64."""
+    (4, 4.33, 5 and 6.12 cells), the mobility is the largest accepted (g = 1), the
+    frequency error falls with N (-5.1, -2.8, -2.2, -1.5 %) and the damping's from 96
+    cells (-9.4, +7.6, +3.6, +0.9 %). With W = 4 at every resolution and half the
+    mobility the wave at 128 cells decayed twice as fast (+89 %), at 192 three times."""
     runs = [capillary_wave(n) for n in (64, 96, 128, 192)]
     widths = [r.sim.interface_width for r in runs]
     assert widths == pytest.approx([4.0, 4.330, 5.0, 6.124], abs=1e-3)
+    assert [r.sim.energy.growth for r in runs] == pytest.approx([1.0] * 4)
     frequency = [r.frequency_error for r in runs]
     assert frequency == sorted(frequency, reverse=True) and frequency[2] < 0.03, frequency
     damping = [r.error for r in runs]
-    assert damping[1] > damping[2] > damping[3] and max(damping) < 0.15 and damping[3] < 0.05, damping
+    assert damping[1] > damping[2] > damping[3] and max(damping) < 0.12 and damping[3] < 0.02, damping
     assert runs[3].rms < runs[2].rms < 0.1, [r.rms for r in runs]
 
 

@@ -81,38 +81,62 @@ def test_solver_refuses_before_allocating():
         tf.simulate(jet(1.0), resolution=100, verbose=False)
 
 
-def test_a_step_past_the_mapped_capillary_speed_is_chosen_within_half_of_it():
-    """A capillary wave at 128 cells per wavelength (σ = 0.141 N/m, ν = 10⁻⁵ m²/s):
-    the capillary limit's step would put σ/(ρ̄ν) at 4.2 (lattice units, σ/ρ̄ = 0.16)
-    past the 2.9 TRT holds, so the solver takes the step that keeps within half of
-    the map's limits (σ/ρ̄ = 0.025, half of SIGMA_STRONG, and σ/(ρ̄ν) ≤ 7.5); a forced step past the map
-    is refused with the largest step that the map accepts, and that step is accepted."""
+def test_a_step_past_the_mapped_capillary_coupling_is_chosen_within_half_of_it():
+    """A capillary wave at 128 cells per wavelength (σ = 0.141 N/m, ν = 10⁻⁵ m²/s, the
+    default mobility's growth g = 1): the capillary limit's step would put the coupling
+    (σ/ρ̄)(σ/(ρ̄ν))/g² at 0.666 (lattice units; σ/ρ̄ = 0.159, σ/(ρ̄ν) = 4.19) past
+    the 0.5 TRT holds, so the solver takes the step that keeps within half of it (K ∝
+    Δt³); a forced step past the map is refused with the largest step that the map
+    accepts, and that step is accepted."""
     scene = validation.capillary_wave_scene()
     p = tf.physics.plan(scene)
     dx = scene.size[0] / 128
     u = units.choose(scene, 128, "trt", formulation="pressure")
-    sigma_lu = u.surface_tension(validation.WAVE_SIGMA)
-    speed = sigma_lu / u.viscosity(validation.WAVE_NU)
-    assert sigma_lu == pytest.approx(units.CAPILLARY_TARGET * units.SIGMA_STRONG, rel=1e-6) and speed < 7.5
-    assert u.dt == pytest.approx(units.capillary_speed_step(p, "trt", dx, units.CAPILLARY_TARGET))
-    largest = units.capillary_speed_step(p, "trt", dx)
+    assert units.coupling(p, 0, 1, u.dt, dx, 1.0)[0] == pytest.approx(units.CAPILLARY_TARGET * 0.5, rel=1e-6)
+    assert u.dt == pytest.approx(units.coupling_step(p, "trt", dx, 1.0, units.CAPILLARY_TARGET))
+    largest = units.coupling_step(p, "trt", dx, 1.0)
     with pytest.raises(tf.UnstableParameters) as e:
         units.choose(scene, 128, "trt", dt=units.capillary_step(p, dx), formulation="pressure")
-    assert "capillary speed σ/(ρ̄ν) of lower/upper is 4.19 " in str(e.value)
+    assert "capillary coupling (σ/ρ̄)(σ/(ρ̄ν))/g² of lower/upper is 0.666 " in str(e.value)
     assert f"use a time step of at most {largest:.3g} s" in str(e.value)
+    assert "raise the mobility" not in str(e.value)  # g = 1 already
     ok = units.choose(scene, 128, "trt", dt=largest, formulation="pressure")
-    assert ok.surface_tension(validation.WAVE_SIGMA) / ok.viscosity(validation.WAVE_NU) == pytest.approx(2.9)
+    assert units.coupling(p, 0, 1, ok.dt, dx, 1.0)[0] == pytest.approx(0.5)
+    with pytest.raises(
+        tf.UnstableParameters, match=r"is 2 in .*growth g = 0.5\), over the 0.5 .*to a growth g of 1;"
+    ):
+        units.choose(scene, 128, "trt", dt=largest, formulation="pressure", growth=0.5)
+
+
+def test_a_mobility_below_the_default_is_put_to_the_coupling_bound():
+    """The wave at 64 cells with a forced step (σ/ρ̄ = 0.044) runs at the default
+    mobility (g = 1) and blew up at half of it (K = 0.548): that mobility is refused,
+    naming the growth that would hold, and runs with ``refuse_unstable=False``, the refusal kept."""
+    scene = validation.capillary_wave_scene()
+    options = stability.wave_options(64, 0.044, 0.5, "trt")
+    sim = tf.simulate(scene, resolution=64, dt=options["dt"], verbose=False)
+    assert sim.energy.growth == pytest.approx(1.0)
+    mobility = 0.5 * sim.energy.mobility
+    with pytest.raises(
+        tf.UnstableParameters, match=r"coupling .* is 0.548 .*growth g = 0.5\).*to a growth g of 0.523"
+    ):
+        tf.simulate(scene, resolution=64, dt=options["dt"], mobility=mobility, verbose=False)
+    anyway = tf.simulate(
+        scene, resolution=64, dt=options["dt"], mobility=mobility, verbose=False, refuse_unstable=False
+    )
+    assert anyway.energy.growth == pytest.approx(0.5) and "coupling" in anyway.units.overridden[0]
 
 
 @pytest.mark.parametrize(
     "tau_excess, sigma, expected",
-    [(0.1, 0.01, "trt"), (0.01, 0.1, "central"), (0.001, 0.1, "trt")],
+    [(0.1, 0.01, "trt"), (0.01, 0.1, "central"), (0.0005, 0.1, "trt")],
 )
 def test_several_fluids_take_the_central_moments_where_the_map_refuses_trt(tau_excess, sigma, expected):
     """With no collision named, TRT where the stability map accepts it; the central
     moments where it refuses TRT and accepts them (a drop in a shear flow at equal
-    densities with σ = 0.1 lattice: TRT blew up below τ - ½ = 0.3, the central moments
-    ran at 0.01); TRT, and its refusal, where both are refused (τ - ½ = 0.001)."""
+    densities with σ = 0.1 lattice: TRT blew up below τ - ½ = 0.1, the central moments
+    ran at 0.01 and 0.001); TRT, and its refusal, where both are refused (τ - ½ =
+    0.0005, under the map's floor)."""
     scene, options, _ = stability.sheared_drop(tau_excess, 1.0, sigma, None)
     collision, why = units.default_collision(scene, options["resolution"], dt=options["dt"])
     assert collision == expected

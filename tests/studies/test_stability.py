@@ -27,6 +27,13 @@ UNPREDICTED_FALLS = {(100.0, 32), (1000.0, 32), (1000.0, 48), (1000.0, 64), (100
 # the falling drop, the dam break and the demo run at those ratios and τ (with the
 # Allen-Cahn phase field the sheared drop at 1000 runs from τ - ½ = 0.1)
 UNPREDICTED_SHEAR = {("pressure", 100.0), ("pressure", 1000.0)}
+# refused although it ran: the capillary wave with BGK below a mobility growth g of ½ is
+# held to TRT's coupling bound (it ran K = 0.664 at g = ¼ and blew up at 0.672 at g = ⅛)
+OVER_REFUSED = {(128, 0.025, 0.25, "bgk")}
+
+
+def wave_key(inputs):
+    return tuple(inputs[k] for k in ("resolution", "sigma", "growth", "collision"))
 
 
 def test_committed_maps_refuse_exactly_what_blows_up():
@@ -39,11 +46,16 @@ def test_committed_maps_refuse_exactly_what_blows_up():
         stability.SIGMAS
     ) * len(stability.COLLISIONS) * len(stability.LATTICE_FORMULATIONS)
     assert len(maps["fall"]) == len(stability.FALL_RATIOS) * len(stability.FALL_RESOLUTIONS)
+    assert [wave_key(p["inputs"]) for p in maps["wave"]] == stability.wave_inputs()
     assert len(maps["sph"]) == len(stability.RATIOS) * len(stability.DT_FACTORS) * len(stability.FORMULATIONS)
     refused = {}
     for name, points in maps.items():
         refused[name] = [stability.refusal(name, p["inputs"]) is not None for p in points]
         refused_stable = [p["inputs"] for p, r in zip(points, refused[name]) if r and p["stable"]]
+        if name == "wave":
+            assert {wave_key(i) for i in refused_stable} == OVER_REFUSED
+            assert all(r or p["stable"] for p, r in zip(points, refused[name])), "an accepted wave blew up"
+            continue
         assert not refused_stable, (name, refused_stable)
         key = {"lbm": "formulation", "fall": "resolution", "sph": "formulation"}[name]
         holes = {
@@ -59,6 +71,7 @@ def test_committed_maps_refuse_exactly_what_blows_up():
         )
     assert sum(refused["lbm"]) >= 40  # the map reaches past the bounds
     assert sum(refused["sph"]) >= 20
+    assert sum(refused["wave"]) >= 60 and sum(not r for r in refused["wave"]) >= 50
     assert {(p["inputs"]["ratio"], p["inputs"]["resolution"]) for p in maps["fall"] if p["stable"]} >= {
         (10.0, 32),
         (100.0, 48),
@@ -86,23 +99,41 @@ def test_the_recomputed_refusals_are_the_recorded_ones():
         (0.01, 10.0, 0.01, "bgk", "pressure", False),
         (0.03, 100.0, 0.01, "bgk", "pressure", True),
         (0.1, 100.0, 0.01, "bgk", "pressure", False),
-        (0.001, 1.0, 0.01, "trt", "pressure", True),
-        (0.003, 1.0, 0.01, "trt", "pressure", False),  # σ/(ρ̄ν) 30 / 10
-        (0.1, 1.0, 0.1, "trt", "pressure", True),
-        (0.3, 1.0, 0.1, "trt", "pressure", False),  # σ/ρ̄ = 0.1
+        (0.01, 1.0, 0.1, "bgk", "pressure", True),
+        (0.03, 1.0, 0.1, "bgk", "pressure", False),  # coupling K 3 / 1 (g = 1)
+        (0.03, 1.0, 0.1, "trt", "pressure", True),
+        (0.1, 1.0, 0.1, "trt", "pressure", False),  # K 1 / 0.3
         (0.01, 100.0, 0.01, "trt", "pressure", False),  # TRT at ratio 100, τ - ½ = 0.01
         (0.03, 10.0, 0.01, "trt", "density", True),
         (0.1, 10.0, 0.01, "trt", "density", False),
         (0.1, 100.0, 0.01, "trt", "density", True),
         (0.3, 100.0, 0.01, "trt", "density", False),
         (0.3, 1000.0, 0.01, "trt", "density", True),  # the density formulation's limits
-        (0.001, 1.0, 0.1, "central", "pressure", True),  # σ/(ρ̄ν) 300
-        (0.003, 1.0, 0.1, "central", "pressure", False),  # 100, where TRT needs τ - ½ = 0.3
+        (0.001, 1.0, 0.1, "central", "pressure", False),  # K 30 (120 blew up at g = ½)
         (0.001, 100.0, 0.1, "central", "density", False),  # the density formulation at any τ
     ],
 )
 def test_lattice_refusals_match_the_runs(tau_excess, ratio, sigma, collision, formulation, refused):
     p = stability.lattice_point(tau_excess, ratio, sigma, collision, formulation)
+    assert (p.refused is not None) == refused, p.refused
+    assert p.stable != refused, p.reason
+
+
+@pytest.mark.parametrize(
+    "resolution, sigma, growth, collision, refused",
+    [
+        (64, 0.044, 0.5, "trt", True),  # K 0.548
+        (64, 0.1, 1.0, "trt", False),  # K 0.469
+        (64, 0.1, 0.5, "bgk", True),  # K 1.88
+        (64, 0.07, 0.5, "bgk", False),  # K 1.1
+        (64, 0.1, 0.25, "central", True),  # K 7.5
+        (64, 0.07, 0.25, "central", False),  # K 4.4
+    ],
+)
+def test_wave_refusals_match_the_runs(resolution, sigma, growth, collision, refused):
+    """The capillary wave with a forced step and mobility on both sides of the
+    coupling bound, per collision."""
+    p = stability.wave_point(resolution, sigma, growth, collision)
     assert (p.refused is not None) == refused, p.refused
     assert p.stable != refused, p.reason
 
