@@ -276,7 +276,7 @@ def coupling(p, i, j, dt, dx, growth):
     """(K, σ/ρ̄, σ/(ρ̄ν)) of the plan ``p``'s pair (i, j) at step ``dt`` and cell ``dx``
     (lattice units; ρ̄ the pair's mean density, ν the less viscous one's): the capillary
     coupling K = (σ/ρ̄)(σ/(ρ̄ν))/g² = σ²Δt³/(ρ̄²Δx⁴ν g²), with g the Cahn-Hilliard
-    mobility's growth factor on the grid-scale mode (``_mapped_limits``)."""
+    mobility's growth factor on the grid-scale mode (``energies.default_growth``)."""
     mean = (p.density[i] + p.density[j]) / 2
     sigma = p.sigma[i][j] * dt**2 / (mean * dx**3)
     speed = sigma / (min(p.viscosity[i], p.viscosity[j]) * dt / dx**2)
