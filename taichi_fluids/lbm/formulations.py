@@ -16,6 +16,17 @@ equilibrium's p, as Guo's half force enters u. Without it a falling drop at
 ratio 1000 builds a pressure dipole that grows with its speed (±0.1 lattice after
 2000 steps; ±10⁻³ with it).
 
+``VelocityFormulation`` carries the velocity itself (Fakhari, Mitchell, Leonardi &
+Bolster 2017, PRE 96, 053301, eqs. 11-16): Σf = p/(ρ(c) c_s²) = p*, Σf e = u, the
+equilibrium's momentum part at unit density, and the force (F - c_s² p* ∇ρ + F_μ)/ρ(c)
+with the viscous part F_μ = ν(∇u + ∇uᵀ)·∇ρ read from the arriving populations'
+non-equilibrium second moment, -(τ - ½)/τ Σ e e (f - f^eq)·∇ρ. What the phase
+field's own fluxes (the Allen-Cahn sharpening, the Cahn-Hilliard diffusion) take
+from ρ(c) in a cell then leaves its velocity alone, where the pressure formulation's
+momentum ρu, divided by the new ρ(c), speeds up the light side: a drop's impact at
+Re = 1000 and ratio 1000 ran away there within 200 steps (docs/validation.md,
+"Drop splash on a thin film"). The Allen-Cahn phase field takes it by default.
+
 ``DensityFormulation`` is the simple one, kept as a measured baseline: the
 populations carry the mixture's mass, Σf = ρ, with the textbook equilibrium and
 u = (Σ f e + F/2)/ρ; the force c_s²∇ρ(c) takes the jump c_s²Δρ out of the lattice
@@ -24,13 +35,15 @@ what parts them (the Cahn-Hilliard flux moves c, not mass) is pressure: it needs
 τ - ½ ≥ 0.1 with any contrast and blows up above ratio 100 (``units.RATIO_TAU``).
 
 Each method takes δ = Σh (the arriving populations' sum), ρ(c), ∇ρ(c) (zero
-without density contrast) and u, and is fused into the phase-field step.
+without density contrast) and u, and is fused into the phase-field step; ``force``
+also the arriving populations h, their momentum j and τ.
 """
 
 from dataclasses import dataclass
 
 import taichi as ti
 
+from .collision import equilibrium
 from .forcing import contrast_source
 from .lattice import CS2
 
@@ -43,6 +56,7 @@ class PressureFormulation:
     contrast: bool
     key = "pressure"
     rest_density_in_populations = False  # the populations start at p = 0
+    carries_velocity = False  # their momentum is ρ(c) u
 
     @ti.func
     def density(self, delta, rho_c):
@@ -50,7 +64,7 @@ class PressureFormulation:
         return rho_c
 
     @ti.func
-    def force(self, force, grad_rho):
+    def force(self, lat: ti.template(), force, grad_rho, delta, rho, h, j, tau):
         return force
 
     @ti.func
@@ -82,6 +96,7 @@ class DensityFormulation:
     contrast: bool
     key = "density"
     rest_density_in_populations = True  # the populations start at rest at ρ(c)
+    carries_velocity = False
 
     @ti.func
     def density(self, delta, rho_c):
@@ -89,7 +104,7 @@ class DensityFormulation:
         return 1 + delta
 
     @ti.func
-    def force(self, force, grad_rho):
+    def force(self, lat: ti.template(), force, grad_rho, delta, rho, h, j, tau):
         return force + CS2 * grad_rho
 
     @ti.func
@@ -105,4 +120,51 @@ class DensityFormulation:
         return s_even
 
 
-FORMULATIONS = {f.key: f for f in (PressureFormulation, DensityFormulation)}
+@ti.data_oriented
+@dataclass(frozen=True)
+class VelocityFormulation:
+    """Σf = p/(ρ(c) c_s²), Σf e = u; ``contrast``: the fluids' densities differ."""
+
+    contrast: bool
+    key = "velocity"
+    rest_density_in_populations = False
+    carries_velocity = True  # the equilibrium and the collision see unit density
+
+    @ti.func
+    def density(self, delta, rho_c):
+        """The density of the mixture, ρ(c) (gravity's and the read-out's)."""
+        return rho_c
+
+    @ti.func
+    def force(self, lat: ti.template(), force, grad_rho, delta, rho, h, j, tau):
+        """(F - c_s² p* ∇ρ + F_μ)/ρ, F_μ from the non-equilibrium of h about the
+        equilibrium at the velocity without it (Fakhari et al. 2017, eq. 16)."""
+        f = force
+        if ti.static(self.contrast):
+            f -= CS2 * delta * grad_rho
+            even, odd = equilibrium(lat, delta, 1.0, j + f / (2 * rho))
+            pi = ti.Matrix.zero(float, lat.dim, lat.dim)
+            for i in ti.static(range(lat.q)):
+                ne = h[i] - even[i] - odd[i]
+                for a in ti.static(range(lat.dim)):
+                    for b in ti.static(range(lat.dim)):
+                        if ti.static(lat.c[i][a] * lat.c[i][b] != 0):
+                            pi[a, b] += ne * lat.c[i][a] * lat.c[i][b]
+            f -= (tau - 0.5) / tau * (pi @ grad_rho)
+        return f / rho
+
+    @ti.func
+    def pressure(self, delta, rho, rho_c, u, grad_rho):
+        """c_s² p* ρ(c)."""
+        return CS2 * delta * rho_c
+
+    @ti.func
+    def zeroth(self, delta, p):
+        return delta
+
+    @ti.func
+    def source(self, lat: ti.template(), s_even, u, grad_rho):
+        return s_even
+
+
+FORMULATIONS = {f.key: f for f in (PressureFormulation, DensityFormulation, VelocityFormulation)}

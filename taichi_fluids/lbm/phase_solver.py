@@ -42,7 +42,8 @@ class PhaseFieldSolver(LatticeSolver):
     some of them mix, ``GroupedEnergy`` (phases of mixing fluids).
     ``phase_equation`` 'allen-cahn' (two immiscible fluids, no wetting) evolves c by
     the conservative Allen-Cahn equation instead (``energies.AllenCahnEnergy``).
-    ``formulation`` is 'pressure' (the default) or 'density' (``formulations``).
+    ``formulation`` is 'pressure' (the default with Cahn-Hilliard), 'velocity' (the
+    default with Allen-Cahn) or 'density' (``formulations``).
     TRT is the default collision here (BGK lets the spurious currents of a static
     drop at density ratio 1000 grow), and the central moments where the stability
     map refuses TRT and accepts them (``units.default_collision``). Its kernels sweep cell by cell
@@ -65,10 +66,12 @@ class PhaseFieldSolver(LatticeSolver):
         mobility=None,
         kappa=None,
         phase_equation="cahn-hilliard",
-        formulation="pressure",
+        formulation=None,
         verbose=True,
         **options,
     ):
+        if formulation is None:
+            formulation = "velocity" if phase_equation == "allen-cahn" else "pressure"
         if interface_width is None:
             interface_width = default_width(phase_equation, resolution)
         if not interface_width >= 2:
@@ -171,16 +174,21 @@ class PhaseFieldSolver(LatticeSolver):
 
     def _load_concentration(self, c, u, flow):
         """The first N-1 fluids' c (cells × N-1; 0 in solids) as the evolved variables,
-        μ, and g at equilibrium; with ``flow`` also f, at p = 0 (the density formulation:
-        at rest density ρ(c)) with the momentum ρ(c) u."""
+        μ, and g at equilibrium; with ``flow`` also f, at the fill's hydrostatic pressure
+        (``_hydrostatic``; the density formulation: at its rest density ρ(c) besides) with
+        the momentum ρ(c) u (the velocity formulation: u)."""
         c = self.energy.to_variables(c)
         c = np.where(self.solid_mask()[..., None], 0, c).astype(self.dtype)
         self.c.from_numpy(c)
         if flow:
             rho = np.ones(self.shape, self.dtype)
             self._density_kernel(rho)
-            drho = rho - 1 if self.formulation.rest_density_in_populations else np.zeros_like(rho)
-            self._init_kernel(self.f, self.current, drho, rho, np.asarray(u, self.dtype))
+            drho, m = self._hydrostatic(self.rho_k[self.plan.fill]), rho
+            if self.formulation.rest_density_in_populations:
+                drho += rho - 1
+            if self.formulation.carries_velocity:
+                drho, m = drho / rho, np.ones_like(rho)
+            self._init_kernel(self.f, self.current, drho, m, np.asarray(u, self.dtype))
         self._potential_kernel()
         for k in range(self.n_evolved):
             self._ch_init_kernel(self.g[k], self.current, u, k)
@@ -368,10 +376,13 @@ class PhaseFieldSolver(LatticeSolver):
         force = self.energy.capillary(self.mu[x], grad_c)
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
-        force = self.formulation.force(force, grad_rho)
-        u = (j + force / 2) / rho
+        force = self.formulation.force(self.lattice, force, grad_rho, delta, rho, h, j, tau)
+        m = rho  # the density of the populations' momentum
+        if ti.static(self.formulation.carries_velocity):
+            m = 1.0
+        u = (j + force / 2) / m
         p = self.formulation.pressure(delta, rho, rho_c, u, grad_rho)
-        return h, delta, rho, u, force, tau, grad_rho, p, grad_c
+        return h, delta, rho, m, u, force, tau, grad_rho, p, grad_c
 
     @ti.func
     def _phase_cell(self, step: ti.template(), x, interior: ti.template()):
@@ -379,13 +390,13 @@ class PhaseFieldSolver(LatticeSolver):
         its ρ, p and u into ``moments`` too."""
         b, dst, out = step
         if self._is_fluid(x):
-            h, delta, rho, u, force, tau, grad_rho, p, grad_c = self._flow(b, x, interior)
+            h, delta, rho, m, u, force, tau, grad_rho, p, grad_c = self._flow(b, x, interior)
             if out:
                 self.moments[x] = ti.Vector([rho, p] + [u[d] for d in ti.static(range(self.lattice.dim))])
             s_even, s_odd = guo_source(self.lattice, u, force)
             s_even = self.formulation.source(self.lattice, s_even, u, grad_rho)
-            eq_even, eq_odd = equilibrium(self.lattice, self.formulation.zeroth(delta, p), rho, u)
-            h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau, rho, u)
+            eq_even, eq_odd = equilibrium(self.lattice, self.formulation.zeroth(delta, p), m, u)
+            h = self.collision.collide(self.lattice, h, eq_even, eq_odd, s_even, s_odd, tau, m, u)
             for i in ti.static(range(self.lattice.q)):
                 self.f[dst, i, x] = h[i]
             grad_mu = ti.Matrix.zero(float, self.energy.n_potentials, self.lattice.dim)

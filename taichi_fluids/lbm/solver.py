@@ -188,6 +188,25 @@ class LatticeSolver(Simulation):
             u[self.solid.to_numpy() != 0] = 0
         return u
 
+    def _hydrostatic(self, rho):
+        """p/c_s² per cell of a fluid of lattice density ``rho`` at rest under gravity,
+        p = ρ g·x along the axes gravity acts on that are not periodic (along those it
+        drives a flow), zero on average over the fluid cells. The flow starts there
+        rather than at a uniform pressure, which gravity's onset would turn into a
+        pressure wave of amplitude ρgH that the walls reflect for the rest of the run.
+        With several fluids ``rho`` is the fill's: a bubble starts at the pressure of
+        the liquid around it and a falling drop at the air's (docs/validation.md,
+        "Rising bubble", on why not each column's weight)."""
+        x = self.cell_centres() / self.units.dx
+        p = np.zeros(self.shape)
+        for d, g in enumerate(self.gravity):
+            if not self.scene.periodic(d):
+                p += rho * g * x[..., d]
+        fluid = ~self.solid_mask()
+        if fluid.any():
+            p -= p[fluid].mean()
+        return (p / CS2).astype(self.dtype)
+
     @ti.kernel
     def _init_kernel(
         self,
@@ -415,13 +434,8 @@ class LBMSolver(LatticeSolver):
             solver.boundaries.cells(solver._step_cell, (src, dst))
 
         self._step_kernel = step
-        self._init_kernel(
-            self.f,
-            self.current,
-            np.zeros(self.shape, self.dtype),
-            np.ones(self.shape, self.dtype),
-            self._initial_velocity(),
-        )
+        drho = self._hydrostatic(1.0)
+        self._init_kernel(self.f, self.current, drho, 1 + drho, self._initial_velocity())
         self._ready(verbose)
 
     @ti.func

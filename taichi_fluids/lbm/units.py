@@ -147,7 +147,7 @@ def choose(
     """Lattice units for ``scene`` at ``resolution`` cells along x.
 
     ``velocity`` (m/s) overrides the estimated top speed; ``dt`` (s) forces the
-    time step; ``formulation`` is the phase field's ('pressure' or 'density'; None
+    time step; ``formulation`` is the phase field's ('pressure', 'velocity' or 'density'; None
     for one fluid); ``growth`` the Cahn-Hilliard mobility's growth factor
     (``energies.default_growth`` by default).
     τ ≤ 1 applies to the most viscous fluid, the safe bound on τ to

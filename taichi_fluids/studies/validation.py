@@ -375,6 +375,69 @@ def dam_break(n=16, ratio=833.0, nu_water=None, until=3.3, samples=33, **options
     return Result(error, seconds, work, sim, {"T": float(t[-1]), "front": float(z[-1])})
 
 
+# Hysing et al. (2009), Int. J. Numer. Meth. Fluids 60, 1259, test case 1 (TP2D, finest
+# grid): the rising bubble's largest rise velocity and when, and its centroid at t = 3.
+BUBBLE_RISE = (0.2417, 0.9213)  # m/s, s
+BUBBLE_CENTROID = 1.0813  # m
+
+
+def rising_bubble_scene():
+    """Hysing et al.'s case 1: a bubble (ρ = 100 kg/m³, μ = 1 Pa s) of radius 0.25 m at
+    (0.5, 0.5) m in a liquid (ρ = 1000 kg/m³, μ = 10 Pa s) filling a 1 × 2 m box, σ =
+    24.5 N/m, g = 0.98 m/s²; no-slip floor and lid, free-slip sides."""
+    liquid, bubble = tf.Fluid("liquid", 1000.0, 0.01), tf.Fluid("bubble", 100.0, 0.01)
+    return tf.Scene(
+        size=(1.0, 2.0),
+        fluids=[bubble, liquid],
+        fill="liquid",
+        pairs={("bubble", "liquid"): tf.Immiscible(24.5)},
+        regions=[tf.Region("bubble", tf.Circle((0.5, 0.5), 0.25))],
+        gravity=(0.0, -0.98),
+        boundary={"x": "free_slip"},
+    )
+
+
+def rising_bubble(n=32, until=3.0, samples=150, **options):
+    """``rising_bubble_scene`` on ``n`` cells across until ``until`` s (the Allen-Cahn
+    phase field unless ``options`` say otherwise: the Cahn-Hilliard concentration
+    overshoots at the bubble's rear and diverges by t = 0.7 s at 64 cells). The rise
+    velocity is the bubble's c-weighted mean vertical velocity. Error: the largest rise
+    velocity's relative distance from Hysing et al.'s ``BUBBLE_RISE``; details: that
+    velocity and its time, the centroid at the end, and ``wobble``: the rms of the rise
+    velocity about a quartic fitted over t = 0.1-1 s (pressure waves between the
+    walls show there), with the series t, v."""
+    options = {"phase_equation": "allen-cahn", **options}
+    sim = tf.simulate(rising_bubble_scene(), resolution=n, verbose=False, **options)
+    height = (np.arange(sim.shape[1]) + 0.5) * sim.units.dx
+    times, rise, centroid, clock = [], [], [], Stopwatch()
+    for _ in sim.chunks(until, samples):
+        f = sim.lattice_fields()
+        c = f["concentration"]["bubble"]
+        times.append(sim.time)
+        rise.append(float((c * f["u"][..., 1]).sum() / c.sum()) * sim.units.dx / sim.units.dt)
+        centroid.append(float((c * height).sum() / c.sum()))
+        clock.lap(sim)
+    seconds, work = clock.result(sim)
+    t, v = np.array(times), np.array(rise)
+    early = (t >= 0.1) & (t <= 1.0)
+    wobble = float(np.std(v[early] - np.polyval(np.polyfit(t[early], v[early], 4), t[early])))
+    top = int(np.argmax(v))
+    return Result(
+        abs(v[top] / BUBBLE_RISE[0] - 1),
+        seconds,
+        work,
+        sim,
+        {
+            "rise": float(v[top]),
+            "at": float(t[top]),
+            "centroid": centroid[-1],
+            "wobble": wobble,
+            "t": t.tolist(),
+            "v": v.tolist(),
+        },
+    )
+
+
 # Josserand & Zaleski (2003), Phys. Fluids 15, 1650: the neck of a drop splashing on a
 # thin film of its own liquid spreads as r/D = C √(Ut/D), C ≈ 1.1.
 SPLASH_C = 1.1

@@ -17,6 +17,7 @@ from taichi_fluids.studies.validation import (
     laplace_lattice,
     max_speed,
     pressure_jump,
+    rising_bubble,
     sigma_si,
 )
 
@@ -54,11 +55,13 @@ def test_a_flat_interface_keeps_its_width_and_bounds():
     assert "Allen-Cahn, M = 0.1" in sim.describe()
 
 
+@pytest.mark.portable
 @pytest.mark.parametrize("ratio", [1.0, 1000.0])
 def test_laplace_law_and_a_quiet_drop(ratio):
-    """A drop of radius 16 at rest: Δp is 6.4 % below σ/R at ratio 1 and 1000 alike
-    (the Cahn-Hilliard step: 0.8 %; the sharpened profile is not the free energy's
-    minimiser), spurious speeds below 10⁻⁴ (lattice)."""
+    """A drop of radius 16 at rest: Δp is 6.4 % below σ/R at ratio 1 (the Cahn-Hilliard
+    step: 0.8 %; the sharpened profile is not the free energy's minimiser) and 2.2 %
+    at ratio 1000 with the velocity formulation (the pressure formulation: 6.4 %),
+    spurious speeds below 10⁻⁴ (lattice)."""
     if ratio == 1.0:
         r = laplace_lattice(16, **AC)
         error, spurious = r.error, r.spurious
@@ -67,14 +70,16 @@ def test_laplace_law_and_a_quiet_drop(ratio):
         sim.step(10_000)
         error = abs(pressure_jump(sim) / (sim.energy.surface_tension() / 16) - 1)
         spurious = max_speed(sim)
-    assert 0.03 < error < 0.08 and spurious < 1e-4, (error, spurious)
+    low, high = (0.03, 0.08) if ratio == 1.0 else (0.0, 0.04)
+    assert low < error < high and spurious < 1e-4, (error, spurious)
 
 
 def test_water_column_collapses_in_air_like_martin_and_moyce():
     """The dam break at density ratio 833 (air's kinematic viscosity 15 times water's,
     water's raised to 5.3·10⁻⁵ m²/s at 24 cells per column width) with the central
     moments runs to T = 3.3, its surge front within 10 % of Martin & Moyce from T = 1.5
-    (5.8 %); with Cahn-Hilliard it blew up by T = 0.6 in every setting."""
+    (3.8 %; the pressure formulation: 5.8 %); with Cahn-Hilliard it blew up by T = 0.6
+    in every setting."""
     r = dam_break(24, 833.0, collision="central", **AC)
     assert r.details["T"] > 3.29 and r.error < 0.10, (r.details, r.error)
 
@@ -82,10 +87,11 @@ def test_water_column_collapses_in_air_like_martin_and_moyce():
 def test_a_drop_splashing_on_a_film_spreads_like_josserand_and_zaleski():
     """A drop (64 cells across) hitting a film 0.2 D deep of its own liquid in air
     (ratio 1000, air's viscosity 15 times the liquid's), Re = 300, We = 1000, the
-    central moments: after contact (delayed to Ut/D = 0.10 by the gas cushion) the
-    neck spreads as r/D = C √(Ut/D) with C = 1.17 against Josserand & Zaleski's 1.1
-    until the ejecta sheet lands on the film (Ut/D = 0.54); the free fit's exponent
-    is 0.39. Amounts exact, the run finite to Ut/D = 1."""
+    central moments and the velocity formulation: after contact (delayed to Ut/D =
+    0.13 by the gas cushion) the neck spreads as r/D = C √(Ut/D) with C = 1.15
+    against Josserand & Zaleski's 1.1 until the ejecta sheet lands on the film
+    (Ut/D = 0.43); the free fit's exponent is 0.30. Amounts exact, the run finite
+    to Ut/D = 1."""
     r = film_splash(64, re=300.0, we=1000.0)
     assert r.error < 0.10, r.details["C_half"]
     assert 0.4 < r.details["until"] and 0.25 < r.details["exponent"] < 0.6, r.details
@@ -94,6 +100,36 @@ def test_a_drop_splashing_on_a_film_spreads_like_josserand_and_zaleski():
         film_splash_scene(300.0, 1000.0), resolution=192, verbose=False, collision="central", **AC
     )
     assert exact(r.sim.amounts()) == exact(start.amounts())
+
+
+def test_a_splash_at_reynolds_1000_runs_on_the_velocity_formulation():
+    """The same splash at Re = 1000 on 32 cells across: the velocity formulation runs
+    it to Ut/D = 1 (largest speed 0.038, lattice) and the neck spreads with C = 1.08
+    (exponent 0.26); the pressure formulation ran away on the light side of the
+    interface within 200 steps."""
+    r = film_splash(32, re=1000.0, we=1000.0)
+    assert r.error < 0.10 and 0.15 < r.details["exponent"] < 0.6, r.details
+    assert r.details["t"][-1] > 0.99 and r.details["speed"] < 0.1, r.details
+    start = tf.simulate(
+        film_splash_scene(1000.0, 1000.0), resolution=96, verbose=False, collision="central", **AC
+    )
+    assert exact(r.sim.amounts()) == exact(start.amounts())
+    with pytest.raises(tf.SimulationDiverged):
+        film_splash(32, re=1000.0, we=1000.0, until=0.3, formulation="pressure")
+
+
+def test_rising_bubble_follows_hysing_and_rises_smoothly():
+    """Hysing et al.'s (2009) rising bubble, case 1 (density ratio 10), at 32 and 64
+    cells across: the largest rise velocity 10.2 % / 2.2 % under their 0.2417 m/s,
+    the centroid at t = 3 s 1.6 % / 0.8 % under their 1.0813 m; the rise velocity's
+    wobble about a smooth curve (pressure waves between the lid and the floor)
+    0.0022 / 0.0028 m/s, where a start at uniform pressure gave 0.013 m/s (5.7 % of
+    the rise). The pressure formulation at 64 cells: 5.8 % and 4.9 % under."""
+    coarse, fine = rising_bubble(32), rising_bubble(64)
+    assert fine.error < 0.05 and coarse.error < 0.13, (coarse.error, fine.error)
+    for r in (coarse, fine):
+        assert abs(r.details["centroid"] / 1.0813 - 1) < 0.03, r.details["centroid"]
+        assert r.details["wobble"] < 0.005, r.details["wobble"]
 
 
 def test_allen_cahn_refuses_what_it_does_not_hold():

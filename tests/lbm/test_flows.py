@@ -139,6 +139,24 @@ def test_free_slip_walls_accelerate_freely():
     assert np.abs(sim.fields()["velocity"][..., 1]).max() < 1e-9
 
 
+def test_still_fluid_under_gravity_starts_at_its_hydrostatic_pressure():
+    """A closed box of water at rest under gravity starts at its hydrostatic pressure
+    (``LatticeSolver._hydrostatic``): over 1000 steps its speeds stay below 0.003 m/s
+    (0.00094); from a uniform pressure, gravity's onset launched a pressure wave that
+    reached 0.017 m/s."""
+    water = tf.Fluid("water", 1000.0, 1e-2)
+    sim = tf.simulate(
+        tf.Scene(size=(0.1, 0.2), fluids=[water], gravity=(0.0, -9.81)), resolution=16, verbose=False
+    )
+    p = sim.fields()["pressure"][0]  # (cells beside the walls read their bounced populations)
+    assert np.allclose(np.diff(p)[1:-1], -1000.0 * 9.81 * sim.units.dx, rtol=0.01)
+    peak = 0.0
+    for _ in range(20):
+        sim.step(50)
+        peak = max(peak, float(np.abs(sim.fields()["velocity"]).max()))
+    assert peak < 0.003, peak
+
+
 def test_blow_up_is_reported_and_state_kept():
     """A flow far faster than the step was planned for is caught at the next check
     with the step and the place, and the last good state comes back, with the place

@@ -481,10 +481,10 @@ def test_dam_break_at_ratio_100_follows_martin_moyce():
     """A water column (a wide, 2a high, 24 cells per a) collapsing under a fluid 100
     times lighter, central moments, water's viscosity raised to 5.3·10⁻⁵ m²/s
     (Re = √(ga) a/ν = 800): the surge front within 10 % of Martin & Moyce (1952)
-    from T = t√(2g/a) = 1.5 to 3.3 (7.9 % at 24 cells, 3.5 % at 32)."""
+    from T = t√(2g/a) = 1.5 to 3.3 (4.8 % at 24 cells, 2.4 % at 32)."""
     r = dam_break(24, ratio=100.0, collision="central")
     assert r.error < 0.10, r.details
-    assert r.T > 3.29 and r.front > 3.6, r.details  # it ran to T = 3.3 (front 3.75; Martin & Moyce 4.07)
+    assert r.T > 3.29 and r.front > 3.6, r.details  # it ran to T = 3.3 (front 3.88; Martin & Moyce 4.07)
 
 
 @pytest.mark.parametrize(
