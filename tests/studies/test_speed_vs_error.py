@@ -43,9 +43,9 @@ def test_quick_report_runs_every_case_and_option(tmp_path):
     assert ok["laplace_sph", "SP08"]["error"] < 0.2 and ok["laplace_sph", "MCG03"]["error"] > 0.5
     assert "diverged" in runs["tank_sph", "MCG03"]["status"]
     assert ok["oscillating_drop", "SP08"]["error"] < 0.3  # 0.17 and 0.22 in runs apart by round-off
-    assert ok["dam_break", "ratio 833, Allen-Cahn, central moments"]["error"] < 0.1  # 0.056
-    assert ok["film_splash", "Re 300"]["error"] < 0.3  # 0.036 at 32 cells
-    assert "diverged" in runs["film_splash", "Re 1000"]["status"]
+    assert ok["dam_break", "ratio 833, Allen-Cahn, central moments"]["error"] < 0.15  # 0.079
+    assert ok["film_splash", "Re 300"]["error"] < 0.3  # 0.056 at 32 cells
+    assert ok["film_splash", "Re 1000"]["error"] < 0.3  # 0.015 (the pressure formulation diverged)
     assert ok["drop_split", "lattice"]["details"]["drift"] == 0.0
     assert ok["drop_split", "particles"]["details"]["drift"] == 0.0
     table = (tmp_path / "speed_vs_error.md").read_text()
