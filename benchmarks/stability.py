@@ -1,6 +1,8 @@
 """Stability maps (``taichi_fluids.studies.stability``): the lattice over τ - ½, density
 ratio and surface tension for BGK, TRT and central moments and both formulations (pressure, density); the
-demo's falling drop over density ratio and resolution; the capillary wave over a
+demo's falling drop over density ratio and resolution (Cahn-Hilliard; Allen-Cahn at ratio
+1000 with equal and air-like viscosities); the drop splashing on a film at ratio 1000 over
+Reynolds and Weber numbers; the capillary wave over a
 forced time step (σ/ρ̄ in lattice units) and the mobility at 64 and 128 cells per
 wavelength for BGK, TRT and central moments; particles over density
 ratio and the time-step factor for the three formulations. Each point: refused
@@ -12,7 +14,7 @@ up front or not, stable or not. Writes ``stability.json``, ``stability.md`` and
 
 ``--only`` runs that map again and keeps the others from the latest ``stability.json``;
 ``--only lbm --collision C --formulation F --ratio R`` (each repeatable) runs only
-those lattice points again and keeps the rest.
+those lattice points again and ``--only fall --phase P`` only those falls, keeping the rest.
 """
 
 import argparse
@@ -47,12 +49,21 @@ MAPS = {  # name: (run, title, row input, its label, column input, its label, pa
     ),
     "fall": (
         stability.falling_map,
-        "Lattice: the demo's drop falling onto its wedge",
+        "Lattice: the demo's drop falling onto its wedge, the solver's time step and collision",
         "ratio",
         "density ratio",
         "resolution",
         "cells across",
-        lambda p: "TRT, pressure formulation, the solver's time step",
+        lambda p: f"{p.inputs['phase_equation']}, ν_light/ν_drop = {p.inputs['viscosity_ratio']:g}",
+    ),
+    "splash": (
+        stability.splash_map,
+        "Lattice: a drop splashing on a film at density ratio 1000 (Allen-Cahn)",
+        "re",
+        "Reynolds number",
+        "we",
+        "Weber number",
+        lambda p: f"{p.inputs['resolution']} cells per D, {p.inputs['collision']}, {p.inputs['formulation']}",
     ),
     "wave": (
         stability.wave_map,
@@ -134,20 +145,26 @@ def plot(points, path, x, y, panel, xlabel, ylabel):
     plt.close(fig)
 
 
-def merged(earlier, fresh):
-    """The lattice map's points in its order: ``fresh`` where they were run again, the
+KEYS = {  # name: (the inputs that tell its points apart, their order)
+    "lbm": (("tau_excess", "ratio", "sigma", "collision", "formulation"), stability.lattice_inputs),
+    "fall": (("ratio", "resolution", "phase_equation", "viscosity_ratio"), stability.falling_inputs),
+}
+
+
+def merged(name, earlier, fresh):
+    """The map ``name``'s points in its order: ``fresh`` where they were run again, the
     ``earlier`` ones (as stored) elsewhere; points in neither are left out, and said."""
+    names, order = KEYS[name]
 
     def key(inputs):
-        return tuple(inputs[k] for k in ("tau_excess", "ratio", "sigma", "collision", "formulation"))
+        return tuple(inputs[k] for k in names)
 
     points = {key(p["inputs"]): stability.Point(**p) for p in earlier}
     points.update({key(p.inputs): p for p in fresh})
-    order = stability.lattice_inputs()
-    missing = [k for k in order if k not in points]
+    missing = [k for k in order() if k not in points]
     if missing:
-        print(f"the lattice map lacks {len(missing)} points (e.g. {missing[0]}): run them too")
-    return [points[k] for k in order if k in points]
+        print(f"the {name} map lacks {len(missing)} points (e.g. {missing[0]}): run them too")
+    return [points[k] for k in order() if k in points]
 
 
 def main(argv=None):
@@ -156,6 +173,7 @@ def main(argv=None):
     ap.add_argument("--collision", action="append", choices=stability.COLLISIONS)
     ap.add_argument("--formulation", action="append", choices=stability.LATTICE_FORMULATIONS)
     ap.add_argument("--ratio", action="append", type=float, choices=stability.RATIOS)
+    ap.add_argument("--phase", action="append", choices=stability.FALL_PHASES)
     ap.add_argument("--arch", default=None)
     ap.add_argument("--out", default=str(RESULTS))
     args = ap.parse_args(argv)
@@ -169,15 +187,22 @@ def main(argv=None):
     )
     maps, lines = {}, ["Stability maps: S stable, U unstable, (…) refused up front.", ""]
     for name, (run, title, row, row_label, column, label, panel) in MAPS.items():
-        if name == "lbm" and args.only == "lbm" and (args.collision or args.formulation or args.ratio):
+        some = {
+            "lbm": (args.collision or args.formulation or args.ratio)
+            and (
+                lambda: stability.lattice_map(
+                    args.collision or stability.COLLISIONS,
+                    args.formulation or stability.LATTICE_FORMULATIONS,
+                    args.ratio or stability.RATIOS,
+                )
+            ),
+            "fall": args.phase and (lambda: stability.falling_map(args.phase)),
+        }.get(name)
+        if args.only == name and some:
             t0 = time.perf_counter()
-            fresh = stability.lattice_map(
-                args.collision or stability.COLLISIONS,
-                args.formulation or stability.LATTICE_FORMULATIONS,
-                args.ratio or stability.RATIOS,
-            )
+            fresh = some()
             print(f"{name} map: {len(fresh)} points in {time.perf_counter() - t0:.0f} s")
-            points = maps[name] = merged(earlier.get(name, []), fresh)
+            points = maps[name] = merged(name, earlier.get(name, []), fresh)
         elif args.only in (None, name):
             t0 = time.perf_counter()
             points = maps[name] = run()

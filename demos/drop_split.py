@@ -14,8 +14,8 @@ writes PNG snapshots.
     python demos/drop_split.py --ratio 1000 --viscosity-ratio 15   # water in air
 
 Above a density ratio of 100 the lattice's phase field follows the conservative
-Allen-Cahn equation (``phase_equation``), which holds water in air where the
-Cahn-Hilliard step blows up in flight (docs/stability.md).
+Allen-Cahn equation by default (``phase_equation``), which holds water in air where
+the Cahn-Hilliard step blows up on landing (docs/stability.md).
 """
 
 import dataclasses
@@ -29,7 +29,6 @@ BASE, RUN, RESOLUTION = common.scene_file("drop_split", lbm_3d=96, sph_3d=32)
 WIDTH = BASE.size[0]  # m
 DURATION = RUN["duration"]  # s
 RATIO = BASE.fluids[0].density / BASE.fluids[1].density  # drop / light fluid
-ALLEN_CAHN_ABOVE = 100  # density ratio
 
 
 def scene(dim, ratio, viscosity_ratio=1.0):
@@ -62,10 +61,7 @@ def main(argv=None):
     arch = tf.init(args.arch)
     sc = scene(args.dim, args.ratio, args.viscosity_ratio)
     print(f"density ratio {args.ratio:g}, viscosity ratio {args.viscosity_ratio:g}")
-    settings = RUN
-    if args.ratio > ALLEN_CAHN_ABOVE:
-        settings = {**RUN, "lbm": {**RUN["lbm"], "phase_equation": "allen-cahn"}}
-    run = common.Run(sc, args, RESOLUTION, settings)
+    run = common.Run(sc, args, RESOLUTION, RUN)
     history = []
     for steps, _ in run:
         c, solid = run.snapshot("drop")

@@ -609,6 +609,22 @@ class GroupedEnergy:
 
 
 PHASE_EQUATIONS = ("cahn-hilliard", "allen-cahn")
+ALLEN_CAHN_ABOVE = 100.0  # density ratio
+
+
+def default_phase_equation(plan):
+    """The phase equation when none is named, and why: the conservative Allen-Cahn one
+    for two immiscible fluids without wetting walls above a density ratio of
+    ``ALLEN_CAHN_ABOVE``, where drops falling onto the demo's wedge blew up with
+    Cahn-Hilliard at every resolution of the stability map and landed with Allen-Cahn
+    (docs/stability.md); Cahn-Hilliard elsewhere."""
+    ratio = plan.density_ratio
+    if plan.n_fluids == 2 and not plan.miscible[0][1] and not plan.wetting and ratio > ALLEN_CAHN_ABOVE:
+        return "allen-cahn", (
+            f"density ratio {ratio:.4g} > {ALLEN_CAHN_ABOVE:g} (impacts blew up with Cahn-Hilliard); "
+            "phase_equation='cahn-hilliard' keeps it"
+        )
+    return "cahn-hilliard", ""
 
 
 def default_width(equation, resolution):

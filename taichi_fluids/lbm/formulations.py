@@ -41,31 +41,57 @@ also the arriving populations h, their momentum j and τ.
 
 from dataclasses import dataclass
 
+import numpy as np
 import taichi as ti
 
-from .collision import equilibrium
 from .forcing import contrast_source
 from .lattice import CS2
 
 
 @ti.data_oriented
 @dataclass(frozen=True)
-class PressureFormulation:
-    """Σf = p/c_s²; ``contrast``: the fluids' densities differ (the u·∇ρ source)."""
+class Formulation:
+    """What the formulations share: the momentum at ρ(c), the force as it is, Σf^eq - 1 =
+    δ and the source as it is; ``contrast``: the fluids' densities differ."""
 
     contrast: bool
-    key = "pressure"
-    rest_density_in_populations = False  # the populations start at p = 0
-    carries_velocity = False  # their momentum is ρ(c) u
+    rest_density_in_populations = False  # the populations' rest state does not depend on ρ(c)
+
+    def initial(self, delta, rho):
+        """The populations' set-up for the hydrostatic δ and ρ(c) (arrays): their δ and
+        the density of their momentum."""
+        return delta, rho
 
     @ti.func
     def density(self, delta, rho_c):
-        """The density the momentum uses: ρ(c)."""
+        """The density of the mixture, ρ(c) (gravity's and the read-out's)."""
         return rho_c
+
+    @ti.func
+    def momentum_density(self, rho):
+        """The density of the populations' momentum: ρ."""
+        return rho
 
     @ti.func
     def force(self, lat: ti.template(), force, grad_rho, delta, rho, h, j, tau):
         return force
+
+    @ti.func
+    def zeroth(self, delta, p):
+        """Σf^eq - 1 of the equilibrium: δ."""
+        return delta
+
+    @ti.func
+    def source(self, lat: ti.template(), s_even, u, grad_rho):
+        return s_even
+
+
+@ti.data_oriented
+@dataclass(frozen=True)
+class PressureFormulation(Formulation):
+    """Σf = p/c_s², the u·∇ρ source where the densities differ."""
+
+    key = "pressure"
 
     @ti.func
     def pressure(self, delta, rho, rho_c, u, grad_rho):
@@ -90,13 +116,14 @@ class PressureFormulation:
 
 @ti.data_oriented
 @dataclass(frozen=True)
-class DensityFormulation:
+class DensityFormulation(Formulation):
     """Σf = ρ with the force c_s²∇ρ(c) (the simple baseline)."""
 
-    contrast: bool
     key = "density"
     rest_density_in_populations = True  # the populations start at rest at ρ(c)
-    carries_velocity = False
+
+    def initial(self, delta, rho):
+        return delta + rho - 1, rho
 
     @ti.func
     def density(self, delta, rho_c):
@@ -111,45 +138,37 @@ class DensityFormulation:
     def pressure(self, delta, rho, rho_c, u, grad_rho):
         return CS2 * (rho - rho_c)
 
-    @ti.func
-    def zeroth(self, delta, p):
-        return delta
-
-    @ti.func
-    def source(self, lat: ti.template(), s_even, u, grad_rho):
-        return s_even
-
 
 @ti.data_oriented
 @dataclass(frozen=True)
-class VelocityFormulation:
-    """Σf = p/(ρ(c) c_s²), Σf e = u; ``contrast``: the fluids' densities differ."""
+class VelocityFormulation(Formulation):
+    """Σf = p/(ρ(c) c_s²), Σf e = u: the equilibrium and the collision see unit density."""
 
-    contrast: bool
     key = "velocity"
-    rest_density_in_populations = False
-    carries_velocity = True  # the equilibrium and the collision see unit density
+
+    def initial(self, delta, rho):
+        return delta / rho, np.ones_like(rho)
 
     @ti.func
-    def density(self, delta, rho_c):
-        """The density of the mixture, ρ(c) (gravity's and the read-out's)."""
-        return rho_c
+    def momentum_density(self, rho):
+        """The populations carry u: 1."""
+        return 1.0
 
     @ti.func
     def force(self, lat: ti.template(), force, grad_rho, delta, rho, h, j, tau):
-        """(F - c_s² p* ∇ρ + F_μ)/ρ, F_μ from the non-equilibrium of h about the
-        equilibrium at the velocity without it (Fakhari et al. 2017, eq. 16)."""
+        """(F - c_s² p* ∇ρ + F_μ)/ρ, F_μ from the non-equilibrium second moment of h
+        about the equilibrium at the velocity without it, Σ e e h - c_s² δ I - v vᵀ
+        (Fakhari et al. 2017, eq. 16)."""
         f = force
         if ti.static(self.contrast):
             f -= CS2 * delta * grad_rho
-            even, odd = equilibrium(lat, delta, 1.0, j + f / (2 * rho))
-            pi = ti.Matrix.zero(float, lat.dim, lat.dim)
+            v = j + f / (2 * rho)
+            pi = -CS2 * delta * ti.Matrix.identity(float, lat.dim) - v.outer_product(v)
             for i in ti.static(range(lat.q)):
-                ne = h[i] - even[i] - odd[i]
                 for a in ti.static(range(lat.dim)):
                     for b in ti.static(range(lat.dim)):
                         if ti.static(lat.c[i][a] * lat.c[i][b] != 0):
-                            pi[a, b] += ne * lat.c[i][a] * lat.c[i][b]
+                            pi[a, b] += h[i] * lat.c[i][a] * lat.c[i][b]
             f -= (tau - 0.5) / tau * (pi @ grad_rho)
         return f / rho
 
@@ -157,14 +176,6 @@ class VelocityFormulation:
     def pressure(self, delta, rho, rho_c, u, grad_rho):
         """c_s² p* ρ(c)."""
         return CS2 * delta * rho_c
-
-    @ti.func
-    def zeroth(self, delta, p):
-        return delta
-
-    @ti.func
-    def source(self, lat: ti.template(), s_even, u, grad_rho):
-        return s_even
 
 
 FORMULATIONS = {f.key: f for f in (PressureFormulation, DensityFormulation, VelocityFormulation)}

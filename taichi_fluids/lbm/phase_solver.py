@@ -9,14 +9,14 @@ import itertools
 import numpy as np
 import taichi as ti
 
-from .. import runtime
+from .. import physics, runtime
 from ..physics import UnstableParameters
 from ..simulation import Amount
 from . import units as lbm_units
 from .boundary import Boundaries, Neighbours, cells_field
 from .collision import equilibrium
 from .concentration import FIXED_POINT, TAU_G, ch_equilibrium
-from .energies import default_width, energy_for
+from .energies import default_phase_equation, default_width, energy_for
 from .forcing import guo_source
 from .formulations import FORMULATIONS
 from .lattice import CS2, scalar_for_dim
@@ -41,7 +41,8 @@ class PhaseFieldSolver(LatticeSolver):
     or miscible, wetting), three or more ``ConsistentEnergy`` (immiscible) or, where
     some of them mix, ``GroupedEnergy`` (phases of mixing fluids).
     ``phase_equation`` 'allen-cahn' (two immiscible fluids, no wetting) evolves c by
-    the conservative Allen-Cahn equation instead (``energies.AllenCahnEnergy``).
+    the conservative Allen-Cahn equation instead (``energies.AllenCahnEnergy``), the
+    default for such a pair above a density ratio of 100 (``energies.default_phase_equation``).
     ``formulation`` is 'pressure' (the default with Cahn-Hilliard), 'velocity' (the
     default with Allen-Cahn) or 'density' (``formulations``).
     TRT is the default collision here (BGK lets the spurious currents of a static
@@ -65,11 +66,14 @@ class PhaseFieldSolver(LatticeSolver):
         interface_width=None,
         mobility=None,
         kappa=None,
-        phase_equation="cahn-hilliard",
+        phase_equation=None,
         formulation=None,
         verbose=True,
         **options,
     ):
+        self.phase_because = ""
+        if phase_equation is None:
+            phase_equation, self.phase_because = default_phase_equation(physics.plan(scene))
         if formulation is None:
             formulation = "velocity" if phase_equation == "allen-cahn" else "pressure"
         if interface_width is None:
@@ -183,11 +187,7 @@ class PhaseFieldSolver(LatticeSolver):
         if flow:
             rho = np.ones(self.shape, self.dtype)
             self._density_kernel(rho)
-            drho, m = self._hydrostatic(self.rho_k[self.plan.fill]), rho
-            if self.formulation.rest_density_in_populations:
-                drho += rho - 1
-            if self.formulation.carries_velocity:
-                drho, m = drho / rho, np.ones_like(rho)
+            drho, m = self.formulation.initial(self._hydrostatic(self.rho_k[self.plan.fill]), rho)
             self._init_kernel(self.f, self.current, drho, m, np.asarray(u, self.dtype))
         self._potential_kernel()
         for k in range(self.n_evolved):
@@ -236,11 +236,21 @@ class PhaseFieldSolver(LatticeSolver):
         )
         self._keep_good()
 
+    def _advice(self):
+        """Above a density ratio of 100 the velocity formulation and the Allen-Cahn phase
+        field ran what blew up without them (docs/stability.md)."""
+        if self.plan.density_ratio <= 100 or self.formulation.key == "velocity":
+            return ""
+        if self.energy.sharpens:
+            return ", or use formulation='velocity'"
+        return ", or use phase_equation='allen-cahn'"
+
     def describe(self):
         return (
             super().describe() + f"\n  phase field: W = {self.interface_width:g} cells, "
             f"{self.energy.describe(self.plan.names)} (lattice); "
             f"density ratio {max(self.rho_k) / min(self.rho_k):.4g}, {self.formulation.key} formulation"
+            + (f"\n  Allen-Cahn chosen: {self.phase_because}" if self.phase_because else "")
             + (f"\n  central moments chosen: {self.chosen_because}" if self.chosen_because else "")
         )
 
@@ -377,9 +387,7 @@ class PhaseFieldSolver(LatticeSolver):
         if ti.static(self.plan.gravity):
             force += rho * ti.Vector(self.gravity)
         force = self.formulation.force(self.lattice, force, grad_rho, delta, rho, h, j, tau)
-        m = rho  # the density of the populations' momentum
-        if ti.static(self.formulation.carries_velocity):
-            m = 1.0
+        m = self.formulation.momentum_density(rho)
         u = (j + force / 2) / m
         p = self.formulation.pressure(delta, rho, rho_c, u, grad_rho)
         return h, delta, rho, m, u, force, tau, grad_rho, p, grad_c

@@ -415,8 +415,13 @@ class LatticeSolver(Simulation):
             "planned; pass a larger velocity= (smaller time step), raise the resolution"
             + {"BGK": ", or use collision='trt'", "TRT": ", or use collision='central'"}.get(
                 self.collision.name, ""
-            ),
+            )
+            + self._advice(),
         )
+
+    def _advice(self):
+        """What else a subclass's blow-up message offers as a fix."""
+        return ""
 
 
 @ti.data_oriented

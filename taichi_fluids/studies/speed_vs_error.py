@@ -38,8 +38,8 @@ class Case:
     """A validation case: ``run(size, **option)`` for each option (label -> keyword
     arguments) at each of ``sizes`` (or of ``sizes[option]``), measured against
     ``expected``, with what its ``error`` is and what its ``size`` counts.
-    ``--quick`` runs each option at ``quick`` with ``shorter`` added to its
-    arguments."""
+    ``--quick`` runs each option at ``quick`` (or ``quick[option]``) with ``shorter``
+    added to its arguments."""
 
     name: str
     title: str
@@ -49,7 +49,7 @@ class Case:
     run: object
     options: dict
     sizes: object
-    quick: int
+    quick: object
     shorter: dict = field(default_factory=dict)
 
 
@@ -73,8 +73,8 @@ CASES = (
             "TRT": {},
             "BGK": {"collision": "bgk"},
             "TRT, ratio 10": {"ratio": 10.0},
-            "TRT, ratio 1000": {"ratio": 1000.0},
-            "BGK, ratio 1000": {"collision": "bgk", "ratio": 1000.0},
+            "TRT, ratio 1000": {"ratio": 1000.0, "phase_equation": "cahn-hilliard"},
+            "BGK, ratio 1000": {"collision": "bgk", "ratio": 1000.0, "phase_equation": "cahn-hilliard"},
             "TRT, simple ρ": {"formulation": "density"},
             "TRT, simple ρ, ratio 10": {"formulation": "density", "ratio": 10.0},
         },
@@ -175,9 +175,14 @@ CASES = (
         "|C_half/1.1 - 1|, C_half the mean r/D over √(Ut/D)",
         "cells per diameter",
         validation.film_splash,
-        {"Re 100": {"re": 100.0}, "Re 300": {"re": 300.0}, "Re 1000": {"re": 1000.0}},
-        (32, 64),
-        32,
+        {
+            "Re 100": {"re": 100.0},
+            "Re 300": {"re": 300.0},
+            "Re 1000": {"re": 1000.0},
+            "3D, Re 300": {"re": 300.0, "dim": 3},
+        },
+        {"Re 100": (32, 64), "Re 300": (32, 64), "Re 1000": (32, 64), "3D, Re 300": (16, 24, 32)},
+        {"Re 100": 32, "Re 300": 32, "Re 1000": 32, "3D, Re 300": 16},
     ),
     Case(
         "tank_sph",
@@ -264,7 +269,7 @@ def _number(v):
 
 def sizes(case, option, quick=False):
     if quick:
-        return (case.quick,)
+        return (case.quick[option] if isinstance(case.quick, dict) else case.quick,)
     return case.sizes[option] if isinstance(case.sizes, dict) else case.sizes
 
 

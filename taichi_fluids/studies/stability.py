@@ -44,6 +44,17 @@ COLLISIONS = ("bgk", "trt", "central")
 LATTICE_FORMULATIONS = ("pressure", "density")
 FALL_RATIOS = (10.0, 100.0, 1000.0)
 FALL_RESOLUTIONS = (32, 48, 64, 128)
+FALL_PHASES = ("cahn-hilliard", "allen-cahn")
+FALL_VISCOSITY_RATIOS = (1.0, 15.0)  # ν_light/ν_drop of the Allen-Cahn falls at ratio 1000
+SPLASH_REYNOLDS = (100.0, 300.0, 1000.0, 3000.0)
+SPLASH_WEBERS = (1000.0, 3000.0, 8000.0)
+SPLASH_RUNS = (  # (cells per diameter, collision, formulation)
+    (32, "central", "velocity"),
+    (32, "central", "pressure"),
+    (32, "trt", "velocity"),
+    (64, "central", "velocity"),
+)
+SPLASH_SPEED_BOUND = 5.0  # U, the impact speed
 WAVE_RESOLUTIONS = (64, 128)
 WAVE_SIGMAS = (0.01, 0.025, 0.044, 0.07, 0.1)  # σ/ρ̄ in lattice units, from a forced step
 WAVE_GROWTHS = (0.05, 0.125, 0.25, 0.5, 1.0)  # M λ_g (2β + κλ_μ): the mobility's share of its limit
@@ -87,7 +98,10 @@ def sheared_drop(tau_excess, ratio, sigma_lu, collision, n=32, radius=8, passes=
         velocity=lambda p: np.stack([u * np.sin(2 * np.pi * p[..., 1] / size[1]), 0 * p[..., 1]], -1),
     )
     steps = round(passes * n / ADVECTION)
-    return scene, dict(resolution=n, collision=collision, dt=validation.DT, **options), steps
+    options = dict(
+        resolution=n, collision=collision, dt=validation.DT, phase_equation="cahn-hilliard", **options
+    )
+    return scene, options, steps
 
 
 def _simulate(point, scene, **options):
@@ -125,24 +139,34 @@ def lattice_point(tau_excess, ratio, sigma_lu, collision, formulation="pressure"
     return point
 
 
-def falling_scene(ratio):
-    """The demo's scene with the light fluid ``ratio`` times lighter than the drop, and
-    its duration."""
+def falling_scene(ratio, viscosity_ratio=1.0):
+    """The demo's scene with the light fluid ``ratio`` times lighter than the drop and
+    ``viscosity_ratio`` times its kinematic viscosity, and its duration."""
     scene, run = tf.scenefile.load("drop_split")
     drop, light = scene.fluids
-    light = dataclasses.replace(light, density=drop.density / ratio)
+    light = dataclasses.replace(
+        light, density=drop.density / ratio, viscosity=drop.viscosity * viscosity_ratio
+    )
     return dataclasses.replace(scene, fluids=[drop, light]), run["duration"]
 
 
-def falling_point(ratio, resolution):
+def falling_point(ratio, resolution, phase_equation="cahn-hilliard", viscosity_ratio=1.0):
     """The demo's drop (``scenes/drop_split.toml``) at density ``ratio`` to the fill
-    falling onto the wedge for its 90 ms at ``resolution`` cells across, with the
-    time step the solver picks (Ma = 0.05 at each resolution, τ - ½ from 0.0025 at
-    32 cells to 0.01 at 128); stable when every |u| stays below twice the
-    free-fall speed √(2gH) the step was chosen for."""
-    scene, duration = falling_scene(ratio)
-    point = Point({"ratio": ratio, "resolution": resolution})
-    sim = _simulate(point, scene, resolution=resolution)
+    (``viscosity_ratio`` times the drop's kinematic viscosity) falling onto the wedge
+    for its 90 ms at ``resolution`` cells across with ``phase_equation`` and its
+    default formulation, with the time step the solver picks (Ma = 0.05 at each
+    resolution, τ - ½ from 0.0025 at 32 cells to 0.01 at 128); stable when every
+    |u| stays below twice the free-fall speed √(2gH) the step was chosen for."""
+    scene, duration = falling_scene(ratio, viscosity_ratio)
+    point = Point(
+        {
+            "ratio": ratio,
+            "resolution": resolution,
+            "phase_equation": phase_equation,
+            "viscosity_ratio": viscosity_ratio,
+        }
+    )
+    sim = _simulate(point, scene, resolution=resolution, phase_equation=phase_equation)
     point.inputs.update(
         mach=sim.units.mach,
         tau_excess=sim.units.tau - 0.5,
@@ -157,6 +181,37 @@ def falling_point(ratio, resolution):
     fastest = float(np.sqrt((u**2).sum(-1)).max()) / sim.units.speed(sim.units.velocity)
     point.stable = bool(np.isfinite(u).all()) and fastest < 2
     point.reason = f"|u| ≤ {fastest:.2g} √(2gH)"
+    return point
+
+
+def splash_point(re, we, resolution, collision="central", formulation="velocity"):
+    """The drop splashing on a film at density ratio 1000 (``validation.splash_run``,
+    the Allen-Cahn phase field, Ut/D to 1 after the touch) at Reynolds ``re`` and Weber
+    ``we``, ``resolution`` cells per diameter; stable when it runs its time with every
+    |u| below ``SPLASH_SPEED_BOUND`` times the impact speed U, the fitted C and
+    exponent noted."""
+    point = Point(
+        {"re": re, "we": we, "resolution": resolution, "collision": collision, "formulation": formulation}
+    )
+    point.refused = refusal("splash", point.inputs)
+    if point.refused is not None:
+        point.refused = point.refused.split(":")[0]
+    try:
+        sim, t, r, _, _ = validation.splash_run(
+            resolution, re, we, collision=collision, formulation=formulation, refuse_unstable=False
+        )
+    except tf.SimulationDiverged as e:
+        point.reason = str(e).split(";")[0]
+        return point
+    u = sim.lattice_fields()["u"]
+    fastest = float(np.sqrt((u**2).sum(-1)).max()) / sim.units.speed(validation.SPLASH_U)
+    point.stable = bool(np.isfinite(u).all()) and fastest < SPLASH_SPEED_BOUND
+    try:
+        c, b, c_half, _, _ = validation.splash_fit(t, r)
+        fit = f"C {c:.2f}, exponent {b:.2f}, C at ½ {c_half:.2f}"
+    except RuntimeError as e:
+        fit = str(e)
+    point.reason = f"|u| ≤ {fastest:.2g} U, {fit}"
     return point
 
 
@@ -229,8 +284,26 @@ def lattice_map(collisions=COLLISIONS, formulations=LATTICE_FORMULATIONS, ratios
     return [lattice_point(*inputs, **kw) for inputs in lattice_inputs(collisions, formulations, ratios)]
 
 
-def falling_map():
-    return [falling_point(r, n) for r in FALL_RATIOS for n in FALL_RESOLUTIONS]
+def falling_inputs():
+    """The falling map's points in its order, as (ratio, resolution, phase equation,
+    viscosity ratio): the Cahn-Hilliard phase field at every ratio with equal
+    viscosities, the Allen-Cahn one at the largest ratio with each viscosity ratio."""
+    return [(r, n, FALL_PHASES[0], 1.0) for r in FALL_RATIOS for n in FALL_RESOLUTIONS] + [
+        (FALL_RATIOS[-1], n, FALL_PHASES[1], v) for v in FALL_VISCOSITY_RATIOS for n in FALL_RESOLUTIONS
+    ]
+
+
+def falling_map(phases=FALL_PHASES):
+    return [falling_point(*inputs) for inputs in falling_inputs() if inputs[2] in phases]
+
+
+def splash_inputs():
+    """The splash map's points in its order, as (Re, We, resolution, collision, formulation)."""
+    return [(re, we, *run) for run in SPLASH_RUNS for we in SPLASH_WEBERS for re in SPLASH_REYNOLDS]
+
+
+def splash_map():
+    return [splash_point(*inputs) for inputs in splash_inputs()]
 
 
 def wave_inputs():
@@ -254,7 +327,7 @@ def particle_map(**kw):
 
 def refusal(name, inputs):
     """The refusal the current code gives the point of ``inputs`` of the map ``name``
-    ('lbm', 'fall', 'wave' or 'sph'), as its message, or None: the solvers' own up-front checks
+    ('lbm', 'fall', 'splash', 'wave' or 'sph'), as its message, or None: the solvers' own up-front checks
     (``lbm.units.choose``, ``sph.parameters.choose``), without a field or a step."""
     try:
         if name == "lbm":
@@ -285,8 +358,16 @@ def refusal(name, inputs):
                 growth=inputs["growth"],
             )
         elif name == "fall":
+            scene = falling_scene(inputs["ratio"], inputs["viscosity_ratio"])[0]
+            formulation = "velocity" if inputs["phase_equation"] == "allen-cahn" else "pressure"
+            collision, _ = units.default_collision(scene, inputs["resolution"], formulation=formulation)
+            units.choose(scene, inputs["resolution"], collision, formulation=formulation)
+        elif name == "splash":
             units.choose(
-                falling_scene(inputs["ratio"])[0], inputs["resolution"], "trt", formulation="pressure"
+                validation.film_splash_scene(inputs["re"], inputs["we"]),
+                3 * inputs["resolution"],
+                inputs["collision"],
+                formulation=inputs["formulation"],
             )
         else:
             scene = validation.tank_scene(inputs["ratio"])

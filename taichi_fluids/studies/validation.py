@@ -442,53 +442,51 @@ def rising_bubble(n=32, until=3.0, samples=150, **options):
 # thin film of its own liquid spreads as r/D = C √(Ut/D), C ≈ 1.1.
 SPLASH_C = 1.1
 SPLASH_D, SPLASH_U = 1e-3, 1.0  # m, m/s: the drop's diameter and impact speed
-SPLASH_JUMP = 0.3  # D: a rise of r between samples that is the ejecta sheet landing
+SPLASH_JUMP = 0.3  # D: a change of r between samples that is not the neck's (a sheet, a pocket)
 
 
-def film_splash_scene(re=1000.0, we=1000.0, ratio=1000.0, film=0.2, gap=0.1):
+def film_splash_scene(re=1000.0, we=1000.0, ratio=1000.0, film=0.2, gap=0.1, dim=2):
     """A drop of diameter D = 1 mm falling at U = 1 m/s onto a film ``film`` D deep of its
     own liquid (ρ = 1000 kg/m³), under a gas ``ratio`` times lighter with 15 times the
-    liquid's kinematic viscosity: ν = UD/``re``, σ = ρU²D/``we``. Half the plane,
-    x from the impact axis (a free-slip side) to 3D, height 2D; the drop's lowest point
-    ``gap`` D above the film; no gravity."""
+    liquid's kinematic viscosity: ν = UD/``re``, σ = ρU²D/``we``. Half the plane
+    (in 3D a quarter of the space), from the impact axis (free-slip sides at x = 0 and
+    z = 0) to 3D, height 2D; the drop's lowest point ``gap`` D above the film; no
+    gravity."""
     d, u = SPLASH_D, SPLASH_U
     nu = u * d / re
     liquid = tf.Fluid("liquid", RHO, nu)
     gas = tf.Fluid("gas", RHO / ratio, 15 * nu)
-    centre = (0.0, (film + gap + 0.5) * d)
-    ball = tf.Circle(centre, d / 2)
+    size = (3 * d, 2 * d, 3 * d)[:dim]
+    ball = tf.Sphere((0.0, (film + gap + 0.5) * d, 0.0)[:dim], d / 2)
 
     def velocity(p):
         inside = 0.5 * (1 - np.tanh(2 * ball.sdf(p) / (0.1 * d)))
-        return np.stack([np.zeros_like(inside), -u * inside], axis=-1)
+        v = np.zeros(inside.shape + (dim,))
+        v[..., 1] = -u * inside
+        return v
 
+    film_box = tf.Box((0.0,) * dim, tuple(film * d if a == 1 else size[a] for a in range(dim)))
     return tf.Scene(
-        size=(3 * d, 2 * d),
+        size=size,
         fluids=[liquid, gas],
         fill="gas",
         pairs={("liquid", "gas"): tf.Immiscible(RHO * u * u * d / we)},
-        regions=[tf.Region("liquid", tf.Box((0.0, 0.0), (3 * d, film * d))), tf.Region("liquid", ball)],
-        boundary={"x-": "free_slip"},
+        regions=[tf.Region("liquid", film_box), tf.Region("liquid", ball)],
+        boundary={"x-": "free_slip", **({"z-": "free_slip"} if dim == 3 else {})},
         velocity=velocity,
     )
 
 
-def film_splash(n=64, re=300.0, we=1000.0, ratio=1000.0, film=0.2, until=1.0, samples=64, **options):
+def splash_run(n=64, re=300.0, we=1000.0, ratio=1000.0, film=0.2, until=1.0, samples=64, dim=2, **options):
     """``film_splash_scene`` at ``n`` cells per diameter (the Allen-Cahn phase field and
     the central moments unless ``options`` say otherwise) until Ut/D = ``until`` after
-    the drop would touch the film. The neck r is the half-width of the liquid joined to
-    the axis one cell above the film's surface (c interpolated between rows; the film
-    has c = 0.27 there), until the ejecta sheet's foot lands on the film (r jumps by
-    more than ``SPLASH_JUMP`` D between samples). t counts from the contact (midway
-    between the last sample without liquid there and the first with: the gas
-    cushion delays it past the nominal touch); r/D = C (Ut/D)^b is fitted from
-    Ut/D = 0.05 after it to that landing (``C_half``: the mean r/D over √(Ut/D)
-    there, the law's C at b = ½). Error: C_half's distance from Josserand &
-    Zaleski's 1.1 (``SPLASH_C``); details: C, b, C_half, the contact and the window's end
-    (Ut/D from the nominal touch), the samples and the largest speed at the end
-    (lattice)."""
+    the drop would touch the film, sampled ``samples`` times: the neck r/D, the
+    half-width of the liquid joined to the axis one cell above the film's surface (c
+    interpolated between rows; the film has c = 0.27 there; in 3D along x in the
+    layer of cells at the z = 0 side), at Ut/D from the nominal touch. Returns (sim,
+    t, r, seconds, work)."""
     gap = 0.1
-    scene = film_splash_scene(re, we, ratio, film, gap)
+    scene = film_splash_scene(re, we, ratio, film, gap, dim)
     options = {"phase_equation": "allen-cahn", "collision": "central", **options}
     sim = tf.simulate(scene, resolution=3 * n, verbose=False, **options)
     level = film * n + 1 - 0.5  # one cell above the film's surface, in cell-centre units
@@ -496,26 +494,50 @@ def film_splash(n=64, re=300.0, we=1000.0, ratio=1000.0, film=0.2, until=1.0, sa
     start = gap * SPLASH_D / SPLASH_U
     times, radii, clock = [], [], Stopwatch()
     for _ in sim.chunks(start + until * SPLASH_D / SPLASH_U, samples):
-        c = sim.lattice_fields()["concentration"]["liquid"]
+        c = sim.lattice_fields()["concentration"]["liquid"][(slice(None),) * 2 + (0,) * (dim - 2)]
         liquid = (1 - share) * c[:, row] + share * c[:, row + 1] > 0.5
         dry = np.nonzero(~liquid)[0]
         times.append((sim.time - start) * SPLASH_U / SPLASH_D)
         radii.append((dry[0] if dry.size else liquid.size) / n)
         clock.lap(sim)
-    seconds, work = clock.result(sim)
-    t, r = np.array(times), np.array(radii)
+    return (sim, np.array(times), np.array(radii), *clock.result(sim))
+
+
+def splash_fit(t, r):
+    """The fit of r/D = C (Ut/D)^b to a splash's neck samples (``splash_run``), as (C,
+    b, C_half, contact, end). t counts from the contact (midway between the last
+    sample without liquid one cell above the film and the first with: the gas
+    cushion delays it past the nominal touch); the fit runs from Ut/D = 0.05 after
+    it until the ejecta sheet's foot lands on the film or a gas pocket crosses the
+    measured row (r jumps out or back by more than ``SPLASH_JUMP`` D between samples). ``C_half`` is the mean r/D over √(Ut/D)
+    there, the law's C at b = ½. Raises RuntimeError where the neck cannot be fitted."""
     touched = np.nonzero(r > 0)[0]
     if not touched.size or touched[0] == 0:
         raise RuntimeError("the drop did not touch the film one cell above its surface")
     k = touched[0]
-    t0 = (t[k - 1] + t[k]) / 2  # contact, after the gas cushion's delay
-    jumps = np.nonzero(np.diff(r[k:]) > SPLASH_JUMP)[0]
+    t0 = (t[k - 1] + t[k]) / 2
+    jumps = np.nonzero(np.abs(np.diff(r[k:])) > SPLASH_JUMP)[0]
     end = t[k + jumps[0]] if jumps.size else t[-1]
     fitted = (t - t0 >= 0.05 - 1e-6) & (t <= end + 1e-6)
     if fitted.sum() < 3:
         raise RuntimeError(f"the neck was measured at only {fitted.sum()} samples before t* = {end:.2f}")
     (b, log_c) = np.polyfit(np.log(t[fitted] - t0), np.log(r[fitted]), 1)
-    c, c_half = float(np.exp(log_c)), float(np.mean(r[fitted] / np.sqrt(t[fitted] - t0)))
+    return (
+        float(np.exp(log_c)),
+        float(b),
+        float(np.mean(r[fitted] / np.sqrt(t[fitted] - t0))),
+        float(t0),
+        float(end),
+    )
+
+
+def film_splash(n=64, re=300.0, we=1000.0, ratio=1000.0, film=0.2, until=1.0, samples=64, dim=2, **options):
+    """The splash of ``splash_run`` and its fit (``splash_fit``). Error: C_half's
+    distance from Josserand & Zaleski's 1.1 (``SPLASH_C``); details: C, b, C_half,
+    the contact and the window's end (Ut/D from the nominal touch), the samples and
+    the largest speed at the end (lattice)."""
+    sim, t, r, seconds, work = splash_run(n, re, we, ratio, film, until, samples, dim, **options)
+    c, b, c_half, t0, end = splash_fit(t, r)
     return Result(
         abs(c_half / SPLASH_C - 1),
         seconds,
@@ -523,10 +545,10 @@ def film_splash(n=64, re=300.0, we=1000.0, ratio=1000.0, film=0.2, until=1.0, sa
         sim,
         {
             "C": c,
-            "exponent": float(b),
+            "exponent": b,
             "C_half": c_half,
-            "contact": float(t0),
-            "until": float(end),
+            "contact": t0,
+            "until": end,
             "t": t.tolist(),
             "r": r.tolist(),
             "speed": max_speed(sim),

@@ -7,6 +7,8 @@ from helpers import exact
 from scipy.optimize import curve_fit
 
 import taichi_fluids as tf
+from taichi_fluids.lbm.energies import default_phase_equation
+from taichi_fluids.physics import plan
 from taichi_fluids.studies.validation import (
     NU,
     RHO,
@@ -22,6 +24,7 @@ from taichi_fluids.studies.validation import (
 )
 
 AC = {"phase_equation": "allen-cahn"}
+CH = {"phase_equation": "cahn-hilliard"}
 
 
 def layer(n=80):
@@ -106,7 +109,7 @@ def test_a_splash_at_reynolds_1000_runs_on_the_velocity_formulation():
     """The same splash at Re = 1000 on 32 cells across: the velocity formulation runs
     it to Ut/D = 1 (largest speed 0.038, lattice) and the neck spreads with C = 1.08
     (exponent 0.26); the pressure formulation ran away on the light side of the
-    interface within 200 steps."""
+    interface within 200 steps, and its message names the velocity formulation."""
     r = film_splash(32, re=1000.0, we=1000.0)
     assert r.error < 0.10 and 0.15 < r.details["exponent"] < 0.6, r.details
     assert r.details["t"][-1] > 0.99 and r.details["speed"] < 0.1, r.details
@@ -114,8 +117,22 @@ def test_a_splash_at_reynolds_1000_runs_on_the_velocity_formulation():
         film_splash_scene(1000.0, 1000.0), resolution=96, verbose=False, collision="central", **AC
     )
     assert exact(r.sim.amounts()) == exact(start.amounts())
-    with pytest.raises(tf.SimulationDiverged):
+    with pytest.raises(tf.SimulationDiverged, match="formulation='velocity'"):
         film_splash(32, re=1000.0, we=1000.0, until=0.3, formulation="pressure")
+
+
+def test_a_splash_in_3d_spreads_like_josserand_and_zaleski():
+    """The splash in 3D (a quarter of the space, free-slip at x = 0 and z = 0), Re =
+    300, We = 1000, 16 cells per diameter: the neck, measured along x at the z = 0
+    side, spreads as r/D = 0.95 (Ut/D)^0.59 to Ut/D = 1 (C at ½ 0.89 against 1.1;
+    1.05 at 24 cells, 1.14 at 32); amounts exact, the run finite."""
+    r = film_splash(16, re=300.0, we=1000.0, dim=3)
+    assert r.error < 0.25 and 0.4 < r.details["exponent"] < 0.8, r.details
+    assert r.details["t"][-1] > 0.99 and r.details["speed"] < 0.1, r.details
+    start = tf.simulate(
+        film_splash_scene(300.0, 1000.0, dim=3), resolution=48, verbose=False, collision="central", **AC
+    )
+    assert exact(r.sim.amounts()) == exact(start.amounts())
 
 
 def test_rising_bubble_follows_hysing_and_rises_smoothly():
@@ -130,6 +147,37 @@ def test_rising_bubble_follows_hysing_and_rises_smoothly():
     for r in (coarse, fine):
         assert abs(r.details["centroid"] / 1.0813 - 1) < 0.03, r.details["centroid"]
         assert r.details["wobble"] < 0.005, r.details["wobble"]
+
+
+def test_allen_cahn_is_the_default_for_a_pair_above_ratio_100():
+    """Two immiscible fluids without wetting walls above a density ratio of 100 take the
+    Allen-Cahn phase field (Cahn-Hilliard blew up on impact there) and its velocity
+    formulation, and say so; at 100, with wetting, mixing or a third fluid Cahn-Hilliard
+    stays."""
+    sim = tf.simulate(drop(32, 8, ratio=1000.0), resolution=32, velocity=0.0, verbose=False)
+    assert sim.energy.sharpens and sim.formulation.key == "velocity"
+    assert "Allen-Cahn chosen: density ratio 1000 > 100" in sim.describe()
+    kept = tf.simulate(drop(32, 8, ratio=1000.0), resolution=32, velocity=0.0, verbose=False, **CH)
+    assert not kept.energy.sharpens and "Allen-Cahn chosen" not in kept.describe()
+    heavy = tf.Fluid("a", RHO, NU)
+    light = tf.Fluid("b", RHO / 1000, NU)
+    s = sigma_si(0.01, RHO)
+    for scene in (
+        drop(32, 8, ratio=100.0),
+        tf.Scene(
+            size=(1e-3, 1e-3),
+            fluids=[heavy, light],
+            pairs={("a", "b"): tf.Immiscible(s)},
+            contact_angles={"a": 60.0},
+        ),
+        tf.Scene(size=(1e-3, 1e-3), fluids=[heavy, light], pairs={("a", "b"): tf.Miscible(1e-9)}),
+        tf.Scene(
+            size=(1e-3, 1e-3),
+            fluids=[heavy, light, tf.Fluid("c", RHO, NU)],
+            pairs={p: tf.Immiscible(s) for p in (("a", "b"), ("a", "c"), ("b", "c"))},
+        ),
+    ):
+        assert default_phase_equation(plan(scene)) == ("cahn-hilliard", "")
 
 
 def test_allen_cahn_refuses_what_it_does_not_hold():

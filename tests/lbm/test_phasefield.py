@@ -31,6 +31,8 @@ from taichi_fluids.studies.validation import (
     sigma_si,
 )
 
+CH = {"phase_equation": "cahn-hilliard"}  # above ratio 100 Allen-Cahn is the default
+
 
 @pytest.mark.portable
 @pytest.mark.parametrize(
@@ -68,7 +70,7 @@ def test_laplace_law_3d_large_radii(radius, n, steps, arch):
 @pytest.mark.parametrize("ratio", [10.0, 1000.0])
 def test_static_drop_at_density_ratio(ratio):
     """Heavy drop in a light host: finite, quiet and at the Laplace pressure."""
-    sim = tf.simulate(drop(64, 16, ratio=ratio), resolution=64, velocity=0.0, verbose=False)
+    sim = tf.simulate(drop(64, 16, ratio=ratio), resolution=64, velocity=0.0, verbose=False, **CH)
     sim.step(10_000)
     assert f"density ratio {ratio:g}" in sim.describe()
     assert max_speed(sim) < 1e-4
@@ -83,7 +85,7 @@ def test_a_dense_drop_starts_at_its_initial_velocity(formulation, ratio):
     the drop travels U t."""
     u0 = 0.01 * DX / DT
     scene = drop(64, 16, ratio=ratio, velocity=lambda p: 0 * p + [u0, 0.0])
-    sim = tf.simulate(scene, resolution=64, formulation=formulation, velocity=u0, verbose=False)
+    sim = tf.simulate(scene, resolution=64, formulation=formulation, velocity=u0, verbose=False, **CH)
     f = sim.lattice_fields()
     c = f["concentration"]["drop"]
     inside = c > 0.999
@@ -360,7 +362,7 @@ def falling_drop(ratio, nu_light):
         regions=[tf.Region("water", tf.Circle((24 * DX, 75 * DX), 10 * DX))],
         gravity=(0.0, -0.01),
     )
-    sim = tf.simulate(scene, resolution=48, collision="trt", verbose=False)
+    sim = tf.simulate(scene, resolution=48, collision="trt", verbose=False, **CH)
     y = (np.arange(96) + 0.5) * DX
 
     def centre():

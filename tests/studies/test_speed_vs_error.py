@@ -46,6 +46,7 @@ def test_quick_report_runs_every_case_and_option(tmp_path):
     assert ok["dam_break", "ratio 833, Allen-Cahn, central moments"]["error"] < 0.15  # 0.079
     assert ok["film_splash", "Re 300"]["error"] < 0.3  # 0.056 at 32 cells
     assert ok["film_splash", "Re 1000"]["error"] < 0.3  # 0.015 (the pressure formulation diverged)
+    assert ok["film_splash", "3D, Re 300"]["error"] < 0.3  # 0.19 at 16 cells
     assert ok["drop_split", "lattice"]["details"]["drift"] == 0.0
     assert ok["drop_split", "particles"]["details"]["drift"] == 0.0
     table = (tmp_path / "speed_vs_error.md").read_text()

@@ -15,12 +15,22 @@ MAPS = Path(__file__).resolve().parents[2] / "benchmarks" / "results" / "stabili
 # 10 (runs at 20 and 30 across, blows up at the map's 10) and MCG03 at ratio 1 (its
 # tank leaks through the floor 0.4-0.75 s in; its square drop runs)
 UNPREDICTED = {("mon92", 10.0), ("mcg03", 1.0)}
-# the demo's falling drop blows up where it lands at ratio 100 on 32 cells (it lands on
-# 40, and on 32 with three times the viscosity) and at ratio 1000 at every
-# resolution, time step (σ/ρ_light 0.05-0.5 in lattice units, Ma 0.016-0.1) and
-# viscosity tried (τ - ½ up to 0.15); nothing in the inputs tells these apart from
-# runs that land whole (the tests' water drop in air at ratio 1000)
-UNPREDICTED_FALLS = {(100.0, 32), (1000.0, 32), (1000.0, 48), (1000.0, 64), (1000.0, 128)}
+# the demo's falling drop with the Cahn-Hilliard phase field blows up where it lands at
+# ratio 100 on 32 cells (it lands on 40, and on 32 with three times the viscosity) and
+# at ratio 1000 at every resolution, time step (σ/ρ_light 0.05-0.5 in lattice units,
+# Ma 0.016-0.1) and viscosity tried (τ - ½ up to 0.15); nothing in the inputs tells
+# these apart from runs that land whole (the tests' water drop in air at ratio 1000)
+UNPREDICTED_FALLS = {
+    ("cahn-hilliard", 1.0, 100.0, 32),
+    ("cahn-hilliard", 1.0, 1000.0, 32),
+    ("cahn-hilliard", 1.0, 1000.0, 48),
+    ("cahn-hilliard", 1.0, 1000.0, 64),
+    ("cahn-hilliard", 1.0, 1000.0, 128),
+}
+# the splash with the pressure formulation runs away on the light side of the interface
+# within 200 steps from Re = 1000 (τ - ½ = 0.003 in the liquid at 32 cells per
+# diameter) and runs at 300 (0.009); the velocity formulation runs every point
+UNPREDICTED_SPLASHES = {("pressure", 1000.0), ("pressure", 3000.0)}
 # the sheared drop, started with the shear in the heavy drop too, blows up with the
 # pressure formulation at ratio 100 below τ - ½ = 0.01 (TRT; the central moments pass
 # 5U there) and at ratio 1000 at every τ up to 0.1 (BGK, TRT and central moments);
@@ -36,6 +46,14 @@ def wave_key(inputs):
     return tuple(inputs[k] for k in ("resolution", "sigma", "growth", "collision"))
 
 
+def fall_key(inputs):
+    return tuple(inputs[k] for k in ("ratio", "resolution", "phase_equation", "viscosity_ratio"))
+
+
+def splash_key(inputs):
+    return tuple(inputs[k] for k in ("re", "we", "resolution", "collision", "formulation"))
+
+
 def test_committed_maps_refuse_exactly_what_blows_up():
     """Each point of the committed maps put to the current code's refusals (no run:
     the up-front checks alone): every refused input blew up when run anyway, and every
@@ -45,7 +63,8 @@ def test_committed_maps_refuse_exactly_what_blows_up():
     assert len(maps["lbm"]) == len(stability.TAU_EXCESS) * len(stability.RATIOS) * len(
         stability.SIGMAS
     ) * len(stability.COLLISIONS) * len(stability.LATTICE_FORMULATIONS)
-    assert len(maps["fall"]) == len(stability.FALL_RATIOS) * len(stability.FALL_RESOLUTIONS)
+    assert [fall_key(p["inputs"]) for p in maps["fall"]] == stability.falling_inputs()
+    assert [splash_key(p["inputs"]) for p in maps["splash"]] == stability.splash_inputs()
     assert [wave_key(p["inputs"]) for p in maps["wave"]] == stability.wave_inputs()
     assert len(maps["sph"]) == len(stability.RATIOS) * len(stability.DT_FACTORS) * len(stability.FORMULATIONS)
     refused = {}
@@ -57,26 +76,27 @@ def test_committed_maps_refuse_exactly_what_blows_up():
             assert all(r or p["stable"] for p, r in zip(points, refused[name])), "an accepted wave blew up"
             continue
         assert not refused_stable, (name, refused_stable)
-        key = {"lbm": "formulation", "fall": "resolution", "sph": "formulation"}[name]
-        holes = {
-            (p["inputs"]["ratio"], p["inputs"][key])
-            if name == "fall"
-            else (p["inputs"][key], p["inputs"]["ratio"])
-            for p, r in zip(points, refused[name])
-            if not r and not p["stable"]
-        }
-        assert holes <= {"lbm": UNPREDICTED_SHEAR, "fall": UNPREDICTED_FALLS, "sph": UNPREDICTED}[name], (
-            name,
-            holes,
-        )
+        hole = {
+            "lbm": lambda i: (i["formulation"], i["ratio"]),
+            "fall": lambda i: (i["phase_equation"], i["viscosity_ratio"], i["ratio"], i["resolution"]),
+            "splash": lambda i: (i["formulation"], i["re"]),
+            "sph": lambda i: (i["formulation"], i["ratio"]),
+        }[name]
+        holes = {hole(p["inputs"]) for p, r in zip(points, refused[name]) if not r and not p["stable"]}
+        named = {
+            "lbm": UNPREDICTED_SHEAR,
+            "fall": UNPREDICTED_FALLS,
+            "splash": UNPREDICTED_SPLASHES,
+            "sph": UNPREDICTED,
+        }[name]
+        assert holes <= named, (name, holes)
     assert sum(refused["lbm"]) >= 40  # the map reaches past the bounds
     assert sum(refused["sph"]) >= 20
     assert sum(refused["wave"]) >= 60 and sum(not r for r in refused["wave"]) >= 50
-    assert {(p["inputs"]["ratio"], p["inputs"]["resolution"]) for p in maps["fall"] if p["stable"]} >= {
-        (10.0, 32),
-        (100.0, 48),
-        (100.0, 128),
-    }
+    landed = {fall_key(p["inputs"]) for p in maps["fall"] if p["stable"]}
+    assert landed >= {(10.0, 32, "cahn-hilliard", 1.0), (100.0, 48, "cahn-hilliard", 1.0)}
+    assert landed >= set(i for i in stability.falling_inputs() if i[2] == "allen-cahn")  # water in air
+    assert all(p["stable"] for p in maps["splash"] if p["inputs"]["formulation"] == "velocity")
 
 
 def test_the_recomputed_refusals_are_the_recorded_ones():
@@ -151,6 +171,21 @@ def test_particle_refusals_match_the_runs(ratio, dt_factor, formulation, refused
     p = stability.particle_point(ratio, dt_factor, formulation)
     assert (p.refused is not None) == refused, p.refused
     assert p.stable != refused, p.reason
+
+
+@pytest.mark.parametrize(
+    "re, formulation, stable",
+    [
+        (3000.0, "velocity", True),  # the velocity formulation's hardest point
+        (300.0, "pressure", True),
+        (1000.0, "pressure", False),  # named: the pressure formulation's runaway
+    ],
+)
+def test_splashes_at_ratio_1000_run_as_mapped(re, formulation, stable):
+    """The drop splashing on a film at ratio 1000, We = 8000, 32 cells per diameter:
+    accepted, and it runs (or blows up) as the map recorded."""
+    p = stability.splash_point(re, 8000.0, 32, "central", formulation)
+    assert p.refused is None and p.stable == stable, p.reason
 
 
 @pytest.mark.slow
