@@ -3,8 +3,11 @@
 No Taichi state is created at import; call ``init`` (or let ``simulate`` do it).
 """
 
+import difflib
+import inspect
+
 from . import export, render, render3d, scenefile
-from .physics import SimulationDiverged, UnstableParameters
+from .errors import RunError, SceneError, SimulationDiverged, UnstableParameters
 from .runtime import VERSION as __version__
 from .runtime import init
 from .scene import Fluid, Immiscible, Miscible, Region, Scene
@@ -18,17 +21,46 @@ def simulate(scene: Scene, method: str = "lbm", **options) -> Simulation:
     """Build the solver for ``scene``: ``method='lbm'`` with ``resolution=`` cells along x
     (the single-phase solver for one fluid, the phase field for several), or
     ``method='sph'`` with a particle ``spacing=`` in metres or ``resolution=`` particles
-    along x. Both answer the calls of ``simulation.Simulation``."""
+    along x. Both answer the calls of ``simulation.Simulation``; an option the solver
+    does not take is refused (SceneError) with the ones it does."""
+    if not isinstance(scene, Scene):
+        raise SceneError(f"simulate: scene={scene!r} must be a Scene(...)")
     if method == "lbm":
         from .lbm.phase_solver import PhaseFieldSolver
         from .lbm.solver import LBMSolver
 
-        return (LBMSolver if len(scene.fluids) == 1 else PhaseFieldSolver)(scene, **options)
-    if method == "sph":
+        solver = LBMSolver if len(scene.fluids) == 1 else PhaseFieldSolver
+    elif method == "sph":
         from .sph.solver import SPHSolver
 
-        return SPHSolver(scene, **options)
-    raise ValueError(f"method={method!r} is not available; choose one of {METHODS}")
+        solver = SPHSolver
+    else:
+        raise SceneError(f"method={method!r} is not available; choose one of {METHODS}")
+    taken = _options(solver)
+    for name in options:
+        if name not in taken:
+            near = difflib.get_close_matches(name, taken, 1)
+            raise SceneError(
+                f"simulate(method={method!r}): unknown option {name!r}"
+                + (f" (did you mean {near[0]!r}?)" if near else "")
+                + f"; this solver takes {', '.join(sorted(taken))}"
+            )
+    return solver(scene, **options)
+
+
+def _options(solver):
+    """The keyword options of ``solver``'s constructor, through the constructors it
+    passes its remaining options on to."""
+    names = set()
+    for cls in solver.__mro__:
+        init = cls.__dict__.get("__init__")
+        if init is None:
+            continue
+        params = inspect.signature(init).parameters.values()
+        names |= {p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+        if not any(p.kind == p.VAR_KEYWORD for p in params):
+            break
+    return names - {"self", "scene"}
 
 
 __all__ = [
@@ -48,7 +80,9 @@ __all__ = [
     "Circle",
     "Wedge",
     "SDF",
+    "SceneError",
     "UnstableParameters",
+    "RunError",
     "SimulationDiverged",
     "Simulation",
     "Amount",

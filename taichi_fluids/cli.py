@@ -3,13 +3,17 @@ the backends this machine can run."""
 
 import argparse
 import dataclasses
+import math
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+import zipfile
 from pathlib import Path
 
 from . import scenefile
+from .errors import SceneError, number, whole
 
 PROBE = "import taichi_fluids as tf, sys; a = tf.init(sys.argv[1], sys.argv[2]); print('RESULT', a)"
 
@@ -41,7 +45,17 @@ def run(args):
     every ``--every`` steps, checkpoints (every ``--checkpoint-every`` steps, at the
     end, and on SIGINT/SIGTERM, after the block of steps under way) that
     ``--resume`` continues from bit for bit, a summary; a blow-up is reported with
-    its place."""
+    its place. A refused input, an unwritable ``--out`` or a damaged checkpoint ends
+    it with one line and exit status 1."""
+    try:
+        return _run(args)
+    except SceneError as e:
+        sys.exit(f"taichi-fluids run: {args.scene}: {e}")
+    except OSError as e:
+        sys.exit(f"taichi-fluids run: {e.filename or args.out}: {e.strerror or e}")
+
+
+def _run(args):
     import taichi as ti
     from tqdm import tqdm
 
@@ -70,6 +84,7 @@ def run(args):
             f"taichi-fluids run: {args.scene}: run.duration: missing; add duration = ... (s) "
             "to [run] or pass --duration"
         )
+    duration = number("run.duration", duration, "s", 0)
     camera = None
     if scene.dim == 3:
         framed = tf.render3d.Camera.framing(scene)
@@ -82,19 +97,24 @@ def run(args):
             sys.exit(f"taichi-fluids run: --camera/--lookat: {e}")
     elif args.camera or args.lookat:
         sys.exit(f"taichi-fluids run: --camera/--lookat: {args.scene} is a 2D scene; they set 3D views")
-    arch = tf.init(args.arch)
-    try:
-        sim = tf.simulate(scene, method=method, **options)
-    except ValueError as e:  # unstable parameters among them
-        sys.exit(f"taichi-fluids run: {args.scene}: {e}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryFile(dir=out):  # unwritable: said before the solver is built
+        pass
+    arch = tf.init(args.arch)
+    sim = tf.simulate(scene, method=method, **options)
     saved = out / "checkpoint.npz"
     meta = {"scene": tf.scenefile.text(args.scene), "method": method, "options": options}
     if args.resume:
         if not saved.exists():
             sys.exit(f"taichi-fluids run: --resume: no checkpoint in {out}/; run without --resume first")
-        state, was = checkpoint.load(saved)
+        try:
+            state, was = checkpoint.load(saved)
+        except (zipfile.BadZipFile, EOFError, KeyError, ValueError) as e:
+            sys.exit(
+                f"taichi-fluids run: --resume: {saved} is damaged ({type(e).__name__}: {e}); "
+                "run without --resume, or into a new --out"
+            )
         if was != meta:
             sys.exit(
                 f"taichi-fluids run: --resume: {saved} was written for another scene file, method "
@@ -161,19 +181,50 @@ def run(args):
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, its errors in one line (the program, the argument, what to pass)."""
+
+    def error(self, message):
+        sys.exit(f"{self.prog}: {message} (see --help)")
+
+
+def _whole(low, what):
+    """An argument type: a whole number of ``what``, at least ``low``."""
+
+    def parse(text):
+        try:
+            return whole("", int(text), low)
+        except (ValueError, SceneError):
+            raise argparse.ArgumentTypeError(f"{text!r}: a whole number of {what}, at least {low}") from None
+
+    return parse
+
+
+def _positive(unit):
+    """An argument type: a finite positive number in ``unit``."""
+
+    def parse(text):
+        try:
+            return number("", float(text), unit, 0)
+        except (ValueError, SceneError):
+            raise argparse.ArgumentTypeError(f"{text!r}: a finite positive number ({unit})") from None
+
+    return parse
+
+
 def _point(text):
     """'x,y,z' in metres as a tuple of three floats."""
     try:
         point = tuple(float(v) for v in text.split(","))
     except ValueError:
         point = ()
-    if len(point) != 3:
+    if len(point) != 3 or not all(math.isfinite(v) for v in point):
         raise argparse.ArgumentTypeError(f"{text!r}: give three numbers in metres, e.g. 0.05,0.04,0.1")
     return point
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="taichi-fluids", description="Mixing fluids on Taichi.")
+    ap = _Parser(prog="taichi-fluids", description="Mixing fluids on Taichi.")
     sub = ap.add_subparsers(dest="command", required=True)
     sub.add_parser("info", help="version and the backends this machine runs (CUDA, Vulkan, f64)")
     sub.add_parser(
@@ -194,18 +245,24 @@ def main(argv=None):
     )
     r.add_argument("--arch", default=None, help="cpu, gpu, cuda, vulkan, metal")
     r.add_argument("--out", default="out/run", help="snapshots (PNG) and exports (VTU) go here")
-    r.add_argument("--every", type=int, default=1000, help="steps between snapshots and exports")
+    r.add_argument(
+        "--every", type=_whole(1, "steps"), default=1000, help="steps between snapshots and exports"
+    )
     r.add_argument(
         "--checkpoint-every",
-        type=int,
+        type=_whole(1, "steps"),
         default=10000,
         help="steps between checkpoints (OUT/checkpoint.npz; also at the end and on Ctrl-C)",
     )
     r.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.npz")
     r.add_argument("--animate", action="store_true", help="join the snapshots into OUT/animation.gif")
-    r.add_argument("--duration", type=float, default=None, help="simulated seconds (default: run.duration)")
-    r.add_argument("--resolution", type=int, default=None, help="lattice cells along x")
-    r.add_argument("--spacing", type=float, default=None, help="particle spacing, m")
+    r.add_argument(
+        "--duration", type=_positive("s"), default=None, help="simulated seconds (default: run.duration)"
+    )
+    r.add_argument(
+        "--resolution", type=_whole(2, "cells along x"), default=None, help="lattice cells along x"
+    )
+    r.add_argument("--spacing", type=_positive("m"), default=None, help="particle spacing, m")
     r.add_argument(
         "--camera",
         type=_point,

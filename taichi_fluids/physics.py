@@ -9,21 +9,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import SceneError
 from .scene import Immiscible, Miscible
-
-
-class UnstableParameters(ValueError):
-    """The requested parameters would run into instability or large error; raised
-    before any field is allocated, with the reason and the fix."""
 
 
 def overridden(problems):
     """The lines ``describe()`` adds for refusals passed over (``refuse_unstable=False``)."""
     return "".join(f"\n  refusal overridden (refuse_unstable=False): {p.split(':')[0]}" for p in problems)
-
-
-class SimulationDiverged(RuntimeError):
-    """The run became non-finite or too fast; the last good state was restored."""
 
 
 @dataclass(frozen=True)
@@ -166,14 +158,14 @@ def spreading_coefficients(sigma, allow_zero=False):
     spread = np.linalg.lstsq(a, b, rcond=None)[0]
     misfit = np.abs(a @ spread - b).max() / b.max()
     if misfit > 1e-3:
-        raise ValueError(
+        raise SceneError(
             f"the pair surface tensions {b.tolist()} cannot be written as "
             f"σ_ij = (Σ_i + Σ_j)/2 (off by {misfit:.1%}); with four or more fluids "
             "this model needs such additive tensions"
         )
     floor = -1e-9 * b.max() if allow_zero else 0.0
     if spread.min() <= floor:
-        raise ValueError(
+        raise SceneError(
             f"spreading coefficients {np.round(spread, 6).tolist()}: a fluid with "
             "σ_jk ≥ σ_ij + σ_ik would spread between the others, which this model "
             "does not handle; raise that fluid's tensions"

@@ -11,6 +11,8 @@ import os
 
 import taichi as ti
 
+from .errors import SceneError
+
 VERSION = "0.2.0"  # the package's version (pyproject.toml reads it here)
 
 ARCHES = {"cpu": ti.cpu, "gpu": ti.gpu, "cuda": ti.cuda, "vulkan": ti.vulkan, "metal": ti.metal}
@@ -27,19 +29,19 @@ def init(arch=None, precision="f32", quiet=True, **taichi_options):
     """
     arch = (arch or os.environ.get("TAICHI_FLUIDS_ARCH") or "cpu").lower()
     if arch not in ARCHES:
-        raise ValueError(
+        raise SceneError(
             f"arch={arch!r} is unknown; choose one of {sorted(ARCHES)} (or set TAICHI_FLUIDS_ARCH)"
         )
     if precision not in PRECISIONS:
-        raise ValueError(f"precision={precision!r} is unknown; choose 'f32' or 'f64'")
+        raise SceneError(f"precision={precision!r} is unknown; choose 'f32' or 'f64'")
     if precision == "f64" and arch == "metal":
-        raise ValueError(
+        raise SceneError(
             "precision='f64' is not available on Metal; use precision='f32' or arch='cpu'/'cuda'"
         )
     request = (arch, precision)
     if _state:
         if _state["request"] != request:
-            raise RuntimeError(
+            raise SceneError(
                 f"Taichi already runs with arch={_state['request'][0]!r}, "
                 f"precision={_state['request'][1]!r}; one process runs one "
                 "backend: start a new process for another"
@@ -59,7 +61,7 @@ def init(arch=None, precision="f32", quiet=True, **taichi_options):
             f"(the {arch} backend is not available on this machine)"
         )
     if precision == "f64" and used == "vulkan" and not _vulkan_has_f64():
-        raise ValueError(
+        raise SceneError(
             "precision='f64' needs shaderFloat64, which this Vulkan device lacks; "
             "use precision='f32', or arch='cpu'/'cuda'"
         )

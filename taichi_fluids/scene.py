@@ -8,6 +8,7 @@ from typing import Callable, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from .errors import SceneError, number
 from .shapes import Shape
 
 BOUNDARY_KINDS = ("periodic", "wall", "free_slip")
@@ -24,16 +25,11 @@ class Fluid:
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"Fluid.name must be a non-empty string, got {self.name!r}")
-        if not self.density > 0:
-            raise ValueError(
-                f"Fluid {self.name!r}: density={self.density} must be positive (kg/m³, e.g. 1000 for water)"
-            )
-        if not self.viscosity > 0:
-            raise ValueError(
-                f"Fluid {self.name!r}: viscosity={self.viscosity} must be positive "
-                "(kinematic, m²/s, e.g. 1e-6 for water)"
-            )
+            raise SceneError(f"Fluid.name must be a non-empty string, got {self.name!r}")
+        number(f"Fluid {self.name!r}: density", self.density, "kg/m³", 0, example="1000 for water")
+        number(
+            f"Fluid {self.name!r}: viscosity", self.viscosity, "kinematic, m²/s", 0, example="1e-6 for water"
+        )
 
 
 @dataclass(frozen=True)
@@ -43,11 +39,13 @@ class Immiscible:
     surface_tension: float
 
     def __post_init__(self):
-        if not self.surface_tension > 0:
-            raise ValueError(
-                f"Immiscible.surface_tension={self.surface_tension} must be positive "
-                "(N/m, e.g. 0.072 for water/air); use Miscible(...) for fluids that mix"
-            )
+        number(
+            "Immiscible.surface_tension",
+            self.surface_tension,
+            "N/m; use Miscible(...) for fluids that mix",
+            0,
+            example="0.072 for water/air",
+        )
 
 
 @dataclass(frozen=True)
@@ -58,8 +56,9 @@ class Miscible:
     diffusivity: float = 0.0
 
     def __post_init__(self):
-        if not self.diffusivity >= 0:
-            raise ValueError(f"Miscible.diffusivity={self.diffusivity} must be ≥ 0 (m²/s)")
+        number(
+            "Miscible.diffusivity", self.diffusivity, "m²/s", 0, strict=False, example="1e-9 for ink in water"
+        )
 
 
 @dataclass(frozen=True)
@@ -71,7 +70,7 @@ class Region:
 
     def __post_init__(self):
         if not isinstance(self.shape, Shape):
-            raise ValueError(
+            raise SceneError(
                 f"Region({self.fluid!r}).shape must be a shape "
                 f"(Box, Sphere, Wedge, SDF), got {type(self.shape).__name__}"
             )
@@ -103,16 +102,16 @@ class Scene:
     contact_angles: Dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
-        size = tuple(float(s) for s in self.size)
-        if len(size) not in (2, 3) or not all(s > 0 for s in size):
-            raise ValueError(f"Scene.size={self.size!r} must be 2 or 3 positive lengths in metres")
+        if isinstance(self.size, str) or len(self.size) not in (2, 3):
+            raise SceneError(f"Scene.size={self.size!r} must be 2 or 3 positive lengths in metres")
+        size = tuple(number(f"Scene.size[{a}]", s, "m", 0) for a, s in enumerate(self.size))
         object.__setattr__(self, "size", size)
         fluids = tuple(self.fluids)
         if not fluids or not all(isinstance(f, Fluid) for f in fluids):
-            raise ValueError("Scene.fluids must be a non-empty list of Fluid(...)")
+            raise SceneError("Scene.fluids must be a non-empty list of Fluid(...)")
         names = [f.name for f in fluids]
         if len(set(names)) != len(names):
-            raise ValueError(f"Scene.fluids has repeated names {names}; give each fluid its own")
+            raise SceneError(f"Scene.fluids has repeated names {names}; give each fluid its own")
         object.__setattr__(self, "fluids", fluids)
         fill = self.fill if self.fill is not None else names[0]
         self._check_name("fill", fill)
@@ -121,14 +120,17 @@ class Scene:
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         for r in self.regions:
             if not isinstance(r, Region):
-                raise ValueError(f"Scene.regions holds {r!r}; use Region(fluid, shape)")
+                raise SceneError(f"Scene.regions holds {r!r}; use Region(fluid, shape)")
             self._check_name("regions", r.fluid)
         for o in self.obstacles:
             if not isinstance(o, Shape):
-                raise ValueError(f"Scene.obstacles holds {o!r}; use a shape (Box, Sphere, Wedge, SDF)")
-        gravity = tuple(float(g) for g in (self.gravity or (0.0,) * self.dim))
-        if len(gravity) != self.dim:
-            raise ValueError(f"Scene.gravity={self.gravity!r} needs {self.dim} components (m/s²)")
+                raise SceneError(f"Scene.obstacles holds {o!r}; use a shape (Box, Sphere, Wedge, SDF)")
+        gravity = (0.0,) * self.dim if self.gravity is None else self.gravity
+        if isinstance(gravity, str) or len(gravity) != self.dim:
+            raise SceneError(f"Scene.gravity={self.gravity!r} needs {self.dim} components (m/s²)")
+        gravity = tuple(
+            number(f"Scene.gravity[{a}]", g, "m/s²", example="-9.81") for a, g in enumerate(gravity)
+        )
         object.__setattr__(self, "gravity", gravity)
         object.__setattr__(self, "boundary", self._sides(self.boundary))
         object.__setattr__(self, "pairs", self._pairs(self.pairs))
@@ -149,7 +151,7 @@ class Scene:
     def _check_name(self, what, name):
         names = [f.name for f in self.fluids]
         if name not in names:
-            raise ValueError(f"Scene.{what}: unknown fluid {name!r}; the scene's fluids are {names}")
+            raise SceneError(f"Scene.{what}: unknown fluid {name!r}; the scene's fluids are {names}")
 
     def pair(self, a, b):
         """The Immiscible or Miscible relation of fluids ``a`` and ``b``."""
@@ -160,26 +162,26 @@ class Scene:
         out = {}
         for key, kind in dict(pairs).items():
             if not (isinstance(key, tuple) and len(key) == 2):
-                raise ValueError(
+                raise SceneError(
                     f"Scene.pairs key {key!r} must be a pair of fluid names, e.g. ('air', 'water')"
                 )
             for name in key:
                 self._check_name("pairs", name)
             a, b = key
             if a == b:
-                raise ValueError(f"Scene.pairs[{key!r}] pairs a fluid with itself; name two fluids")
+                raise SceneError(f"Scene.pairs[{key!r}] pairs a fluid with itself; name two fluids")
             if not isinstance(kind, (Immiscible, Miscible)):
-                raise ValueError(
+                raise SceneError(
                     f"Scene.pairs[{key!r}]={kind!r}; use Immiscible(surface_tension=...) "
                     "or Miscible(diffusivity=...)"
                 )
             ordered = (a, b) if names.index(a) < names.index(b) else (b, a)
             if ordered in out:
-                raise ValueError(f"Scene.pairs names ({a!r}, {b!r}) twice; give each pair once")
+                raise SceneError(f"Scene.pairs names ({a!r}, {b!r}) twice; give each pair once")
             out[ordered] = kind
         missing = [(a, b) for i, a in enumerate(names) for b in names[i + 1 :] if (a, b) not in out]
         if missing:
-            raise ValueError(
+            raise SceneError(
                 f"Scene.pairs lacks {missing}: say for every pair of fluids whether "
                 "it is Immiscible(surface_tension=...) or Miscible(diffusivity=...)"
             )
@@ -189,14 +191,15 @@ class Scene:
         out = {}
         for name, theta in dict(angles).items():
             self._check_name("contact_angles", name)
+            theta = number(f"Scene.contact_angles[{name!r}]", theta, "degrees")
             if not 0 < theta < 180:
-                raise ValueError(
+                raise SceneError(
                     f"Scene.contact_angles[{name!r}]={theta}: an angle in degrees "
                     "strictly between 0 and 180, measured inside that fluid"
                 )
             out[name] = float(theta)
         if len(self.fluids) == 2 and len(out) == 2 and abs(sum(out.values()) - 180) > 1e-9:
-            raise ValueError(
+            raise SceneError(
                 f"Scene.contact_angles {out}: the two fluids' angles must add up to "
                 "180 degrees; give one of them"
             )
@@ -214,17 +217,17 @@ class Scene:
         for key, kind in dict(boundary).items():
             keys = [key + "-", key + "+"] if key in AXES[: self.dim] else [key]
             if not all(k in sides for k in keys):
-                raise ValueError(
+                raise SceneError(
                     f"Scene.boundary: unknown side {key!r}; use an axis "
                     f"({', '.join(AXES[: self.dim])}) or a side such as 'x-', 'y+'"
                 )
             if kind not in BOUNDARY_KINDS:
-                raise ValueError(f"Scene.boundary[{key!r}]={kind!r}; choose one of {BOUNDARY_KINDS}")
+                raise SceneError(f"Scene.boundary[{key!r}]={kind!r}; choose one of {BOUNDARY_KINDS}")
             for k in keys:
                 sides[k] = kind
         for a in AXES[: self.dim]:
             if (sides[a + "-"] == "periodic") != (sides[a + "+"] == "periodic"):
-                raise ValueError(
+                raise SceneError(
                     f"Scene.boundary: axis {a} is periodic on one side only; "
                     f"set boundary['{a}'] = 'periodic' for both sides or neither"
                 )
@@ -245,10 +248,19 @@ class Scene:
             return 0.0
         u = np.asarray(self.velocity(self.sample_points()), dtype=float)
         if u.shape[-1] != self.dim:
-            raise ValueError(
+            raise SceneError(
                 f"Scene.velocity returned {u.shape[-1]} components per point; the scene is {self.dim}D"
             )
+        if not np.isfinite(u).all():
+            raise SceneError("Scene.velocity returned values that are not finite (m/s); return finite speeds")
         return float(np.sqrt((u**2).sum(-1)).max())
+
+    def narrowest_region(self):
+        """(index, width in m) of the region whose bounding box within the domain is
+        narrowest along some axis (shapes without bounds count as the domain), or None
+        without regions."""
+        widths = [float(np.min(hi - lo)) for lo, hi in (self.region_box(r) for r in self.regions)]
+        return min(enumerate(widths), key=lambda w: w[1]) if widths else None
 
     def in_obstacle(self, points):
         """Which of ``points`` (shape (..., dim), metres) lie inside an obstacle."""
@@ -269,10 +281,16 @@ class Scene:
         for i, r in enumerate(self.regions):
             lo, hi = self.region_box(r)
             if np.any(lo >= hi) or not r.shape.inside(self.sample_points(lo, hi)).any():
-                raise ValueError(
+                raise SceneError(
                     f"Scene.regions[{i}] ({r.fluid!r}, {type(r.shape).__name__}) "
                     "covers no part of the domain: it is empty or lies outside "
                     f"the domain [0, {self.size}] m; move or enlarge it"
+                )
+            p = self.sample_points(lo, hi)
+            if not (r.shape.inside(p) & ~self.in_obstacle(p)).any():
+                raise SceneError(
+                    f"Scene.regions[{i}] ({r.fluid!r}, {type(r.shape).__name__}) lies inside "
+                    "the obstacles: no fluid would start there; move it out of them"
                 )
             boxes.append((lo, hi))
         for i, (a, (alo, ahi)) in enumerate(zip(self.regions, boxes)):
@@ -283,7 +301,7 @@ class Scene:
                     continue
                 p = self.sample_points(lo, hi)
                 if (a.shape.inside(p) & b.shape.inside(p)).any():
-                    raise ValueError(
+                    raise SceneError(
                         f"Scene.regions[{i}] ({a.fluid!r}) and regions[{j}] "
                         f"({b.fluid!r}) overlap; every point may start in one "
                         "region only: shrink or move one of them"

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import SceneError
 from .scene import Fluid, Immiscible, Miscible, Region, Scene
 from .shapes import Box, Sphere, Wedge
 
@@ -76,7 +77,7 @@ class Uniform:
         return np.zeros_like(points) + self.velocity
 
 
-class SceneFileError(ValueError):
+class SceneFileError(SceneError):
     """A scene file that cannot be read: the message names the file, key and fix."""
 
 

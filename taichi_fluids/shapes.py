@@ -10,12 +10,13 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from .errors import SceneError, number
+
 
 def _vec(name, value, dims=(2, 3)):
-    v = tuple(float(x) for x in value)
-    if len(v) not in dims:
-        raise ValueError(f"{name}={value!r} needs {' or '.join(map(str, dims))} entries")
-    return v
+    if isinstance(value, str) or not hasattr(value, "__len__") or len(value) not in dims:
+        raise SceneError(f"{name}={value!r} needs {' or '.join(map(str, dims))} entries (m)")
+    return tuple(number(f"{name}[{a}]", x, "m") for a, x in enumerate(value))
 
 
 class Shape:
@@ -49,7 +50,7 @@ class Box(Shape):
         object.__setattr__(self, "lo", _vec("Box.lo", self.lo))
         object.__setattr__(self, "hi", _vec("Box.hi", self.hi))
         if len(self.lo) != len(self.hi) or any(a >= b for a, b in zip(self.lo, self.hi)):
-            raise ValueError(f"Box needs lo < hi in every axis, got lo={self.lo}, hi={self.hi}")
+            raise SceneError(f"Box needs lo < hi in every axis, got lo={self.lo}, hi={self.hi}")
 
     def sdf(self, points):
         d = len(self.lo)
@@ -86,8 +87,7 @@ class Sphere(Shape):
 
     def __post_init__(self):
         object.__setattr__(self, "center", _vec("Sphere.center", self.center))
-        if not self.radius > 0:
-            raise ValueError(f"Sphere.radius must be positive, got {self.radius}")
+        object.__setattr__(self, "radius", number("Sphere.radius", self.radius, "m", 0))
 
     def sdf(self, points):
         d = len(self.center)
@@ -114,14 +114,16 @@ class Wedge(Shape):
 
     def __post_init__(self):
         object.__setattr__(self, "tip", _vec("Wedge.tip", self.tip, dims=(2,)))
+        object.__setattr__(self, "height", number("Wedge.height", self.height, "m"))
+        object.__setattr__(self, "half_angle", number("Wedge.half_angle", self.half_angle, "degrees"))
         if not self.height > 0 or not 0 < self.half_angle < 90:
-            raise ValueError(
+            raise SceneError(
                 "Wedge needs height > 0 and 0 < half_angle < 90 degrees, got "
                 f"height={self.height}, half_angle={self.half_angle}"
             )
         d = np.array(_vec("Wedge.direction", self.direction, dims=(2,)))
         if not np.linalg.norm(d) > 0:
-            raise ValueError("Wedge.direction must be a non-zero 2D vector")
+            raise SceneError("Wedge.direction must be a non-zero 2D vector")
 
     def vertices(self):
         d = np.array(self.direction) / np.linalg.norm(self.direction)
@@ -151,7 +153,7 @@ class SDF(Shape):
     def sdf(self, points):
         d = np.asarray(self.fn(points), dtype=float)
         if d.shape != points.shape[:-1]:
-            raise ValueError(
+            raise SceneError(
                 f"SDF function returned shape {d.shape} for points of shape "
                 f"{points.shape}; it must return one distance per point"
             )

@@ -19,7 +19,7 @@ from typing import Dict, Iterator, Optional, Tuple
 import numpy as np
 import taichi as ti
 
-from .physics import SimulationDiverged
+from .errors import SceneError, SimulationDiverged, number, whole
 
 GRAPH_STEPS = 16  # steps a solver may run per call from Python (a compute graph; even)
 
@@ -102,8 +102,9 @@ class Simulation:
             self._time += self._step_once()
 
     def step(self, n: int = 1) -> "Simulation":
-        """Advance ``n`` time steps, checking for blow-up every ``check_every`` steps."""
-        n = int(n)
+        """Advance ``n`` time steps (a whole number ≥ 0), checking for blow-up every
+        ``check_every`` steps."""
+        n = whole("step: n", n)
         while n > 0:
             k = n if not self.check_every else min(n, self.check_every - self.steps_done % self.check_every)
             self._steps(k)
@@ -114,15 +115,22 @@ class Simulation:
         return self
 
     def advance(self, t: float, max_steps: Optional[int] = None) -> "Simulation":
-        """Advance ``t`` simulated seconds (a fixed step: rounded to whole steps; an
-        adaptive one: the last step ends at or past it), at most ``max_steps`` steps."""
-        return self.advance_to(self.time + t, max_steps)
+        """Advance ``t`` simulated seconds (finite, ≥ 0; a fixed step: rounded to whole
+        steps, at least one for t > 0; an adaptive one: the last step ends at or past
+        it), at most ``max_steps`` steps."""
+        t = number("advance: t", t, "s", 0, strict=False)
+        return self._advance_to(self.time + t, max_steps, at_least=1 if t > 0 else 0)
 
     def advance_to(self, end: float, max_steps: Optional[int] = None) -> "Simulation":
-        """Advance to simulated time ``end`` (a fixed step: to the nearest step; an
-        adaptive one: the last step ends at or past it), at most ``max_steps`` steps."""
+        """Advance to simulated time ``end`` (finite; a fixed step: to the nearest step;
+        an adaptive one: the last step ends at or past it), at most ``max_steps`` steps."""
+        return self._advance_to(number("advance_to: end", end, "s"), max_steps)
+
+    def _advance_to(self, end, max_steps, at_least=0):
+        max_steps = None if max_steps is None else whole("max_steps", max_steps)
         fixed = self.steps_in(end - self.time)
         if fixed is not None:
+            fixed = max(fixed, at_least)
             self.step(fixed if max_steps is None else min(fixed, max_steps))
         else:
             self._run((end, None if max_steps is None else self.steps_done + max_steps))
@@ -153,10 +161,13 @@ class Simulation:
     def _targets(self, duration, count, max_steps):
         """Per chunk, the (end time, last step) to step to: a fixed step splits its
         steps evenly (to the nearest step), an adaptive one the time."""
-        count = max(1, int(count))
+        count = whole("chunks: count", count, 1)
+        if not (isinstance(duration, (int, float)) and duration == math.inf):
+            duration = number("chunks: duration", duration, "s", 0, strict=False)
+        max_steps = None if max_steps is None else whole("max_steps", max_steps)
         first, start = self.steps_done, self.time
         if not math.isfinite(duration) and max_steps is None:
-            raise ValueError("an unbounded duration needs max_steps")
+            raise SceneError("an unbounded duration needs max_steps")
         fixed = self.steps_in(duration) if math.isfinite(duration) else None
         total = fixed if max_steps is None else max_steps if fixed is None else min(fixed, max_steps)
         return [
@@ -197,7 +208,7 @@ class Simulation:
         if set(state) - {"steps_done", "time"} != set(fields) or any(
             np.shape(state[k]) != _array_shape(f) for k, f in fields.items()
         ):
-            raise ValueError(
+            raise SceneError(
                 "this state is of another scene, method or size: restore it into a "
                 "solver built with the same scene file and options"
             )

@@ -22,7 +22,7 @@ def test_refusals():
     with pytest.raises(ValueError, match="precision='f64' is not available on Metal"):
         tf.init("metal", "f64")
     other = "vulkan" if runtime.arch() != "vulkan" else "cpu"
-    with pytest.raises(RuntimeError, match="one process runs one backend"):
+    with pytest.raises(tf.SceneError, match="one process runs one backend"):
         tf.init(other)
 
 

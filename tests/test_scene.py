@@ -41,7 +41,8 @@ def scene(**kw):
         ),
         (dict(regions=[tf.Region("water", tf.SDF(lambda p: np.ones(p.shape[:-1])))]), r"regions\[0\].*empty"),
         (dict(fluids=[AIR, tf.Fluid("air")]), "repeated names"),
-        (dict(size=(0.02, -1.0)), r"Scene.size=.*positive lengths"),
+        (dict(size=(0.02, -1.0)), r"Scene.size\[1\]=-1.0 must be positive \(m\)"),
+        (dict(size=(0.02,)), r"Scene.size=.*2 or 3 positive lengths"),
         (dict(gravity=(0, 0, -9.81)), r"Scene.gravity=.*needs 2 components"),
         (dict(boundary={"q": "wall"}), r"Scene.boundary: unknown side 'q'"),
         (dict(boundary={"x": "sticky"}), r"Scene.boundary\['x'\]='sticky'; choose one of"),
@@ -54,7 +55,7 @@ def scene(**kw):
     ],
 )
 def test_bad_scenes_are_refused(kw, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(tf.SceneError, match=message):
         scene(**kw)
 
 
@@ -65,7 +66,7 @@ def test_bad_fluids_and_shapes():
         tf.Fluid("oil", 0, 1e-6)
     with pytest.raises(ValueError, match="Box needs lo < hi"):
         tf.Box((0, 0), (0, 1))
-    with pytest.raises(ValueError, match="Sphere.radius must be positive"):
+    with pytest.raises(ValueError, match="Sphere.radius=.* must be positive"):
         tf.Sphere((0, 0), 0)
     with pytest.raises(ValueError, match="0 < half_angle < 90"):
         tf.Wedge((0, 0), 1.0, 95)

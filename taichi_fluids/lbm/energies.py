@@ -38,6 +38,7 @@ from typing import Protocol
 import numpy as np
 import taichi as ti
 
+from ..errors import SceneError
 from ..physics import spreading_coefficients
 from .concentration import TAU_G
 from .stencils import laplacian_eigenvalues
@@ -163,13 +164,21 @@ class FreeEnergy(FluidVariables):
         if mobility is None:
             mobility = default_growth(plan) / stiffness if stiffness > 0 else MISCIBLE_MOBILITY
         if not mobility > 0:
-            raise ValueError(f"mobility={mobility} must be positive (lattice units)")
+            raise SceneError(f"mobility={mobility} must be positive (lattice units)")
         growth = mobility * stiffness
         if growth > 1 + 1e-9:  # 1 within round-off
-            raise ValueError(
+            raise SceneError(
                 f"mobility={mobility:.3g} makes the Cahn-Hilliard step unstable "
                 f"(M λ_g (2β + κ λ_μ) = {growth:.3g} > 1): use a mobility below "
                 f"{mobility / growth:.3g}"
+            )
+        if growth + diffusivity * lam_g > 1 + 1e-9:  # B_mix adds D λ_g to the factor
+            largest = (1 - growth) / lam_g * units.dx**2 / units.dt
+            raise SceneError(
+                f"Miscible.diffusivity={plan.diffusivity[0][1]:.3g} m²/s is past half the explicit "
+                f"step's limit (M λ_g (2β + κ λ_μ) + D λ_g = {growth + diffusivity * lam_g:.3g} > 1, "
+                f"D = {diffusivity:.3g} in lattice units): use at most {largest:.3g} m²/s, or a time "
+                f"step of at most {units.dt * (1 - growth) / (diffusivity * lam_g):.3g} s (dt=)"
             )
         return cls(beta=beta, kappa=kappa, diffusivity=diffusivity, mobility=float(mobility), growth=growth)
 
@@ -227,7 +236,7 @@ class AllenCahnEnergy(FreeEnergy):
     @classmethod
     def for_pair(cls, plan, units, width, flow_lattice, scalar_lattice, mobility=None, kappa=None):
         if plan.miscible[0][1]:
-            raise ValueError(
+            raise SceneError(
                 "phase_equation='allen-cahn' holds an immiscible pair only; a miscible pair "
                 "needs the default phase_equation='cahn-hilliard'"
             )
@@ -235,7 +244,7 @@ class AllenCahnEnergy(FreeEnergy):
         mobility = cls.MOBILITY if mobility is None else float(mobility)
         limit = cls.mobility_limit(scalar_lattice)
         if not 0 < mobility <= limit:
-            raise ValueError(
+            raise SceneError(
                 f"mobility={mobility:.3g} makes the Allen-Cahn step unstable: use a positive "
                 f"mobility up to {limit:.3g} (lattice units)"
             )
@@ -285,7 +294,7 @@ class ConsistentEnergy(FluidVariables):
         stiffness = lam_g * (24 / width + 1.5 * width * lam_mu) / 2
         m0 = growth / stiffness if mobility is None else float(mobility)
         if not 0 < m0 * stiffness <= 1 + 1e-9:
-            raise ValueError(
+            raise SceneError(
                 f"mobility={m0:.3g} makes the Cahn-Hilliard step unstable: use a "
                 f"positive mobility below {1 / stiffness:.3g}"
             )
@@ -357,13 +366,13 @@ def miscible_groups(plan):
         for i in members:
             for j in members:
                 if i < j and not plan.miscible[i][j]:
-                    raise ValueError(
+                    raise SceneError(
                         f"{names[i]!r} and {names[j]!r} are immiscible but both mix with "
                         f"{[names[k] for k in members if k not in (i, j)]}: fluids that mix "
                         "with a common fluid must mix with each other; make the pair Miscible"
                     )
         if len(set(inside)) > 1:
-            raise ValueError(
+            raise SceneError(
                 f"the miscible fluids {[names[i] for i in members]} have different "
                 "diffusivities; one D per group of mixing fluids is modelled"
             )
@@ -372,7 +381,7 @@ def miscible_groups(plan):
             tensions = {plan.sigma[i][j] for i in ga for j in gb}
             if max(tensions) > min(tensions) * (1 + 1e-9):
                 mixing, other = (ga, gb) if len(ga) > 1 else (gb, ga)
-                raise ValueError(
+                raise SceneError(
                     f"{[names[i] for i in mixing]} mix, so they meet {[names[j] for j in other]} "
                     f"with one surface tension; the pairs give {sorted(tensions)} N/m: make "
                     "them equal"
@@ -434,7 +443,7 @@ class GroupedEnergy:
             if len(members) > 1:
                 d = plan.diffusivity[members[0]][members[1]] * units.dt / units.dx**2
             if d > limit:
-                raise ValueError(
+                raise SceneError(
                     f"the diffusivity of {[names[i] for i in members]} is "
                     f"{d:.3g} Δx²/Δt, beyond {limit:.3g} (half the explicit "
                     "step's limit): use a smaller time step (a larger velocity=) "
@@ -646,10 +655,10 @@ def energy_for(
     for three or more immiscible ones, ``GroupedEnergy`` when some of three or more mix;
     with ``equation='allen-cahn'`` (two immiscible fluids) ``AllenCahnEnergy``."""
     if equation not in PHASE_EQUATIONS:
-        raise ValueError(f"phase_equation={equation!r} is unknown; choose one of {PHASE_EQUATIONS}")
+        raise SceneError(f"phase_equation={equation!r} is unknown; choose one of {PHASE_EQUATIONS}")
     if equation == "allen-cahn":
         if plan.n_fluids != 2:
-            raise ValueError(
+            raise SceneError(
                 f"phase_equation='allen-cahn' holds two fluids; {plan.n_fluids} need the default "
                 "phase_equation='cahn-hilliard'"
             )

@@ -5,12 +5,13 @@ lattice (``formulations``) and every concentration lattice (``concentration``).
 
 import dataclasses
 import itertools
+import math
 
 import numpy as np
 import taichi as ti
 
 from .. import physics, runtime
-from ..physics import UnstableParameters
+from ..errors import SceneError, UnstableParameters, number
 from ..simulation import Amount
 from . import units as lbm_units
 from .boundary import Boundaries, Neighbours, cells_field
@@ -78,12 +79,15 @@ class PhaseFieldSolver(LatticeSolver):
             formulation = "velocity" if phase_equation == "allen-cahn" else "pressure"
         if interface_width is None:
             interface_width = default_width(phase_equation, resolution)
-        if not interface_width >= 2:
-            raise ValueError(
-                f"interface_width={interface_width} cells is too thin to resolve; use 4 or more (or leave it unset)"
+        interface_width = number("interface_width", interface_width, "cells", 2, strict=False)
+        narrowest = resolution * min(scene.size) / scene.size[0] if isinstance(resolution, int) else math.inf
+        if interface_width > narrowest / 4:
+            raise SceneError(
+                f"interface_width={interface_width:g} cells is wider than a quarter of the domain's "
+                f"narrowest side ({narrowest:.3g} cells): use 4 to 6 cells (or leave it unset)"
             )
         if formulation not in FORMULATIONS:
-            raise ValueError(f"formulation={formulation!r} is unknown; choose one of {tuple(FORMULATIONS)}")
+            raise SceneError(f"formulation={formulation!r} is unknown; choose one of {tuple(FORMULATIONS)}")
         self.interface_width = float(interface_width)
         self.chosen_because = ""
         if "collision" not in options:
@@ -100,7 +104,7 @@ class PhaseFieldSolver(LatticeSolver):
         )
         self._check_mobility(mobility, options["collision"], options.get("refuse_unstable", True))
         if self.energy.sharpens and self.plan.wetting:
-            raise ValueError(
+            raise SceneError(
                 "phase_equation='allen-cahn' has no wetting walls yet; scenes with contact angles "
                 "need the default phase_equation='cahn-hilliard'"
             )
@@ -228,7 +232,7 @@ class PhaseFieldSolver(LatticeSolver):
         if c.shape == self.shape and self.n_evolved == 1:
             c = c[..., None]
         if c.shape != self.shape + (self.n_evolved,):
-            raise ValueError(
+            raise SceneError(
                 f"concentration of shape {c.shape} given; expected {self.shape + (self.n_evolved,)}"
             )
         self._load_concentration(

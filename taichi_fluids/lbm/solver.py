@@ -21,6 +21,7 @@ import taichi as ti
 from taichi.lang.util import to_numpy_type
 
 from .. import physics, runtime
+from ..errors import SceneError, whole
 from ..simulation import GRAPH_STEPS, Amount, Simulation
 from . import units as lbm_units
 from .boundary import Boundaries, cells_field, row_wise
@@ -30,6 +31,7 @@ from .lattice import CS2, for_dim
 
 SPEED_LIMIT = 0.3  # lattice units: beyond this (Ma ≈ 0.5) a BGK run is about to fail
 BUFFERS = 3  # the state, the one a step writes, and the last good state
+REGION_CELLS = 2  # the fewest cells across a region
 
 
 def populations_field(dtype, q, shape, rows=False):
@@ -120,6 +122,7 @@ class LatticeSolver(Simulation):
         refuse_unstable=True,
         formulation=None,
     ):
+        check_every = whole("check_every", check_every)
         self.scene = scene
         self.plan = physics.plan(scene)
         self.units = lbm_units.choose(
@@ -131,6 +134,14 @@ class LatticeSolver(Simulation):
             refuse=refuse_unstable,
             formulation=formulation,
         )
+        narrow = scene.narrowest_region()
+        if narrow is not None and narrow[1] < REGION_CELLS * self.units.dx:
+            i, width = narrow
+            raise SceneError(
+                f"Scene.regions[{i}] ({scene.regions[i].fluid!r}) is {width / self.units.dx:.2g} cells "
+                f"across at resolution={resolution}: at least {REGION_CELLS} cells need "
+                f"resolution={math.ceil(REGION_CELLS * scene.size[0] / width)} or a wider region"
+            )
         self.lattice = lat = for_dim(scene.dim)
         self.shape = tuple(max(1, round(s / self.units.dx)) for s in scene.size)
         self.points = int(np.prod(self.shape))  # cells advanced per step
@@ -177,7 +188,7 @@ class LatticeSolver(Simulation):
     def _obstacle_mask(self):
         mask = self.scene.in_obstacle(self.cell_centres())
         if mask.all():
-            raise ValueError("Scene.obstacles fill the whole domain; leave room for the fluid")
+            raise SceneError("Scene.obstacles fill the whole domain; leave room for the fluid")
         return mask
 
     def _initial_velocity(self):

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics import UnstableParameters, plan
+from ..errors import SceneError, UnstableParameters, number
+from ..physics import plan
 from .energies import default_growth
 from .lattice import CS2
 
@@ -156,10 +157,14 @@ def choose(
     (stability studies) records the reasons in ``overridden`` instead.
     """
     if collision not in TAU_MIN:
-        raise ValueError(f"collision={collision!r} is unknown; choose one of {sorted(TAU_MIN)}")
+        raise SceneError(f"collision={collision!r} is unknown; choose one of {sorted(TAU_MIN)}")
     if not (isinstance(resolution, int) and resolution >= 2):
-        raise ValueError(f"resolution={resolution!r} must be an integer number of cells along x (≥ 2)")
+        raise SceneError(f"resolution={resolution!r} must be an integer number of cells along x (≥ 2)")
     dx = scene.size[0] / resolution
+    if dt is not None:
+        dt = number("dt", dt, "s", 0)
+    if velocity is not None:
+        velocity = number("velocity", velocity, "m/s", 0, strict=False)
     p = plan(scene)
     nu_lo, nu_hi = min(p.viscosity), max(p.viscosity)
     rho0 = p.density[p.fill]

@@ -6,6 +6,8 @@ docs/references.md §1), for two fluids and, through Young's law, for three or m
 import numpy as np
 import taichi as ti
 
+from ..errors import SceneError
+
 
 def wall_cosines(plan, groups):
     """cos θ_AB of every pair of phases on the solids (θ_AB measured in A against B).
@@ -24,14 +26,14 @@ def wall_cosines(plan, groups):
     for a, g in enumerate(groups):
         angles = {plan.contact_angle[k] for k in g}
         if len(angles) > 1:
-            raise ValueError(
+            raise SceneError(
                 f"the mixing fluids {[names[k] for k in g]} have different contact "
                 "angles; give them one angle"
             )
         theta = angles.pop()
         if a == fill:
             if theta != 90.0:
-                raise ValueError(
+                raise SceneError(
                     f"with three or more fluids the contact angles are measured "
                     f"against the fill {names[plan.fill]!r}; leave out "
                     f"{[names[k] for k in g]}"
@@ -45,7 +47,7 @@ def wall_cosines(plan, groups):
             if a != b:
                 cos = (gamma[b] - gamma[a]) / plan.sigma[ga[0]][gb[0]]
                 if abs(cos) > 1:
-                    raise ValueError(
+                    raise SceneError(
                         f"the contact angles give {names[ga[0]]!r} against {names[gb[0]]!r} "
                         f"cos θ = {cos:.3g} by Young's law: no equilibrium angle (one would "
                         "spread over the wall); bring the angles closer to 90 degrees"

@@ -19,13 +19,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics import UnstableParameters, spreading_coefficients
+from ..errors import SceneError, UnstableParameters, number
+from ..physics import spreading_coefficients
 from .boundary import spacings
 from .formulations import FORMULATIONS
 from .kernels import SMOOTHING, Poly6
 
 ACOUSTIC = 0.4  # the acoustic limit's Courant number, Δt = 0.4 Δx / (c_eff + |v|max)
 WENDLAND_SUPPORT_MIN = 2.5  # spacings: over 2 the oscillating drop did not oscillate
+SUPPORT_MIN = 1.5  # spacings: below, a particle's kernel reaches its nearest neighbours only
+DOMAIN_PARTICLES = 4  # the fewest particles across the domain's narrowest side
+REGION_PARTICLES = 3  # the fewest particles across a region
 MON92_RATIO_MAX = 10.0  # the stability map's boundaries (``refusals``)
 COURANT_MAX = 2.0
 NO_TENSION_DT = 1e30  # the capillary limit without interface tension
@@ -121,31 +125,46 @@ def choose(
     and UnstableParameters for input the stability map saw blow up (``refuse=False``
     records those in ``overridden`` instead)."""
     if formulation not in FORMULATIONS:
-        raise ValueError(f"formulation={formulation!r} is unknown; choose one of {sorted(FORMULATIONS)}")
+        raise SceneError(f"formulation={formulation!r} is unknown; choose one of {sorted(FORMULATIONS)}")
     if kernel not in (None, *SMOOTHING) or (formulation == "mcg03" and kernel is not None):
-        raise ValueError(
+        raise SceneError(
             f"kernel={kernel!r} is not available for {formulation!r}: 'sp08' and 'mon92' "
             f"take one of {sorted(SMOOTHING)}, 'mcg03' has its own (poly6, spiky, viscosity)"
         )
     smoothing = SMOOTHING[kernel or "cubic"]
     if kernel == "wendland" and support < WENDLAND_SUPPORT_MIN:
-        raise ValueError(
+        raise SceneError(
             f"kernel='wendland' over support={support:g} spacings is too narrow (over 2 "
             "the oscillating drop does not oscillate and the square drop misses σ/R by "
             f"12 %): pass support={WENDLAND_SUPPORT_MIN:g} or more"
         )
     if (spacing is None) == (resolution is None):
-        raise ValueError("give the particle spacing= (m) or resolution= (particles along x), one of them")
+        raise SceneError("give the particle spacing= (m) or resolution= (particles along x), one of them")
     if resolution is not None:
         if not (isinstance(resolution, int) and resolution >= 2):
-            raise ValueError(
+            raise SceneError(
                 f"resolution={resolution!r} must be an integer number of particles along x (≥ 2)"
             )
         spacing = scene.size[0] / resolution
-    if not spacing > 0:
-        raise ValueError(f"spacing={spacing} must be a positive length in metres")
-    if not dt_factor > 0:
-        raise ValueError(f"dt_factor={dt_factor} must be positive (1: the stated limits)")
+    spacing = number("spacing", spacing, "m", 0)
+    dt_factor = number("dt_factor", dt_factor, "1: the stated limits", 0)
+    support = number("support", support, "spacings", SUPPORT_MIN, strict=False, example="2")
+    if speed is not None:
+        speed = number("speed", speed, "m/s", 0)
+    across = min(scene.size) / spacing
+    if across < DOMAIN_PARTICLES:
+        raise SceneError(
+            f"spacing={spacing:g} m puts {across:.3g} particles across the domain's narrowest side "
+            f"({min(scene.size):g} m): use a spacing of at most {min(scene.size) / DOMAIN_PARTICLES:.3g} m"
+        )
+    narrow = scene.narrowest_region()
+    if narrow is not None and narrow[1] < REGION_PARTICLES * spacing:
+        i, width = narrow
+        raise SceneError(
+            f"Scene.regions[{i}] ({scene.regions[i].fluid!r}) is {width / spacing:.2g} spacings across at "
+            f"spacing={spacing:g} m: at least {REGION_PARTICLES} particles need a spacing of at most "
+            f"{width / REGION_PARTICLES:.3g} m, or a wider region"
+        )
     rho0 = np.array(plan.density)
     contrast = plan.density_ratio
     problems = refusals(formulation, contrast, dt_factor)
@@ -157,7 +176,7 @@ def choose(
     options = {} if formulation == "mcg03" else {"smoothing": smoothing}
     form = FORMULATIONS[formulation](scene.dim, h, 1.0 / probe["smoothing"], **options)
     rest_sum = probe["poly6"] if formulation == "mcg03" else probe["smoothing"]
-    speed = float(speed) if speed is not None else expected_speed(scene, plan)
+    speed = speed if speed is not None else expected_speed(scene, plan)
     sound = 10 * max(speed, 1e-12)
     spread = _spreading(plan)
     tait_b = tuple(float(r * sound**2 / 7) for r in rho0)

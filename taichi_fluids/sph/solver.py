@@ -35,6 +35,7 @@ import numpy as np
 import taichi as ti
 
 from .. import physics, runtime
+from ..errors import SceneError
 from ..simulation import GRAPH_STEPS, Amount, Simulation
 from . import parameters
 from .boundary import lattice
@@ -106,7 +107,7 @@ class SPHSolver(Simulation):
         self.dim = dim = scene.dim
         xf, fluid, xb = lattice(scene, par.dx, par.layers)
         if len(xf) == 0:
-            raise ValueError("no fluid particle fits in the domain: use a finer spacing")
+            raise SceneError("no fluid particle fits in the domain: use a finer spacing")
         self.formulation = par.formulation
         self.n_fluid, self.n = len(xf), len(xf) + len(xb)
         self.points = self.n_fluid  # particles advanced per step

@@ -32,8 +32,8 @@ import numpy as np
 import taichi_fluids as tf
 
 from .. import physics
+from ..errors import UnstableParameters
 from ..lbm import units
-from ..physics import UnstableParameters
 from ..sph import parameters
 from . import validation
 
