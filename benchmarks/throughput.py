@@ -151,15 +151,16 @@ def bytes_per_cell(fluids, dim, mix=False):
 
 
 def host_overhead_us(fluids, steps, reps):
-    """Wall time per step (µs) of an 8² box, where the cells' work is negligible."""
-    sim = tf.simulate(scene(fluids, 2), resolution=8, velocity=0.0, check_every=0, verbose=False)
+    """Wall time per step (µs) of an 8² box, where the cells' work is negligible (its drop
+    half the box across, 4 cells)."""
+    sim = tf.simulate(scene(fluids, 2, radius=0.25), resolution=8, velocity=0.0, check_every=0, verbose=False)
     return timed(lambda: sim.step(steps), reps) / steps * 1e6
 
 
-def scene(fluids, dim, mix=False):
-    """A periodic box of water with up to two drops (oil, then a heavier liquid),
-    each a sixth of the box's width across; with ``mix`` the heavier liquid
-    dissolves in the water (D = 10⁻⁹ m²/s)."""
+def scene(fluids, dim, mix=False, radius=1 / 12):
+    """A periodic box of water with up to two drops (oil, then a heavier liquid) of
+    ``radius`` (a share of the box's width: a sixth across by default); with ``mix``
+    the heavier liquid dissolves in the water (D = 10⁻⁹ m²/s)."""
     periodic = {a: "periodic" for a in "xyz"[:dim]}
     drops = [tf.Fluid("oil", 800.0), tf.Fluid("heavy", 1200.0)][: fluids - 1]
     names = [f.name for f in drops] + ["water"]
@@ -172,7 +173,7 @@ def scene(fluids, dim, mix=False):
         fluids=drops + [tf.Fluid("water")],
         fill="water",
         pairs=pairs,
-        regions=[tf.Region(f.name, tf.Sphere(c, 1 / 12)) for f, c in zip(drops, centres)],
+        regions=[tf.Region(f.name, tf.Sphere(c, radius)) for f, c in zip(drops, centres)],
         boundary=periodic,
     )
 

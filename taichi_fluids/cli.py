@@ -182,10 +182,11 @@ def _run(args):
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, its errors in one line (the program, the argument, what to pass)."""
+    """argparse, its errors in one line (the program, the argument, what to pass) and
+    exit status 2."""
 
     def error(self, message):
-        sys.exit(f"{self.prog}: {message} (see --help)")
+        self.exit(2, f"{self.prog}: {message} (see --help)\n")
 
 
 def _whole(low, what):

@@ -3,6 +3,7 @@
 the CLI answers it in one line with a non-zero exit, never a traceback."""
 
 import math
+import re
 
 import pytest
 
@@ -116,14 +117,16 @@ def test_advancing_a_remainder_shorter_than_half_a_step_ends(sim):
         ("1000.0", "", ("--arch", "bogus"), r"arch='bogus' is unknown; choose one of"),
     ],
 )
-def test_the_cli_answers_bad_input_in_one_line(tmp_path, density, option, extra, message):
+def test_the_cli_answers_bad_input_in_one_line(tmp_path, capsys, density, option, extra, message):
+    """Refused input exits 1, a bad argument 2 (argparse's usage error), in one line."""
     path = tmp_path / "scene.toml"
     path.write_text(SCENE_FILE.format(density=density, option=option))
     with pytest.raises(SystemExit) as e:
         cli.main(["run", str(path), "--out", str(tmp_path / "out"), *extra])
-    text = str(e.value.code)
-    assert "\n" not in text and text.startswith("taichi-fluids"), text
-    assert __import__("re").search(message, text), text
+    usage = extra and extra[0] != "--arch"
+    text = capsys.readouterr().err.rstrip("\n") if usage else str(e.value.code)
+    assert e.value.code == (2 if usage else e.value.code) and "\n" not in text, text
+    assert text.startswith("taichi-fluids") and re.search(message, text), text
 
 
 def test_the_cli_refuses_an_unwritable_out_before_building_the_solver(tmp_path):
@@ -168,7 +171,7 @@ def pair(relation, region=DROP, **scene):
         ("lbm", dict(dt=-1.0), {}, r"dt=-1.0 must be positive"),
         ("lbm", dict(velocity=math.nan), {}, r"velocity=nan must be a finite number \(m/s\)"),
         ("lbm", dict(check_every=-1), {}, r"check_every=-1 must be a whole number ≥ 0"),
-        ("lbm", dict(interface_width=1e6), {}, r"interface_width=1e\+06 cells is wider than a quarter"),
+        ("lbm", dict(interface_width=1e6), {}, r"interface_width=1e\+06 cells is wider than half the domain"),
         ("lbm", dict(interface_width=math.nan), {}, r"interface_width=nan must be a finite number"),
         ("lbm", dict(resolution=16.5), {}, r"resolution=16.5 must be an integer"),
         (

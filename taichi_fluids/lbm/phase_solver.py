@@ -80,11 +80,11 @@ class PhaseFieldSolver(LatticeSolver):
         if interface_width is None:
             interface_width = default_width(phase_equation, resolution)
         interface_width = number("interface_width", interface_width, "cells", 2, strict=False)
-        narrowest = resolution * min(scene.size) / scene.size[0] if isinstance(resolution, int) else math.inf
-        if interface_width > narrowest / 4:
+        longest = resolution * max(scene.size) / scene.size[0] if isinstance(resolution, int) else math.inf
+        if interface_width > longest / 2:
             raise SceneError(
-                f"interface_width={interface_width:g} cells is wider than a quarter of the domain's "
-                f"narrowest side ({narrowest:.3g} cells): use 4 to 6 cells (or leave it unset)"
+                f"interface_width={interface_width:g} cells is wider than half the domain's "
+                f"longest side ({longest:.3g} cells): use 4 to 6 cells (or leave it unset)"
             )
         if formulation not in FORMULATIONS:
             raise SceneError(f"formulation={formulation!r} is unknown; choose one of {tuple(FORMULATIONS)}")

@@ -657,7 +657,7 @@ def test_refusals_name_the_limit():
         r"use a mobility below 0\.\d+",
     ):
         tf.simulate(drop(32, 8), resolution=32, mobility=1.0, verbose=False)
-    with pytest.raises(ValueError, match="interface_width=1.0 cells is too thin"):
+    with pytest.raises(tf.SceneError, match=r"interface_width=1.0 must be ≥ 2 \(cells\)"):
         tf.simulate(drop(32, 8), resolution=32, interface_width=1.0, verbose=False)
     three = [tf.Fluid("a", RHO, NU), tf.Fluid("b", RHO, NU), tf.Fluid("c", RHO, NU)]
     box = dict(size=(32 * DX, 32 * DX), fluids=three, boundary={"x": "periodic", "y": "periodic"})
