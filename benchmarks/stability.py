@@ -167,6 +167,11 @@ def merged(name, earlier, fresh):
     return [points[k] for k in order() if k in points]
 
 
+def selects(name, args):
+    """Whether the command line picks some of the map ``name``'s points to run again."""
+    return bool({"lbm": args.collision or args.formulation or args.ratio, "fall": args.phase}.get(name))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", choices=tuple(MAPS), default=None)
@@ -187,20 +192,17 @@ def main(argv=None):
     )
     maps, lines = {}, ["Stability maps: S stable, U unstable, (…) refused up front.", ""]
     for name, (run, title, row, row_label, column, label, panel) in MAPS.items():
-        some = {
-            "lbm": (args.collision or args.formulation or args.ratio)
-            and (
-                lambda: stability.lattice_map(
+        if args.only == name and selects(name, args):
+            t0 = time.perf_counter()
+            fresh = (
+                stability.falling_map(args.phase)
+                if name == "fall"
+                else stability.lattice_map(
                     args.collision or stability.COLLISIONS,
                     args.formulation or stability.LATTICE_FORMULATIONS,
                     args.ratio or stability.RATIOS,
                 )
-            ),
-            "fall": args.phase and (lambda: stability.falling_map(args.phase)),
-        }.get(name)
-        if args.only == name and some:
-            t0 = time.perf_counter()
-            fresh = some()
+            )
             print(f"{name} map: {len(fresh)} points in {time.perf_counter() - t0:.0f} s")
             points = maps[name] = merged(name, earlier.get(name, []), fresh)
         elif args.only in (None, name):

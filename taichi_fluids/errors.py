@@ -45,9 +45,9 @@ def number(what, value, unit="", low=None, strict=True, example=""):
 def whole(what, value, low=0):
     """``value`` as an int where it is a whole number (an int, or a float without a
     fraction) of at least ``low``; else SceneError naming ``what`` and the value."""
-    whole = isinstance(value, numbers.Integral) or (
+    integral = isinstance(value, numbers.Integral) or (
         isinstance(value, numbers.Real) and math.isfinite(value) and float(value).is_integer()
     )
-    if isinstance(value, bool) or not whole or value < low:
+    if isinstance(value, bool) or not integral or value < low:
         raise SceneError(f"{what}={value!r} must be a whole number ≥ {low}")
     return int(value)

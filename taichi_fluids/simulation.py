@@ -162,7 +162,7 @@ class Simulation:
         """Per chunk, the (end time, last step) to step to: a fixed step splits its
         steps evenly (to the nearest step), an adaptive one the time."""
         count = whole("chunks: count", count, 1)
-        if not (isinstance(duration, (int, float)) and duration == math.inf):
+        if duration != math.inf:
             duration = number("chunks: duration", duration, "s", 0, strict=False)
         max_steps = None if max_steps is None else whole("max_steps", max_steps)
         first, start = self.steps_done, self.time
