@@ -2,6 +2,7 @@
 the backends this machine can run."""
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import signal
@@ -9,7 +10,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import zipfile
 from pathlib import Path
 
 from . import scenefile
@@ -104,27 +104,25 @@ def _run(args):
     arch = tf.init(args.arch)
     sim = tf.simulate(scene, method=method, **options)
     saved = out / "checkpoint.npz"
-    meta = {"scene": tf.scenefile.text(args.scene), "method": method, "options": options}
+    if checkpoint.clean(saved):
+        print(f"removed {saved}.tmp, a checkpoint whose writing was interrupted")
+    meta = {"scene": tf.scenefile.content(args.scene), "method": method, "options": options}
     if args.resume:
-        if not saved.exists():
-            sys.exit(f"taichi-fluids run: --resume: no checkpoint in {out}/; run without --resume first")
         try:
-            state, was = checkpoint.load(saved)
-        except (zipfile.BadZipFile, EOFError, KeyError, ValueError) as e:
-            sys.exit(
-                f"taichi-fluids run: --resume: {saved} is damaged ({type(e).__name__}: {e}); "
-                "run without --resume, or into a new --out"
-            )
+            state, was, used, passed_over = checkpoint.latest(saved)
+        except FileNotFoundError:
+            sys.exit(f"taichi-fluids run: --resume: no checkpoint in {out}/; run without --resume first")
+        except checkpoint.DamagedCheckpoint as e:
+            sys.exit(f"taichi-fluids run: --resume: {e}; run without --resume, or into a new --out")
+        if passed_over:
+            print(f"{passed_over}; resuming from the previous checkpoint, {used}")
         if was != meta:
             sys.exit(
-                f"taichi-fluids run: --resume: {saved} was written for another scene file, method "
+                f"taichi-fluids run: --resume: {used} was written for another scene, method "
                 f"or options ({was['method']}, {was['options']}); pass the same ones, or a new --out"
             )
         sim.restore(state)
-        print(f"resumed from {saved} at step {sim.steps_done}, t = {sim.time:.4g} s")
-    stop = []
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda number, frame: stop.append(number))
+        print(f"resumed from {used} at step {sim.steps_done}, t = {sim.time:.4g} s")
 
     def save():
         tag, f = f"{sim.steps_done:07d}", sim.fields()
@@ -143,28 +141,29 @@ def _run(args):
         dynamic_ncols=True,
         bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}{postfix}]",
     )
-    try:
-        while not sim.reached(duration):
-            t0 = time.perf_counter()
-            sim.advance_to(duration, max_steps=args.every)
-            ti.sync()
-            stepping += time.perf_counter() - t0
-            bar.update(min(sim.time, duration) - bar.n)
-            bar.set_postfix_str(f"{(sim.steps_done - first) / stepping:.0f} steps/s")
-            save()
-            if stop or sim.steps_done - last >= args.checkpoint_every:
-                checkpoint.save(saved, sim, meta)
-                last = sim.steps_done
-            if stop:
-                bar.close()
-                print(
-                    f"stopped by signal {stop[0]} at step {sim.steps_done}, t = {sim.time:.4g} s; "
-                    f"continue with --resume (checkpoint {saved})"
-                )
-                return 128 + stop[0]
-    except tf.SimulationDiverged as e:
-        bar.close()
-        sys.exit(f"taichi-fluids run: {e}\nThe last checkpoint ({saved}, if any) is of a step before it.")
+    with _stop_on_signals() as stop:
+        try:
+            while not sim.reached(duration):
+                t0 = time.perf_counter()
+                sim.advance_to(duration, max_steps=args.every)
+                ti.sync()
+                stepping += time.perf_counter() - t0
+                bar.update(min(sim.time, duration) - bar.n)
+                bar.set_postfix_str(f"{(sim.steps_done - first) / stepping:.0f} steps/s")
+                save()
+                if stop or sim.steps_done - last >= args.checkpoint_every:
+                    checkpoint.save(saved, sim, meta)
+                    last = sim.steps_done
+                if stop:
+                    bar.close()
+                    print(
+                        f"stopped by signal {stop[0]} at step {sim.steps_done}, t = {sim.time:.4g} s; "
+                        f"continue with --resume (checkpoint {saved})"
+                    )
+                    return 128 + stop[0]
+        except tf.SimulationDiverged as e:
+            bar.close()
+            sys.exit(f"taichi-fluids run: {e}\nThe last checkpoint ({saved}, if any) is of a step before it.")
     bar.close()
     checkpoint.save(saved, sim, meta)
     if args.animate:
@@ -179,6 +178,22 @@ def _run(args):
         f"{time.perf_counter() - wall:.1f} s; {kept}; files in {out}/"
     )
     return 0
+
+
+@contextlib.contextmanager
+def _stop_on_signals():
+    """A list that SIGINT and SIGTERM append their numbers to while the block runs
+    (the handlers before it are put back after it)."""
+    stop = []
+    handlers = {
+        signum: signal.signal(signum, lambda number, frame: stop.append(number))
+        for signum in (signal.SIGINT, signal.SIGTERM)
+    }
+    try:
+        yield stop
+    finally:
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -33,6 +33,7 @@ Every error names the file, the key and the fix. The demos' scenes ship with the
 package (``builtin``, ``BUILTIN``): ``load("drop_split")`` reads one by name.
 """
 
+import json
 import sys
 from importlib import resources
 from pathlib import Path
@@ -106,15 +107,28 @@ def text(path):
         raise SceneFileError(f"{path}: no such scene file") from None
 
 
+def _document(path):
+    path = _resolve(path)
+    try:
+        return path, tomllib.loads(text(path))
+    except tomllib.TOMLDecodeError as e:
+        raise SceneFileError(f"{path}: not valid TOML ({e})") from None
+
+
 def load(path):
     """The Scene of a TOML file (or of a package scene named without .toml: ``builtin``)
     and its ``[run]`` table (a dict, empty when absent)."""
-    path = _resolve(path)
-    try:
-        data = tomllib.loads(text(path))
-    except tomllib.TOMLDecodeError as e:
-        raise SceneFileError(f"{path}: not valid TOML ({e})") from None
+    path, data = _document(path)
     return parse(data, str(path))
+
+
+def content(path):
+    """What a scene file says about its scene, as JSON-able data: its parsed keys
+    without ``[run]``, so that comments, layout, key order and run settings do not
+    make it another scene."""
+    _, data = _document(path)
+    data.pop("run", None)
+    return json.loads(json.dumps(data, sort_keys=True, default=str))
 
 
 def parse(data, source="scene"):

@@ -373,4 +373,4 @@ def test_stopped_run_checkpoints_and_resumes(tmp_path, arch):
     fields = [k for k in a if isinstance(a[k], np.ndarray) and a[k].ndim > 0]
     assert fields == ["f", "g0"] and all(np.array_equal(a[k], b[k]) for k in fields)
     other = run(*_cli_run("--resolution", "40", "--duration", end, "--resume", "--out", str(out)))
-    assert other.returncode == 1 and "was written for another scene file, method or options" in other.stderr
+    assert other.returncode == 1 and "was written for another scene, method or options" in other.stderr
