@@ -8,7 +8,7 @@ import taichi_fluids
 
 PACKAGE = Path(taichi_fluids.__file__).parent
 LAYERS = [  # bottom-up; a module may import its own layer and those below
-    {"errors", "runtime"},
+    {"errors", "runtime", "memory"},
     {"scene", "shapes", "physics", "scenefile"},
     {"simulation"},
     {"lbm", "sph"},

@@ -21,7 +21,7 @@ from .energies import default_phase_equation, default_width, energy_for
 from .forcing import guo_source
 from .formulations import FORMULATIONS
 from .lattice import CS2, scalar_for_dim
-from .solver import Buffer, LatticeSolver, populations_field
+from .solver import BUFFERS, Buffer, LatticeSolver, populations_field
 from .stencils import gradient, gradients, laplacian
 from .wetting import wall_cosines, wetting_ghosts
 
@@ -136,6 +136,19 @@ class PhaseFieldSolver(LatticeSolver):
         self._build_kernels()
         self._load_concentration(self._initial_concentration(), self._initial_velocity(), flow=True)
         self._ready(verbose)
+
+    def field_bytes(self):
+        """``LatticeSolver.field_bytes`` and, per cell, BUFFERS of each evolved
+        variable's fixed-point populations, c, the moments, μ (at most one per
+        variable), the Fickian fluxes' y, share and face fluxes where a pair is
+        miscible, and the wall normals where walls wet."""
+        k, dim, real = self.plan.n_fluids - 1, self.scene.dim, self.dtype().itemsize
+        cells = k * BUFFERS * scalar_for_dim(dim).q * 4 + real * (2 * k + 2 + dim)
+        if any(any(row) for row in self.plan.miscible):
+            cells += 2 * k * real + 4 * k * dim
+        if self.plan.wetting:
+            cells += dim * real
+        return super().field_bytes() + cells
 
     def _check_mobility(self, mobility, collision, refuse):
         """A Cahn-Hilliard mobility given below the default is put to the capillary

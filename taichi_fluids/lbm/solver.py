@@ -20,7 +20,7 @@ import numpy as np
 import taichi as ti
 from taichi.lang.util import to_numpy_type
 
-from .. import physics, runtime
+from .. import memory, physics, runtime
 from ..errors import SceneError, whole
 from ..simulation import GRAPH_STEPS, Amount, Simulation
 from . import units as lbm_units
@@ -151,6 +151,13 @@ class LatticeSolver(Simulation):
         runtime.require()
         real = runtime.real()
         self.dtype = np.float32 if real == ti.f32 else np.float64
+        self.memory = memory.check(
+            self.points,
+            "cells",
+            self.field_bytes(),
+            self.host_bytes(),
+            lambda share: f"resolution={math.floor(resolution * share ** (1 / scene.dim))}",
+        )
         self.rows = self.SWEEP_ROWS and row_wise(scene.dim)
         self.f = populations_field(real, lat.q, self.shape, self.rows)
         self.solid = None
@@ -170,6 +177,16 @@ class LatticeSolver(Simulation):
             print(f"taichi_fluids: {self.describe()}")
 
     # ----------------------------------------------------------------- set-up
+    def field_bytes(self):
+        """The bytes per cell of the fields this solver allocates: BUFFERS of the
+        populations, the obstacle mask."""
+        return BUFFERS * self.lattice.q * self.dtype().itemsize + self.plan.obstacles
+
+    def host_bytes(self):
+        """The bytes per cell of the set-up's arrays on the host (f64): the cell
+        centres, the initial velocity and each fluid's initial share, twice."""
+        return 8 * (2 * self.scene.dim + 2 * self.plan.n_fluids)
+
     def describe(self):
         cells = "×".join(map(str, self.shape))
         text = (

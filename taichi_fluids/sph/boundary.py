@@ -21,11 +21,7 @@ def lattice(scene, dx, layers):
     """Fluid points (inside the domain, outside obstacles) with the index of their
     fluid, and boundary points, on the lattice of spacings ``dx`` (``spacings``)."""
     dx = np.asarray(dx)
-    n = [round(s / d) for s, d in zip(scene.size, dx)]
-    axes = []
-    for d in range(scene.dim):
-        pad = 0 if scene.periodic(d) else layers
-        axes.append((np.arange(-pad, n[d] + pad) + 0.5) * dx[d])
+    axes = [(np.arange(lo, hi) + 0.5) * dx[d] for d, (lo, hi) in enumerate(_rows(scene, dx, layers))]
     p = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, scene.dim)
     outside = np.zeros(len(p), bool)
     for d in range(scene.dim):
@@ -38,6 +34,21 @@ def lattice(scene, dx, layers):
     fluid = ~outside & (solid >= 0)
     boundary = outside | ((solid < 0) & (solid >= -depth))
     return p[fluid], fluid_index(scene, p[fluid]), p[boundary]
+
+
+def _rows(scene, dx, layers):
+    """Per axis, the lattice's first and last-plus-one row: the walls' layers beyond
+    the domain, none along a periodic axis."""
+    rows = []
+    for d, (s, h) in enumerate(zip(scene.size, dx)):
+        pad = 0 if scene.periodic(d) else layers
+        rows.append((-pad, round(s / h) + pad))
+    return rows
+
+
+def lattice_points(scene, dx, layers):
+    """How many points ``lattice`` samples, fluid, boundary and dropped, before it does."""
+    return int(np.prod([hi - lo for lo, hi in _rows(scene, dx, layers)], dtype=np.float64))
 
 
 def fluid_index(scene, points):

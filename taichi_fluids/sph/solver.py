@@ -34,11 +34,11 @@ import math
 import numpy as np
 import taichi as ti
 
-from .. import physics, runtime
+from .. import memory, physics, runtime
 from ..errors import SceneError
 from ..simulation import GRAPH_STEPS, Amount, Simulation
 from . import parameters
-from .boundary import lattice
+from .boundary import lattice, lattice_points
 from .formulations import tait
 from .grid import ORDERED, NeighbourGrid
 from .particles import Particles, per_fluid
@@ -105,6 +105,15 @@ class SPHSolver(Simulation):
         )
         runtime.require()
         self.dim = dim = scene.dim
+        real = runtime.real()
+        self.dtype = np.float32 if real == ti.f32 else np.float64
+        self.memory = memory.check(
+            lattice_points(scene, par.dx, par.layers),
+            "particles and lattice points",
+            self.field_bytes(reorder),
+            8 * (4 * dim + 2),  # ``lattice``'s points, masks and distances, in f64
+            lambda share: f"spacing={par.spacing / share ** (1 / dim):.3g}",
+        )
         xf, fluid, xb = lattice(scene, par.dx, par.layers)
         if len(xf) == 0:
             raise SceneError("no fluid particle fits in the domain: use a finer spacing")
@@ -113,8 +122,6 @@ class SPHSolver(Simulation):
         self.points = self.n_fluid  # particles advanced per step
         self.damping = float(damping)
         self.gravity_scale = 1.0
-        real = runtime.real()
-        self.dtype = np.float32 if real == ti.f32 else np.float64
         self.particles = ps = Particles(dim, len(xf), len(xb), par, real)
         self.extremes = ti.Vector.field(2, ORDERED[real], shape=())  # max |a|, |v| as ordered bits
         self.dt_field = ti.field(real, shape=())
@@ -172,6 +179,18 @@ class SPHSolver(Simulation):
     def no_slip(self):
         """Walls or obstacles hold the fluid (no-slip): the wall viscous term applies."""
         return any(k == "wall" for side in self.plan.sides for k in side) or self.plan.obstacles
+
+    def field_bytes(self, reorder):
+        """The bytes per particle of the fields this solver allocates: the particles'
+        state, the neighbour list and grid, the reordering's spares and the
+        interface tension's colour fields."""
+        dim, real, n_fluids = self.dim, self.dtype().itemsize, self.plan.n_fluids
+        particles = real * (3 * dim + 5) + 8
+        listed = math.ceil(LISTED * self.params.rest_neighbours * (1 + SKIN) ** dim)
+        grid = 4 * (3 + listed) + real * dim + 6 * 4 * (self.params.spacing / self.params.h) ** dim
+        spares = (real * 2 * dim + 8) * reorder
+        tension = real * (2 * n_fluids + 1 + 2 * n_fluids * dim) * bool(self.params.tension)
+        return particles + grid + spares + tension
 
     def describe(self):
         fluid = self.particles.kind.to_numpy()[: self.n_fluid]
