@@ -132,8 +132,8 @@ def _run(args):
         tf.export.write(out / f"fields_{tag}.vtu", tf.export.mesh(sim, f))
 
     start = sim.amounts()
-    wall, stepping, first = time.perf_counter(), 0.0, sim.steps_done
-    last = first
+    wall, last = time.perf_counter(), sim.steps_done
+    blocks = []  # (steps, seconds) of each block
     bar = tqdm(
         total=duration,
         unit="s",
@@ -144,12 +144,12 @@ def _run(args):
     with _stop_on_signals() as stop:
         try:
             while not sim.reached(duration):
-                t0 = time.perf_counter()
+                t0, n0 = time.perf_counter(), sim.steps_done
                 sim.advance_to(duration, max_steps=args.every)
                 ti.sync()
-                stepping += time.perf_counter() - t0
+                blocks.append((sim.steps_done - n0, time.perf_counter() - t0))
                 bar.update(min(sim.time, duration) - bar.n)
-                bar.set_postfix_str(f"{(sim.steps_done - first) / stepping:.0f} steps/s")
+                bar.set_postfix_str(f"{_rate(blocks):.0f} steps/s")
                 save()
                 if stop or sim.steps_done - last >= args.checkpoint_every:
                     checkpoint.save(saved, sim, meta)
@@ -171,13 +171,34 @@ def _run(args):
         frames = next(f for f in frames + [[]] if f)
         if tf.render.animate(frames, out / "animation.gif"):
             print(f"animation of {len(frames)} frames: {out / 'animation.gif'}")
-    kept = "amounts unchanged" if sim.amounts() == start else f"amounts {start} -> {sim.amounts()}"
     print(
         f"{method} on {arch}: {sim.steps_done} steps to t = {sim.time:.4g} s, "
-        f"{sim.points * (sim.steps_done - first) / max(stepping, 1e-12) / 1e6:.2f} {sim.RATE_UNIT}, wall time "
-        f"{time.perf_counter() - wall:.1f} s; {kept}; files in {out}/"
+        f"{sim.points * _rate(blocks) / 1e6:.2f} {sim.RATE_UNIT}, wall time "
+        f"{time.perf_counter() - wall:.1f} s; {_kept(start, sim.amounts())}; files in {out}/"
     )
     return 0
+
+
+def _rate(blocks):
+    """Steps per second over the blocks after the first (whose time is mostly the
+    kernels' compilation), or over the first where it is the only one."""
+    timed = blocks[1:] or blocks
+    return sum(n for n, _ in timed) / max(sum(t for _, t in timed), 1e-12)
+
+
+def _kept(start, end):
+    """What became of the fluids' amounts: unchanged (each exact integer, or a single
+    fluid's mass to 10⁻⁶), else each fluid's change."""
+
+    def moved(a, b):
+        return a.exact != b.exact if a.exact is not None else abs(b.mass - a.mass) > 1e-6 * a.mass
+
+    changed = {name: end[name].mass - a.mass for name, a in start.items() if moved(a, end[name])}
+    if not changed:
+        return (
+            "amounts unchanged" if all(a.exact is not None for a in start.values()) else "mass kept to 10⁻⁶"
+        )
+    return "amounts changed: " + ", ".join(f"{name} {d:+.3g} kg" for name, d in changed.items())
 
 
 @contextlib.contextmanager

@@ -2,7 +2,7 @@
 
 - ``lattice_mesh(sim)``: a lattice solver's cells as quadrilaterals (2D) or
   hexahedra (3D), corners in metres, with cell data density (kg/m³), velocity
-  (m/s), pressure (Pa), solid (0/1) and, for the phase field, c_<fluid> per fluid.
+  (m/s; three components in 2D too, as viewers expect), pressure (Pa), solid (0/1) and, for the phase field, c_<fluid> per fluid.
 - ``particle_mesh(sim)``: an SPH solver's fluid particles as a point cloud (vertex
   cells) with point data fluid (index into the scene's fluids), density,
   pressure and velocity.
@@ -13,6 +13,7 @@
   .obj, .xdmf, ...); ``Series(path)``: an XDMF time series of one mesh's data.
 """
 
+import importlib
 import os
 from pathlib import Path
 from typing import Optional, Union
@@ -58,6 +59,16 @@ def _grid(shape, spacing):
     ]
 
 
+def _needs(module, package, feature):
+    """``module`` imported, or ModuleNotFoundError saying which extra installs it."""
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError:
+        raise ModuleNotFoundError(
+            f"{feature} needs {package}: pip install {package} (or taichi_fluids[export])"
+        ) from None
+
+
 def _in_3d(x):
     """Points with a zero z appended in 2D (viewers expect three coordinates)."""
     x = np.asarray(x, np.float64)
@@ -74,7 +85,7 @@ def lattice_mesh(sim: Simulation, fields: Optional[dict] = None) -> meshio.Mesh:
     data = {
         "density": f["density"].reshape(n),
         "pressure": f["pressure"].reshape(n),
-        "velocity": f["velocity"].reshape(n, len(shape)),
+        "velocity": _in_3d(f["velocity"].reshape(n, len(shape))),
         "solid": f["solid"].reshape(n).astype(np.int32),
     }
     for name, c in f.get("concentration", {}).items():
@@ -94,7 +105,7 @@ def particle_mesh(sim: Simulation, fields: Optional[dict] = None) -> meshio.Mesh
             "fluid": f["fluid"].astype(np.int32),
             "density": f["density"],
             "pressure": f["pressure"],
-            "velocity": f["velocity"],
+            "velocity": _in_3d(f["velocity"]),
         },
     )
 
@@ -109,7 +120,7 @@ def mesh(sim: Simulation, fields: Optional[dict] = None) -> meshio.Mesh:
 def interface_mesh(c: np.ndarray, spacing: float, level: float = 0.5) -> meshio.Mesh:
     """The surface (3D) or curve (2D) where the cell-centred field ``c`` equals
     ``level``, in metres (cell k's centre at (k + ½)·spacing)."""
-    from skimage import measure
+    measure = _needs("skimage.measure", "scikit-image", "interface_mesh")
 
     c = np.asarray(c, np.float64)
     if c.ndim == 3:
@@ -139,6 +150,7 @@ class Series:
     context manager."""
 
     def __init__(self, path):
+        _needs("h5py", "h5py", "an XDMF series")
         self.path = Path(path).resolve()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._writer = meshio.xdmf.TimeSeriesWriter(self.path)

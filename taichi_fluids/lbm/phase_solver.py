@@ -94,20 +94,10 @@ class PhaseFieldSolver(LatticeSolver):
             options["collision"], self.chosen_because = lbm_units.default_collision(
                 scene, resolution, options.get("velocity"), options.get("dt"), formulation
             )
+        self._energy_options = (mobility, kappa, phase_equation, options["collision"])
+        self._formulation = formulation
         super().__init__(scene, resolution, formulation=formulation, **options)
-        self.formulation = FORMULATIONS[formulation](contrast=self.plan.density_contrast)
-        scene, un = self.scene, self.units
-        self.n_evolved = k = self.plan.n_fluids - 1
-        self.scalar = scalar_for_dim(scene.dim)
-        self.energy = energy_for(
-            self.plan, un, self.interface_width, self.lattice, self.scalar, mobility, kappa, phase_equation
-        )
-        self._check_mobility(mobility, options["collision"], options.get("refuse_unstable", True))
-        if self.energy.sharpens and self.plan.wetting:
-            raise SceneError(
-                "phase_equation='allen-cahn' has no wetting walls yet; scenes with contact angles "
-                "need the default phase_equation='cahn-hilliard'"
-            )
+        scene, un, k = self.scene, self.units, self.n_evolved
         self.gamma = tuple(m / (self.scalar.cs2 * (TAU_G - 0.5)) for m in self.energy.mobilities)
         self.rho_k = tuple(rho / un.rho0 for rho in self.plan.density)
         self.nu_k = tuple(un.viscosity(nu) for nu in self.plan.viscosity)
@@ -137,14 +127,38 @@ class PhaseFieldSolver(LatticeSolver):
         self._load_concentration(self._initial_concentration(), self._initial_velocity(), flow=True)
         self._ready(verbose)
 
+    def _refusals(self):
+        """The free energy, its mobility and the phase equation's limits, checked
+        before any field is declared."""
+        mobility, kappa, phase_equation, collision = self._energy_options
+        self.formulation = FORMULATIONS[self._formulation](contrast=self.plan.density_contrast)
+        self.n_evolved = self.plan.n_fluids - 1
+        self.scalar = scalar_for_dim(self.scene.dim)
+        self.energy = energy_for(
+            self.plan,
+            self.units,
+            self.interface_width,
+            self.lattice,
+            self.scalar,
+            mobility,
+            kappa,
+            phase_equation,
+        )
+        self._check_mobility(mobility, collision, self.refuse_unstable)
+        if self.energy.sharpens and self.plan.wetting:
+            raise SceneError(
+                "phase_equation='allen-cahn' has no wetting walls yet; scenes with contact angles "
+                "need the default phase_equation='cahn-hilliard'"
+            )
+
     def field_bytes(self):
         """``LatticeSolver.field_bytes`` and, per cell, BUFFERS of each evolved
-        variable's fixed-point populations, c, the moments, μ (at most one per
-        variable), the Fickian fluxes' y, share and face fluxes where a pair is
-        miscible, and the wall normals where walls wet."""
-        k, dim, real = self.plan.n_fluids - 1, self.scene.dim, self.dtype().itemsize
-        cells = k * BUFFERS * scalar_for_dim(dim).q * 4 + real * (2 * k + 2 + dim)
-        if any(any(row) for row in self.plan.miscible):
+        variable's fixed-point populations, c, the moments, μ, the Fickian fluxes'
+        y, share and face fluxes where a pair is miscible, and the wall normals
+        where walls wet."""
+        k, dim, real = self.n_evolved, self.scene.dim, self.dtype().itemsize
+        cells = k * BUFFERS * self.scalar.q * 4 + real * (k + 2 + dim + self.energy.n_potentials)
+        if any(self.energy.fickian):
             cells += 2 * k * real + 4 * k * dim
         if self.plan.wetting:
             cells += dim * real

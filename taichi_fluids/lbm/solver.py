@@ -124,6 +124,7 @@ class LatticeSolver(Simulation):
     ):
         check_every = whole("check_every", check_every)
         self.scene = scene
+        self.refuse_unstable = refuse_unstable
         self.plan = physics.plan(scene)
         self.units = lbm_units.choose(
             scene,
@@ -151,6 +152,8 @@ class LatticeSolver(Simulation):
         runtime.require()
         real = runtime.real()
         self.dtype = np.float32 if real == ti.f32 else np.float64
+        mask = self._obstacle_mask() if self.plan.obstacles else None
+        self._refusals()
         self.memory = memory.check(
             self.points,
             "cells",
@@ -161,9 +164,9 @@ class LatticeSolver(Simulation):
         self.rows = self.SWEEP_ROWS and row_wise(scene.dim)
         self.f = populations_field(real, lat.q, self.shape, self.rows)
         self.solid = None
-        if self.plan.obstacles:
+        if mask is not None:
             self.solid = cells_field(ti.u8, self.shape, rows=self.rows)
-            self.solid.from_numpy(self._obstacle_mask().astype(np.uint8))
+            self.solid.from_numpy(mask.astype(np.uint8))
         self.serial = runtime.serial(self.points, self.CELL_S)
         self.boundaries = Boundaries(lat, self.plan.sides, self.shape, self.solid, self.rows, self.serial)
         self.current = self.good = 0
@@ -177,6 +180,10 @@ class LatticeSolver(Simulation):
             print(f"taichi_fluids: {self.describe()}")
 
     # ----------------------------------------------------------------- set-up
+    def _refusals(self):
+        """What a subclass refuses once the units and the grid are known, before any
+        field is declared."""
+
     def field_bytes(self):
         """The bytes per cell of the fields this solver allocates: BUFFERS of the
         populations, the obstacle mask."""
@@ -371,7 +378,9 @@ class LatticeSolver(Simulation):
         return Buffer(self.f, self.current).to_numpy()
 
     def mass(self):
-        """Total lattice mass Σ_fluid Σ_i f_i, summed in f64."""
+        """The flow lattice's zeroth moment Σ_fluid (1 + Σ_i f_i) in lattice units,
+        summed in f64: the fluid's mass for one fluid, the pressure lattice's sum
+        for the phase field (whose fluids' amounts are ``amounts()``)."""
         h = self.populations().astype(np.float64)
         fluid = ~self.solid_mask()
         return float(fluid.sum() + h[:, fluid].sum())
@@ -382,7 +391,7 @@ class LatticeSolver(Simulation):
         fluid = ~f["solid"]
         energy = 0.5 * f["rho"].astype(np.float64) * speed**2
         return {
-            "mass": self.mass(),
+            "lattice_mass": self.mass(),  # ``mass``
             "max_speed": float(speed.max() * self.units.dx / self.units.dt),
             "max_speed_lattice": float(speed.max()),
             "max_mach": float(speed.max() / math.sqrt(CS2)),

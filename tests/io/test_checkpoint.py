@@ -79,7 +79,7 @@ def test_a_partial_write_is_removed_and_comments_do_not_make_another_scene(tmp_p
         tmp_path, capsys, 0.0005, "--resume", "--duration", "0.001", "--arch", arch, text=edited
     )
     assert code == 0 and f"removed {stale}" in text and not stale.exists()
-    assert "resumed from" in text
+    assert "resumed from" in text and "; mass kept to 10⁻⁶;" in text
     other = edited.replace("density = 1e3", "density = 999.0")
     with pytest.raises(SystemExit) as e:
         _run(tmp_path, capsys, 0.0005, "--resume", "--duration", "0.002", "--arch", arch, text=other)

@@ -1,5 +1,6 @@
 """The demo and the command line, run as a user runs them."""
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -7,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import taichi as ti
-from helpers import HUNG
+from helpers import HUNG, run_python
 
 import taichi_fluids as tf
 
@@ -374,3 +375,17 @@ def test_stopped_run_checkpoints_and_resumes(tmp_path, arch):
     assert fields == ["f", "g0"] and all(np.array_equal(a[k], b[k]) for k in fields)
     other = run(*_cli_run("--resolution", "40", "--duration", end, "--resume", "--out", str(out)))
     assert other.returncode == 1 and "was written for another scene, method or options" in other.stderr
+
+
+def test_readme_python_block_runs(tmp_path):
+    """README's ``python`` block as written, at 32 cells and 1 ms instead of 128 cells
+    and 10 ms: it runs, writes its snapshot and export, and restores its state."""
+    readme = (ROOT / "README.md").read_text()
+    (block,) = re.findall(r"```python\n(.*?)```", readme, re.S)
+    assert "resolution=128" in block and "sim.advance(0.01)" in block
+    code = block.replace("resolution=128", "resolution=32").replace("sim.advance(0.01)", "sim.advance(0.001)")
+    code += "\nsim.restore(saved)\nprint('STEPS', sim.steps_done, sorted(sim.fields()), sim.amounts()['drop'].exact > 0)\n"
+    r = run_python(code, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert re.search(r"STEPS [1-9]\d* \[.*'concentration'.*\] True", r.stdout), r.stdout[-2000:]
+    assert (tmp_path / "fluids_end.png").stat().st_size > 0 and (tmp_path / "end.vtu").stat().st_size > 0

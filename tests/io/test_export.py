@@ -1,5 +1,7 @@
 """meshio export: every file read back with meshio, its arrays against the solver's."""
 
+import sys
+
 import meshio
 import numpy as np
 import pytest
@@ -35,7 +37,8 @@ def test_lattice_cells_round_trip(tmp_path, dim):
     data = {k: v[0] for k, v in mesh.cell_data.items()}
     assert np.array_equal(data["density"], f["density"].ravel())
     assert np.array_equal(data["pressure"], f["pressure"].ravel())
-    assert np.array_equal(data["velocity"], f["velocity"].reshape(-1, dim))
+    assert np.array_equal(data["velocity"][:, :dim], f["velocity"].reshape(-1, dim))
+    assert data["velocity"].shape[1] == 3 and not data["velocity"][:, dim:].any()
     assert np.array_equal(data["solid"], f["solid"].ravel().astype(np.int32))
     for name in ("drop", "host"):
         assert np.array_equal(data[f"c_{name}"], f["concentration"][name].ravel())
@@ -61,8 +64,11 @@ def test_particles_round_trip(tmp_path):
     assert np.array_equal(mesh.points[:, :2], f["position"].astype(np.float64))
     assert not mesh.points[:, 2].any()
     assert np.array_equal(mesh.point_data["fluid"], f["fluid"])
-    for key in ("density", "pressure", "velocity"):
+    for key in ("density", "pressure"):
         assert np.array_equal(mesh.point_data[key], f[key]), key
+    assert np.array_equal(
+        mesh.point_data["velocity"], np.hstack([f["velocity"], np.zeros((len(f["velocity"]), 1))])
+    )
     assert (mesh.point_data["fluid"] == 0).sum() == sim.amounts()["drop"].exact
 
 
@@ -104,3 +110,15 @@ def test_interface_of_a_sphere(tmp_path, dim, suffix):
     kind = "triangle" if dim == 3 else "line"
     assert back.cells[0].type == kind
     assert np.array_equal(back.cells[0].data, mesh.cells[0].data)
+
+
+def test_a_missing_extra_is_named(monkeypatch, tmp_path):
+    """Without scikit-image or h5py, the error names the package and the extra."""
+    monkeypatch.setitem(sys.modules, "skimage.measure", None)
+    monkeypatch.setitem(sys.modules, "h5py", None)
+    with pytest.raises(
+        ModuleNotFoundError, match=r"interface_mesh needs scikit-image: pip install scikit-image"
+    ):
+        export.interface_mesh(np.zeros((4, 4)), 1.0)
+    with pytest.raises(ModuleNotFoundError, match=r"an XDMF series needs h5py: .*taichi_fluids\[export\]"):
+        export.Series(tmp_path / "s.xdmf")
