@@ -150,7 +150,7 @@ class Run:
         )
         print(
             f"  {self.scene.dim}D {self.method}, {self.sim.points} {self.sim.POINTS}, {self.steps} steps "
-            f"on {arch}: {self.sim.points * self.steps / self.seconds / 1e6:.1f} {self.sim.RATE_UNIT}, "
+            f"on {arch}: {self.sim.points * self.steps / self.seconds / 1e6:.3g} {self.sim.RATE_UNIT}, "
             f"wall time {time.perf_counter() - self.wall:.1f} s"
         )
         print(f"  snapshots in {self.out}/")

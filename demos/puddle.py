@@ -11,6 +11,8 @@ yet: the solver says so, and the drop keeps the angle its own tension gives.
     python demos/puddle.py --dim 3 --arch gpu
 """
 
+import math
+
 import common
 
 import taichi_fluids as tf
@@ -39,12 +41,17 @@ def main(argv=None):
         base = float((water[:, 0] > 0.5).sum() * cell)
         angle = cap_contact_angle(water)[0] if base > 0 else float("nan")
         angles.append(angle)
+        shown = f"contact angle {angle:5.1f}°" if base > 0 else "not on the floor yet"
         print(
             f"step {steps:6d}  t = {run.sim.time * 1e3:6.1f} ms  base {base * 1e3:5.2f} mm  "
-            f"contact angle {angle:5.1f}° (scene {target:g}°){run.progress()}"
+            f"{shown} (scene {target:g}°){run.progress()}"
         )
+    last = angles[-1]
     drift = run.report(
-        arch, f"contact angle {angles[-1]:.1f}° against the scene's {target:g}° ({angles[-1] - target:+.1f}°)"
+        arch,
+        f"contact angle {last:.1f}° against the scene's {target:g}° ({last - target:+.1f}°)"
+        if not math.isnan(last)
+        else "the drop has not reached the floor yet: run more --steps",
     )
     return angles, drift
 
