@@ -25,10 +25,11 @@ class SimulationDiverged(RunError):
     """The run became non-finite or too fast; the last good state was restored."""
 
 
-def number(what, value, unit="", low=None, strict=True, example=""):
+def number(what, value, unit="", low=None, strict=True, example="", high=None):
     """``value`` as a float where it is a finite real number (not a string or a bool)
-    above ``low`` (at least ``low`` where not ``strict``); else SceneError naming
-    ``what``, the value, the unit and an ``example``."""
+    above ``low`` (at least ``low`` where not ``strict``) and at most ``high`` in
+    magnitude; else SceneError naming ``what``, the value, the unit and an
+    ``example``."""
     hint = ", ".join(s for s in (unit, example and f"e.g. {example}") if s)
     hint = f" ({hint})" if hint else ""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
@@ -39,6 +40,8 @@ def number(what, value, unit="", low=None, strict=True, example=""):
     if low is not None and (v <= low if strict else v < low):
         bound = "positive" if low == 0 and strict else f"{'above' if strict else '≥'} {low:g}"
         raise SceneError(f"{what}={value!r} must be {bound}{hint}")
+    if high is not None and abs(v) > high:
+        raise SceneError(f"{what}={value!r} is past any physical value: at most {high:g} in magnitude{hint}")
     return v
 
 

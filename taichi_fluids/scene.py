@@ -13,6 +13,14 @@ from .shapes import Shape
 
 BOUNDARY_KINDS = ("periodic", "wall", "free_slip")
 AXES = "xyz"
+# the largest magnitudes a scene's numbers may take (SI), past every physical value
+DENSITY_MAX = 1e5  # kg/m³ (osmium: 2.3·10⁴)
+VISCOSITY_MAX = 1e6  # m²/s (pitch: about 10⁵)
+TENSION_MAX = 100.0  # N/m (molten metals: about 2)
+DIFFUSIVITY_MAX = 1.0  # m²/s (gases: about 10⁻⁵)
+SIZE_MAX = 1e4  # m
+GRAVITY_MAX = 1e6  # m/s²
+DENSITY_RATIO_MAX = 1e4  # ten times the largest ratio validated (1000)
 
 
 @dataclass(frozen=True)
@@ -26,9 +34,21 @@ class Fluid:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
             raise SceneError(f"Fluid.name must be a non-empty string, got {self.name!r}")
-        number(f"Fluid {self.name!r}: density", self.density, "kg/m³", 0, example="1000 for water")
         number(
-            f"Fluid {self.name!r}: viscosity", self.viscosity, "kinematic, m²/s", 0, example="1e-6 for water"
+            f"Fluid {self.name!r}: density",
+            self.density,
+            "kg/m³",
+            0,
+            example="1000 for water",
+            high=DENSITY_MAX,
+        )
+        number(
+            f"Fluid {self.name!r}: viscosity",
+            self.viscosity,
+            "kinematic, m²/s",
+            0,
+            example="1e-6 for water",
+            high=VISCOSITY_MAX,
         )
 
 
@@ -45,6 +65,7 @@ class Immiscible:
             "N/m; use Miscible(...) for fluids that mix",
             0,
             example="0.072 for water/air",
+            high=TENSION_MAX,
         )
 
 
@@ -57,7 +78,13 @@ class Miscible:
 
     def __post_init__(self):
         number(
-            "Miscible.diffusivity", self.diffusivity, "m²/s", 0, strict=False, example="1e-9 for ink in water"
+            "Miscible.diffusivity",
+            self.diffusivity,
+            "m²/s",
+            0,
+            strict=False,
+            example="1e-9 for ink in water",
+            high=DIFFUSIVITY_MAX,
         )
 
 
@@ -104,7 +131,7 @@ class Scene:
     def __post_init__(self):
         if isinstance(self.size, str) or len(self.size) not in (2, 3):
             raise SceneError(f"Scene.size={self.size!r} must be 2 or 3 positive lengths in metres")
-        size = tuple(number(f"Scene.size[{a}]", s, "m", 0) for a, s in enumerate(self.size))
+        size = tuple(number(f"Scene.size[{a}]", s, "m", 0, high=SIZE_MAX) for a, s in enumerate(self.size))
         object.__setattr__(self, "size", size)
         fluids = tuple(self.fluids)
         if not fluids or not all(isinstance(f, Fluid) for f in fluids):
@@ -112,6 +139,13 @@ class Scene:
         names = [f.name for f in fluids]
         if len(set(names)) != len(names):
             raise SceneError(f"Scene.fluids has repeated names {names}; give each fluid its own")
+        densest, lightest = max(fluids, key=lambda f: f.density), min(fluids, key=lambda f: f.density)
+        if densest.density > DENSITY_RATIO_MAX * lightest.density:
+            raise SceneError(
+                f"Scene.fluids: {densest.name!r} is {densest.density / lightest.density:.3g} times as dense "
+                f"as {lightest.name!r}; neither method goes past a ratio of {DENSITY_RATIO_MAX:g} (water "
+                "in air is 830): raise the light fluid's density"
+            )
         object.__setattr__(self, "fluids", fluids)
         fill = self.fill if self.fill is not None else names[0]
         self._check_name("fill", fill)
@@ -129,7 +163,8 @@ class Scene:
         if isinstance(gravity, str) or len(gravity) != self.dim:
             raise SceneError(f"Scene.gravity={self.gravity!r} needs {self.dim} components (m/s²)")
         gravity = tuple(
-            number(f"Scene.gravity[{a}]", g, "m/s²", example="-9.81") for a, g in enumerate(gravity)
+            number(f"Scene.gravity[{a}]", g, "m/s²", example="-9.81", high=GRAVITY_MAX)
+            for a, g in enumerate(gravity)
         )
         object.__setattr__(self, "gravity", gravity)
         object.__setattr__(self, "boundary", self._sides(self.boundary))
@@ -246,14 +281,27 @@ class Scene:
         """Largest initial speed in m/s (0 without an initial velocity)."""
         if self.velocity is None:
             return 0.0
-        u = np.asarray(self.velocity(self.sample_points()), dtype=float)
-        if u.shape[-1] != self.dim:
+        u = self.velocity_at(self.sample_points())
+        return float(np.sqrt((u**2).sum(-1)).max())
+
+    def velocity_at(self, points):
+        """The initial velocity at ``points`` (shape (..., dim), m) in m/s, checked: an
+        array of finite numbers of the points' shape."""
+        try:
+            u = np.asarray(self.velocity(points), dtype=float)
+        except Exception as e:
             raise SceneError(
-                f"Scene.velocity returned {u.shape[-1]} components per point; the scene is {self.dim}D"
+                f"Scene.velocity(points) failed ({type(e).__name__}: {e}); it must return an array "
+                f"of shape (..., {self.dim}) in m/s"
+            ) from None
+        if u.shape != points.shape:
+            raise SceneError(
+                f"Scene.velocity returned shape {u.shape} for points of shape {points.shape}; "
+                f"return {self.dim} components per point (m/s)"
             )
         if not np.isfinite(u).all():
             raise SceneError("Scene.velocity returned values that are not finite (m/s); return finite speeds")
-        return float(np.sqrt((u**2).sum(-1)).max())
+        return u
 
     def narrowest_region(self):
         """(index, width in m) of the region whose bounding box within the domain is

@@ -12,11 +12,13 @@ import numpy as np
 
 from .errors import SceneError, number
 
+LENGTH_MAX = 1e6  # m: the largest coordinate or length of a shape
+
 
 def _vec(name, value, dims=(2, 3)):
     if isinstance(value, str) or not hasattr(value, "__len__") or len(value) not in dims:
         raise SceneError(f"{name}={value!r} needs {' or '.join(map(str, dims))} entries (m)")
-    return tuple(number(f"{name}[{a}]", x, "m") for a, x in enumerate(value))
+    return tuple(number(f"{name}[{a}]", x, "m", high=LENGTH_MAX) for a, x in enumerate(value))
 
 
 class Shape:
@@ -87,7 +89,7 @@ class Sphere(Shape):
 
     def __post_init__(self):
         object.__setattr__(self, "center", _vec("Sphere.center", self.center))
-        object.__setattr__(self, "radius", number("Sphere.radius", self.radius, "m", 0))
+        object.__setattr__(self, "radius", number("Sphere.radius", self.radius, "m", 0, high=LENGTH_MAX))
 
     def sdf(self, points):
         d = len(self.center)
@@ -114,7 +116,7 @@ class Wedge(Shape):
 
     def __post_init__(self):
         object.__setattr__(self, "tip", _vec("Wedge.tip", self.tip, dims=(2,)))
-        object.__setattr__(self, "height", number("Wedge.height", self.height, "m"))
+        object.__setattr__(self, "height", number("Wedge.height", self.height, "m", high=LENGTH_MAX))
         object.__setattr__(self, "half_angle", number("Wedge.half_angle", self.half_angle, "degrees"))
         if not self.height > 0 or not 0 < self.half_angle < 90:
             raise SceneError(

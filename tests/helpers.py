@@ -1,6 +1,11 @@
 """Scenes shared by the tests, in SI units (water-like fluid)."""
 
+import contextlib
+from collections import Counter
+from unittest import mock
+
 import numpy as np
+import taichi as ti
 
 import taichi_fluids as tf
 
@@ -71,3 +76,23 @@ def vulkan_available():
 def exact(amounts):
     """Each fluid's exactly conserved integer of ``sim.amounts()``."""
     return {k: a.exact for k, a in amounts.items()}
+
+
+@contextlib.contextmanager
+def declared_fields():
+    """A counter of the Taichi fields declared while the block runs."""
+    count = Counter()
+
+    def counting(kind, original):
+        def declare(*args, **kwargs):
+            count[kind] += 1
+            return original(*args, **kwargs)
+
+        return declare
+
+    with (
+        mock.patch.object(ti, "field", counting("field", ti.field)),
+        mock.patch.object(ti.Vector, "field", counting("vector", ti.Vector.field)),
+        mock.patch.object(ti.Matrix, "field", counting("matrix", ti.Matrix.field)),
+    ):
+        yield count

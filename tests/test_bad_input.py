@@ -6,6 +6,7 @@ import math
 import re
 
 import pytest
+from helpers import declared_fields
 
 import taichi_fluids as tf
 from taichi_fluids import cli
@@ -29,6 +30,13 @@ lbm = {{ resolution = 16{option} }}
         (lambda: tf.Fluid("a", "1000"), r"density='1000' must be a number .*, not a str"),
         (lambda: tf.Fluid("a", 1000.0, math.nan), r"viscosity=nan must be a finite number"),
         (lambda: tf.Immiscible(math.inf), r"surface_tension=inf must be a finite number"),
+        (lambda: tf.Fluid("a", 1e300), r"density=1e\+300 is past any physical value: at most 100000"),
+        (lambda: tf.Miscible(10.0), r"diffusivity=10.0 is past any physical value: at most 1 in"),
+        (
+            lambda: tf.Scene(size=(1.0, 1.0), fluids=[WATER, tf.Fluid("gas", 1e-300)]),
+            r"'water' is 1e\+303 times as dense as 'gas'; neither method goes past a ratio of 10000",
+        ),
+        (lambda: tf.Sphere((0.5, 0.5), 1e9), r"Sphere.radius=1000000000.0 is past any physical value"),
         (lambda: tf.Miscible(math.inf), r"diffusivity=inf must be a finite number"),
         (lambda: tf.Scene(size=(math.inf, 1.0), fluids=[WATER]), r"Scene.size\[0\]=inf must be a finite"),
         (lambda: tf.Scene(size=(1.0, "1"), fluids=[WATER]), r"Scene.size\[1\]='1' must be a number"),
@@ -210,3 +218,61 @@ def test_scene_contents_that_cannot_run_are_refused():
         match=r"Miscible.diffusivity=1 m²/s is past half the explicit step's limit .* use at most",
     ):
         tf.simulate(pair(tf.Miscible(1.0)), resolution=32, verbose=False)
+
+
+OIL = tf.Fluid("oil", 800.0, 1e-6)
+
+
+@pytest.mark.parametrize(
+    "method, build, message",
+    [
+        (
+            "lbm",
+            lambda: tf.Scene(
+                size=(0.01, 0.01),
+                fluids=[WATER, INK, OIL],
+                fill="water",
+                pairs={
+                    ("water", "ink"): tf.Miscible(1e-9),
+                    ("water", "oil"): tf.Miscible(1e-9),
+                    ("ink", "oil"): tf.Immiscible(0.02),
+                },
+                regions=[tf.Region("ink", DROP), tf.Region("oil", tf.Circle((0.002, 0.002), 0.001))],
+            ),
+            r"'ink' and 'oil' are immiscible but both mix with \['water'\]",
+        ),
+        (
+            "lbm",
+            lambda: tf.Scene(
+                size=(0.01, 0.01),
+                fluids=[WATER, INK, OIL],
+                fill="water",
+                pairs={
+                    ("water", "ink"): tf.Immiscible(0.02),
+                    ("water", "oil"): tf.Immiscible(0.02),
+                    ("ink", "oil"): tf.Immiscible(0.02),
+                },
+                regions=[tf.Region("ink", DROP), tf.Region("oil", tf.Circle((0.002, 0.002), 0.001))],
+                contact_angles={"water": 60.0},
+            ),
+            r"contact angles are measured against the fill 'water'",
+        ),
+        (
+            "lbm",
+            lambda: tf.Scene(size=(0.01, 0.01), fluids=[WATER], obstacles=[tf.Box((-1.0, -1.0), (1.0, 1.0))]),
+            r"obstacles fill the whole domain",
+        ),
+        (
+            "sph",
+            lambda: tf.Scene(size=(0.01, 0.0025), fluids=[WATER], boundary={"y": "periodic"}),
+            r"periodic axis y \(0.0025 m\) holds fewer than 3 kernel supports .* at most 0.000417 m",
+        ),
+    ],
+)
+def test_refusals_that_need_the_grid_come_before_any_field(method, build, message):
+    """Refused once the units or the free energy are known, still before any Taichi
+    field is declared."""
+    scene = build()
+    with declared_fields() as declared, pytest.raises(tf.SceneError, match=message):
+        tf.simulate(scene, method=method, resolution=20 if method == "sph" else 16, verbose=False)
+    assert not sum(declared.values()), dict(declared)

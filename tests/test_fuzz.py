@@ -5,15 +5,13 @@ steps with finite fields and every fluid's amount kept (exactly where the method
 keeps an integer). Hypothesis draws them from a fixed seed (``derandomize``);
 TAICHI_FLUIDS_FUZZ_EXAMPLES sets how many (default 60)."""
 
-import contextlib
 import math
 import os
 from collections import Counter
-from unittest import mock
 
 import numpy as np
-import taichi as ti
 import tomli_w
+from helpers import declared_fields
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -22,12 +20,12 @@ import taichi_fluids as tf
 EXAMPLES = int(os.environ.get("TAICHI_FLUIDS_FUZZ_EXAMPLES", "60"))
 STEPS = 50
 NAMES = ("water", "oil", "air", "ink")
-BAD = (math.nan, math.inf, -math.inf, -1.0, 0.0, 1e300, -1e300, "1000", True, [])
+BAD = (math.nan, math.inf, -math.inf, -1.0, 0.0, 1e-300, 1e300, -1e300, "1000", True, [])
 
 
 def maybe(valid):
-    """``valid``, or one time in twelve a bad value in its place."""
-    return st.integers(0, 11).flatmap(lambda k: st.sampled_from(BAD) if k == 0 else valid)
+    """``valid``, or one time in twenty a bad value in its place."""
+    return st.integers(0, 19).flatmap(lambda k: st.sampled_from(BAD) if k == 0 else valid)
 
 
 def between(lo, hi, log=False):
@@ -97,7 +95,7 @@ def documents(draw):
         doc["obstacles"] = [shape()]
     axes = "xyz"[:dim]
     doc["boundary"] = {
-        a: draw(st.sampled_from(("periodic", "wall", "wall", "free_slip", "open")))
+        a: draw(st.sampled_from(("periodic", "wall", "wall", "free_slip") * 4 + ("open",)))
         for a in axes
         if draw(st.booleans())
     }
@@ -144,26 +142,6 @@ def api_scene(doc):
         velocity=None if velocity is None else (lambda points: np.zeros_like(points) + np.asarray(velocity)),
         contact_angles=doc.get("contact_angles", {}),
     )
-
-
-@contextlib.contextmanager
-def declared_fields():
-    """A counter of the Taichi fields declared while the block runs."""
-    count = Counter()
-
-    def counting(kind, original):
-        def declare(*args, **kwargs):
-            count[kind] += 1
-            return original(*args, **kwargs)
-
-        return declare
-
-    with (
-        mock.patch.object(ti, "field", counting("field", ti.field)),
-        mock.patch.object(ti.Vector, "field", counting("vector", ti.Vector.field)),
-        mock.patch.object(ti.Matrix, "field", counting("matrix", ti.Matrix.field)),
-    ):
-        yield count
 
 
 def kept(before, after):

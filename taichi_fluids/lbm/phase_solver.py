@@ -119,7 +119,6 @@ class PhaseFieldSolver(LatticeSolver):
             self.scalar, self.plan.sides, self.shape, self.solid, self.rows, self.serial
         )
         if self.plan.wetting:
-            self.cosines = wall_cosines(self.plan, self.energy.phase_groups)
             self.wetted = len(self.energy.phase_groups) - 1  # evolved phase variables
             self.wall_normal = cells_field(runtime.real(), self.shape, scene.dim, self.rows)
             self.wall_normal.from_numpy(self._wall_normals().astype(self.dtype))
@@ -128,8 +127,8 @@ class PhaseFieldSolver(LatticeSolver):
         self._ready(verbose)
 
     def _refusals(self):
-        """The free energy, its mobility and the phase equation's limits, checked
-        before any field is declared."""
+        """The free energy, its mobility, the phase equation's limits and the walls'
+        contact angles, checked before any field is declared."""
         mobility, kappa, phase_equation, collision = self._energy_options
         self.formulation = FORMULATIONS[self._formulation](contrast=self.plan.density_contrast)
         self.n_evolved = self.plan.n_fluids - 1
@@ -150,6 +149,8 @@ class PhaseFieldSolver(LatticeSolver):
                 "phase_equation='allen-cahn' has no wetting walls yet; scenes with contact angles "
                 "need the default phase_equation='cahn-hilliard'"
             )
+        if self.plan.wetting:
+            self.cosines = wall_cosines(self.plan, self.energy.phase_groups)
 
     def field_bytes(self):
         """``LatticeSolver.field_bytes`` and, per cell, BUFFERS of each evolved

@@ -218,7 +218,7 @@ class LatticeSolver(Simulation):
     def _initial_velocity(self):
         u = np.zeros(self.shape + (self.scene.dim,), self.dtype)
         if self.scene.velocity is not None:
-            u[:] = self.units.speed(np.asarray(self.scene.velocity(self.cell_centres())))
+            u[:] = self.units.speed(self.scene.velocity_at(self.cell_centres()))
         if self.solid is not None:
             u[self.solid.to_numpy() != 0] = 0
         return u

@@ -40,7 +40,6 @@ from dataclasses import dataclass
 import taichi as ti
 
 from .. import runtime
-from ..errors import SceneError
 
 BLOCK = 256
 LIGHT_S = 10e-9  # one core's time per particle or cell of a sort loop
@@ -76,12 +75,7 @@ class NeighbourGrid:
         shape = []
         for d in range(self.dim):
             n = max(1, int(math.floor(self.span[d] / (self.h * (1 + skin)))))
-            if self.periodic[d]:
-                if self.span[d] < 3 * self.h:
-                    raise SceneError(
-                        f"a periodic axis {self.span[d]:.3g} m long holds fewer than three "
-                        f"kernel supports ({self.h:.3g} m): enlarge it or use a finer spacing"
-                    )
+            if self.periodic[d]:  # at least three supports long (``parameters.choose``)
                 n = max(n, 3)
             shape.append(n)
         self.shape = tuple(shape)

@@ -30,6 +30,7 @@ WENDLAND_SUPPORT_MIN = 2.5  # spacings: over 2 the oscillating drop did not osci
 SUPPORT_MIN = 1.5  # spacings: below, a particle's kernel reaches its nearest neighbours only
 DOMAIN_PARTICLES = 4  # the fewest particles across the domain's narrowest side
 REGION_PARTICLES = 3  # the fewest particles across a region
+PERIODIC_SUPPORTS = 3  # the fewest kernel supports along a periodic axis (the neighbour grid's three cells)
 MON92_RATIO_MAX = 10.0  # the stability map's boundaries (``refusals``)
 COURANT_MAX = 2.0
 NO_TENSION_DT = 1e30  # the capillary limit without interface tension
@@ -172,6 +173,13 @@ def choose(
         raise UnstableParameters(problems[0])
     dx = spacings(scene, spacing)
     h = support * float(dx.min())
+    for d, length in enumerate(scene.size):
+        if scene.periodic(d) and length < PERIODIC_SUPPORTS * h:
+            raise SceneError(
+                f"periodic axis {'xyz'[d]} ({length:g} m) holds fewer than {PERIODIC_SUPPORTS} kernel "
+                f"supports ({h:.3g} m): use a spacing of at most "
+                f"{length / (PERIODIC_SUPPORTS * support):.3g} m, or a longer axis"
+            )
     probe = _lattice_sum(scene.dim, dx, support, smoothing)
     options = {} if formulation == "mcg03" else {"smoothing": smoothing}
     form = FORMULATIONS[formulation](scene.dim, h, 1.0 / probe["smoothing"], **options)
