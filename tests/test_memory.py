@@ -87,11 +87,13 @@ def test_the_estimate_bounds_the_fields_allocated(dim, cells, particles):
     [
         lambda: tf.simulate(tf.Scene(size=(0.01, 0.01), fluids=[WATER]), resolution=31623),
         lambda: tf.simulate(tf.Scene(size=(0.01,) * 3, fluids=[WATER]), resolution=1000),
+        lambda: tf.simulate(tf.scenefile.load("drop_split")[0], resolution=40000),  # with an obstacle
         lambda: tf.simulate(tf.Scene(size=(0.01, 0.01), fluids=[WATER]), method="sph", spacing=3e-7),
     ],
 )
 def test_a_run_past_this_machines_memory_is_refused_before_allocation(build):
-    """10⁹ cells in 2D, 1000³ in 3D, 10⁹ particles: each is refused at once."""
+    """10⁹ cells in 2D, 1000³ in 3D, the demo's 2.4·10⁹ cells (its obstacle's mask is
+    made after the check), 10⁹ particles: each is refused at once."""
     with pytest.raises(tf.SceneError, match=r"need about \d.* GB, more than 80% of the host's available"):
         build()
 

@@ -152,7 +152,6 @@ class LatticeSolver(Simulation):
         runtime.require()
         real = runtime.real()
         self.dtype = np.float32 if real == ti.f32 else np.float64
-        mask = self._obstacle_mask() if self.plan.obstacles else None
         self._refusals()
         self.memory = memory.check(
             self.points,
@@ -161,6 +160,7 @@ class LatticeSolver(Simulation):
             self.host_bytes(),
             lambda share: f"resolution={math.floor(resolution * share ** (1 / scene.dim))}",
         )
+        mask = self._obstacle_mask() if self.plan.obstacles else None
         self.rows = self.SWEEP_ROWS and row_wise(scene.dim)
         self.f = populations_field(real, lat.q, self.shape, self.rows)
         self.solid = None
