@@ -45,12 +45,13 @@ def number(what, value, unit="", low=None, strict=True, example="", high=None):
     return v
 
 
-def whole(what, value, low=0):
+def whole(what, value, low=0, unit=""):
     """``value`` as an int where it is a whole number (an int, or a float without a
-    fraction) of at least ``low``; else SceneError naming ``what`` and the value."""
+    fraction) of at least ``low``; else SceneError naming ``what``, the value and the
+    ``unit``."""
     integral = isinstance(value, numbers.Integral) or (
         isinstance(value, numbers.Real) and math.isfinite(value) and float(value).is_integer()
     )
     if isinstance(value, bool) or not integral or value < low:
-        raise SceneError(f"{what}={value!r} must be a whole number ≥ {low}")
+        raise SceneError(f"{what}={value!r} must be a whole number{unit and ' of ' + unit} ≥ {low}")
     return int(value)

@@ -19,6 +19,7 @@ VISCOSITY_MAX = 1e6  # m²/s (pitch: about 10⁵)
 TENSION_MAX = 100.0  # N/m (molten metals: about 2)
 DIFFUSIVITY_MAX = 1.0  # m²/s (gases: about 10⁻⁵)
 SIZE_MAX = 1e4  # m
+SIZE_MIN = 1e-7  # m: about a gas's mean free path
 GRAVITY_MAX = 1e6  # m/s²
 DENSITY_RATIO_MAX = 1e4  # ten times the largest ratio validated (1000)
 
@@ -132,6 +133,11 @@ class Scene:
         if isinstance(self.size, str) or len(self.size) not in (2, 3):
             raise SceneError(f"Scene.size={self.size!r} must be 2 or 3 positive lengths in metres")
         size = tuple(number(f"Scene.size[{a}]", s, "m", 0, high=SIZE_MAX) for a, s in enumerate(self.size))
+        for a, s in enumerate(size):
+            if s < SIZE_MIN:
+                raise SceneError(
+                    f"Scene.size[{a}]={s:g} m is below {SIZE_MIN:g} m, where no fluid is a continuum"
+                )
         object.__setattr__(self, "size", size)
         fluids = tuple(self.fluids)
         if not fluids or not all(isinstance(f, Fluid) for f in fluids):

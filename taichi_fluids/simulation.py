@@ -248,21 +248,32 @@ class Simulation:
             f"state of step {step} restored{self._hot_spot()}. {fix}"
         )
 
-    def _finite(self, fields: dict, place) -> dict:
-        """``fields`` (a solver's read-out), if each of its float arrays is finite;
-        otherwise the last good state is restored and SimulationDiverged says which
-        read-out is not finite, at which step and where (``place(index)`` of the
-        array's first non-finite entry), so that no output takes it silently."""
+    def _finite(self, fields: dict, place, within=None) -> dict:
+        """``fields`` (a solver's read-out), if each of its float arrays is finite (and
+        within ``within[key]`` = (lo, hi) for the read-outs it names); otherwise the
+        last good state is restored and SimulationDiverged says which read-out is
+        not, at which step and where (``place(index)`` of the array's first bad
+        entry), so that no output takes it silently."""
         arrays = [
-            (k, a) for k, v in fields.items() for k, a in (v.items() if isinstance(v, dict) else [(k, v)])
+            (top, k, a)
+            for top, v in fields.items()
+            for k, a in (v.items() if isinstance(v, dict) else [(top, v)])
         ]
-        for name, a in arrays:
-            if np.issubdtype(a.dtype, np.floating) and not np.isfinite(a).all():
-                index = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+        for top, name, a in arrays:
+            if not np.issubdtype(a.dtype, np.floating):
+                continue
+            bad = ~np.isfinite(a)
+            lo, hi = (within or {}).get(top, (-np.inf, np.inf))
+            with np.errstate(invalid="ignore"):
+                bad |= (a < lo) | (a > hi)
+            if bad.any():
+                index = tuple(int(i) for i in np.argwhere(bad)[0])
+                value = a[index]
+                what = "not finite" if not np.isfinite(value) else f"{value:.3g}, outside [{lo:g}, {hi:g}]"
                 step, t = self.steps_done, self.time
                 self._back_to_good()
                 raise SimulationDiverged(
-                    f"the state of step {step} (t = {t:.4g} s) is not finite: {name} at "
+                    f"the state of step {step} (t = {t:.4g} s) is {what}: {name} at "
                     f"{place(index)}; the run diverged after step {self.steps_done}, the last "
                     f"check (every {self.check_every} steps), whose state is restored{self._hot_spot()}"
                 )

@@ -32,6 +32,7 @@ lbm = {{ resolution = 16{option} }}
         (lambda: tf.Immiscible(math.inf), r"surface_tension=inf must be a finite number"),
         (lambda: tf.Fluid("a", 1e300), r"density=1e\+300 is past any physical value: at most 100000"),
         (lambda: tf.Miscible(10.0), r"diffusivity=10.0 is past any physical value: at most 1 in"),
+        (lambda: tf.Scene(size=(1e-300, 1.0), fluids=[WATER]), r"size\[0\]=1e-300 m is below 1e-07 m"),
         (
             lambda: tf.Scene(size=(1.0, 1.0), fluids=[WATER, tf.Fluid("gas", 1e-300)]),
             r"'water' is 1e\+303 times as dense as 'gas'; neither method goes past a ratio of 10000",
@@ -181,7 +182,9 @@ def pair(relation, region=DROP, **scene):
         ("lbm", dict(check_every=-1), {}, r"check_every=-1 must be a whole number ≥ 0"),
         ("lbm", dict(interface_width=1e6), {}, r"interface_width=1e\+06 cells is wider than half the domain"),
         ("lbm", dict(interface_width=math.nan), {}, r"interface_width=nan must be a finite number"),
-        ("lbm", dict(resolution=16.5), {}, r"resolution=16.5 must be an integer"),
+        ("lbm", dict(resolution=16.5), {}, r"resolution=16.5 must be a whole number of cells along x ≥ 2"),
+        ("lbm", dict(resolution=-1), {}, r"resolution=-1 must be a whole number of cells along x ≥ 2"),
+        ("sph", dict(resolution="32"), {}, r"resolution='32' must be a whole number of particles along x"),
         (
             "lbm",
             {},

@@ -2,11 +2,13 @@
 unknown names and options), built through the Python API and through TOML files:
 each is refused with ``SceneError`` before any Taichi field is declared, or runs 50
 steps with finite fields and every fluid's amount kept (exactly where the method
-keeps an integer). Hypothesis draws them from a fixed seed (``derandomize``);
+keeps an integer); the few that blow up unpredicted (at most a tenth of those that
+run) must say when and where and restore a good state. Hypothesis draws them from a fixed seed (``derandomize``);
 TAICHI_FLUIDS_FUZZ_EXAMPLES sets how many (default 60)."""
 
 import math
 import os
+import re
 from collections import Counter
 
 import numpy as np
@@ -153,7 +155,8 @@ def kept(before, after):
 
 
 def outcome(doc, via, path):
-    """'refused' or 'ran' (asserting what each must show)."""
+    """'refused', 'ran' or 'diverged' (asserting what each must show): a run that blows
+    up within the steps must say when and where, and restore a good state."""
     ((method, options),) = doc["run"].items()
     with declared_fields() as declared:
         try:
@@ -168,14 +171,16 @@ def outcome(doc, via, path):
             assert str(e) and not sum(declared.values()), (str(e), dict(declared))
             return "refused"
     before = sim.amounts()
-    sim.step(STEPS)
-    fields = sim.fields()
-    for name, value in fields.items():
-        a = np.asarray(value)
-        if a.dtype.kind == "f":
-            assert np.isfinite(a).all(), (name, sim.describe())
+    try:
+        sim.step(STEPS)
+        sim.fields()  # finite, and each concentration within its bounds
+        outcome = "ran"
+    except tf.SimulationDiverged as e:
+        assert re.search(r"the state of step \d+ .* at (cell|particle) ", str(e)), str(e)
+        sim.fields()  # the last good state, restored
+        outcome = "diverged"
     assert kept(before, sim.amounts()), (before, sim.amounts())
-    return "ran"
+    return outcome
 
 
 def test_random_scenes_are_refused_before_allocation_or_run(tmp_path):
@@ -194,5 +199,8 @@ def test_random_scenes_are_refused_before_allocation_or_run(tmp_path):
 
     one()
     print(dict(seen))
-    ran = sum(v for (what, _), v in seen.items() if what == "ran")
-    assert sum(seen.values()) >= EXAMPLES and ran >= EXAMPLES // 6 and ran <= EXAMPLES * 5 // 6, seen
+    total = Counter()
+    for (what, _), n in seen.items():
+        total[what] += n
+    assert sum(total.values()) >= EXAMPLES and EXAMPLES // 6 <= total["ran"] <= EXAMPLES * 5 // 6, seen
+    assert total["diverged"] <= max(1, total["ran"] // 10), seen

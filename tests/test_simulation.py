@@ -152,3 +152,17 @@ def test_a_state_that_is_not_finite_is_not_read_out(method):
     restored = sim.state()
     assert all(np.array_equal(restored[k], v) for k, v in good.items())
     assert all(np.isfinite(a).all() for a in sim.fields().values() if isinstance(a, np.ndarray))
+
+
+def test_a_concentration_past_its_bounds_is_a_blow_up():
+    """A concentration far outside [0, 1] (its fixed-point populations about to wrap)
+    is refused by ``fields()`` as a blow-up, with its value and cell."""
+    sim = tf.simulate(DROP, check_every=20, verbose=False, **METHODS["lbm"])
+    sim.step(20)
+    c = sim.fields()["concentration"][DROP.fluids[0].name].copy()
+    c[2:7, 3:8] = 3.0
+    sim.set_concentration(c)
+    with pytest.raises(
+        tf.SimulationDiverged, match=r"is [\d.]+, outside \[-1, 2\]: .* at cell \([2-6], [3-7]\)"
+    ):
+        sim.fields()

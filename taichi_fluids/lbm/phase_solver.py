@@ -5,13 +5,12 @@ lattice (``formulations``) and every concentration lattice (``concentration``).
 
 import dataclasses
 import itertools
-import math
 
 import numpy as np
 import taichi as ti
 
 from .. import physics, runtime
-from ..errors import SceneError, UnstableParameters, number
+from ..errors import SceneError, UnstableParameters, number, whole
 from ..simulation import Amount
 from . import units as lbm_units
 from .boundary import Boundaries, Neighbours, cells_field
@@ -24,6 +23,8 @@ from .lattice import CS2, scalar_for_dim
 from .solver import BUFFERS, Buffer, LatticeSolver, populations_field
 from .stencils import gradient, gradients, laplacian
 from .wetting import wall_cosines, wetting_ghosts
+
+C_BOUNDS = (-1.0, 2.0)  # c beyond these has diverged (c lies in [0, 1] up to overshoots of a few %)
 
 
 @ti.data_oriented
@@ -72,6 +73,7 @@ class PhaseFieldSolver(LatticeSolver):
         verbose=True,
         **options,
     ):
+        resolution = whole("resolution", resolution, 2, "cells along x")
         self.phase_because = ""
         if phase_equation is None:
             phase_equation, self.phase_because = default_phase_equation(physics.plan(scene))
@@ -80,7 +82,7 @@ class PhaseFieldSolver(LatticeSolver):
         if interface_width is None:
             interface_width = default_width(phase_equation, resolution)
         interface_width = number("interface_width", interface_width, "cells", 2, strict=False)
-        longest = resolution * max(scene.size) / scene.size[0] if isinstance(resolution, int) else math.inf
+        longest = resolution * max(scene.size) / scene.size[0]
         if interface_width > longest / 2:
             raise SceneError(
                 f"interface_width={interface_width:g} cells is wider than half the domain's "
@@ -529,9 +531,14 @@ class PhaseFieldSolver(LatticeSolver):
         }
 
     def fields(self):
-        """As ``LatticeSolver.fields``, plus ``concentration``: {fluid name: c} per fluid."""
+        """As ``LatticeSolver.fields``, plus ``concentration``: {fluid name: c} per fluid;
+        a c outside C_BOUNDS (its fixed-point populations about to wrap) is a blow-up."""
         f = self.lattice_fields()
-        return self._finite({**self._si(f), "concentration": f["concentration"]}, self._cell)
+        return self._finite(
+            {**self._si(f), "concentration": f["concentration"]},
+            self._cell,
+            within={"concentration": C_BOUNDS},
+        )
 
     def amounts(self):
         """Each fluid's mass ρ_k Σ c Δx^d over the fluid cells, from the exact integer

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SceneError, UnstableParameters, number
+from ..errors import SceneError, UnstableParameters, number, whole
 from ..physics import plan
 from .energies import default_growth
 from .lattice import CS2
@@ -158,8 +158,7 @@ def choose(
     """
     if collision not in TAU_MIN:
         raise SceneError(f"collision={collision!r} is unknown; choose one of {sorted(TAU_MIN)}")
-    if not (isinstance(resolution, int) and resolution >= 2):
-        raise SceneError(f"resolution={resolution!r} must be an integer number of cells along x (≥ 2)")
+    resolution = whole("resolution", resolution, 2, "cells along x")
     dx = scene.size[0] / resolution
     if dt is not None:
         dt = number("dt", dt, "s", 0)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SceneError, UnstableParameters, number
+from ..errors import SceneError, UnstableParameters, number, whole
 from ..physics import spreading_coefficients
 from .boundary import spacings
 from .formulations import FORMULATIONS
@@ -142,10 +142,7 @@ def choose(
     if (spacing is None) == (resolution is None):
         raise SceneError("give the particle spacing= (m) or resolution= (particles along x), one of them")
     if resolution is not None:
-        if not (isinstance(resolution, int) and resolution >= 2):
-            raise SceneError(
-                f"resolution={resolution!r} must be an integer number of particles along x (≥ 2)"
-            )
+        resolution = whole("resolution", resolution, 2, "particles along x")
         spacing = scene.size[0] / resolution
     spacing = number("spacing", spacing, "m", 0)
     dt_factor = number("dt_factor", dt_factor, "1: the stated limits", 0)
