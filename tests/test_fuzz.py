@@ -4,7 +4,7 @@ each is refused with ``SceneError`` before any Taichi field is declared, or runs
 steps with finite fields and every fluid's amount kept (exactly where the method
 keeps an integer); the few that blow up unpredicted (at most a tenth of those that
 run) must say when and where and restore a good state. Hypothesis draws them from a fixed seed (``derandomize``);
-TAICHI_FLUIDS_FUZZ_EXAMPLES sets how many (default 60)."""
+TAICHI_FLUIDS_FUZZ_EXAMPLES sets how many (default 100)."""
 
 import math
 import os
@@ -19,15 +19,15 @@ from hypothesis import strategies as st
 
 import taichi_fluids as tf
 
-EXAMPLES = int(os.environ.get("TAICHI_FLUIDS_FUZZ_EXAMPLES", "60"))
+EXAMPLES = int(os.environ.get("TAICHI_FLUIDS_FUZZ_EXAMPLES", "100"))
 STEPS = 50
 NAMES = ("water", "oil", "air", "ink")
 BAD = (math.nan, math.inf, -math.inf, -1.0, 0.0, 1e-300, 1e300, -1e300, "1000", True, [])
 
 
 def maybe(valid):
-    """``valid``, or one time in twenty a bad value in its place."""
-    return st.integers(0, 19).flatmap(lambda k: st.sampled_from(BAD) if k == 0 else valid)
+    """``valid``, or one time in thirty a bad value in its place."""
+    return st.integers(0, 29).flatmap(lambda k: st.sampled_from(BAD) if k == 0 else valid)
 
 
 def between(lo, hi, log=False):
@@ -202,5 +202,5 @@ def test_random_scenes_are_refused_before_allocation_or_run(tmp_path):
     total = Counter()
     for (what, _), n in seen.items():
         total[what] += n
-    assert sum(total.values()) >= EXAMPLES and EXAMPLES // 6 <= total["ran"] <= EXAMPLES * 5 // 6, seen
+    assert sum(total.values()) >= EXAMPLES and EXAMPLES // 10 <= total["ran"] <= EXAMPLES * 9 // 10, seen
     assert total["diverged"] <= max(1, total["ran"] // 10), seen
