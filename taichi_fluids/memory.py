@@ -51,27 +51,24 @@ def _gpu():
 
 
 def available():
-    """{place: bytes} of the memory a run's fields (``"device"``) and its host arrays
-    (``"host"``) draw on; one entry, ``"host"``, where they are the same memory; a
-    place whose size is unknown is left out."""
-    host = _host()
-    places = {"host": host}
-    if runtime.arch() == "cuda":
-        places["device"] = _gpu()
+    """{place: bytes} of the memory a run draws on: ``"host"`` always, ``"device"``
+    (the GPU's) on CUDA; a place whose size is unknown is left out."""
+    places = {"host": _host(), "device": _gpu() if runtime.arch() == "cuda" else None}
     return {place: size for place, size in places.items() if size is not None}
 
 
 def check(points, noun, field_bytes, host_bytes, fits):
     """Refuse ``points`` ``noun`` (cells, particles) of ``field_bytes`` each in the
     backend's fields and ``host_bytes`` each in set-up arrays on the host past USABLE
-    of ``available()``; ``fits(share)`` names the setting for a run of ``share``
-    times the points (e.g. "resolution=2048"). Returns the bytes planned per place."""
-    have = available()
-    need = {"device": points * field_bytes, "host": points * host_bytes}
-    if "device" not in have:
-        need = {"host": need["device"] + need["host"]}
-    for place, size in have.items():
-        if need[place] > USABLE * size:
+    of ``available()`` (on CUDA the fields are the device's, elsewhere the host's);
+    ``fits(share)`` names the setting for a run of ``share`` times the points (e.g.
+    "resolution=2048"). Returns the bytes planned per place."""
+    if runtime.arch() == "cuda":
+        need = {"device": points * field_bytes, "host": points * host_bytes}
+    else:
+        need = {"host": points * (field_bytes + host_bytes)}
+    for place, size in available().items():
+        if place in need and need[place] > USABLE * size:
             share = MARGIN * USABLE * size / need[place]
             name = "the GPU's free memory" if place == "device" else "the host's available memory"
             raise SceneError(

@@ -116,3 +116,19 @@ def test_the_resolution_named_fits(monkeypatch, method, setting):
     near = {setting: int(named * 1.1) if setting == "resolution" else named / 1.1}
     with pytest.raises(tf.SceneError, match="fits"):
         tf.simulate(s, method=method, verbose=False, **near)
+
+
+def test_on_cuda_the_fields_are_checked_against_the_gpus_free_memory(monkeypatch):
+    """On CUDA the fields count against the GPU's free memory (nvidia-smi's), the set-up
+    arrays against the host's."""
+    monkeypatch.setattr(memory.runtime, "arch", lambda: "cuda")
+    monkeypatch.setattr(memory, "_gpu", lambda: 10e6)
+    monkeypatch.setattr(memory, "_host", lambda: 1e12)
+    need = memory.check(10_000, "cells", 500, 100, lambda share: "")
+    assert need == {"device": 5e6, "host": 1e6}
+    with pytest.raises(
+        tf.SceneError, match=r"more than 80% of the GPU's free memory \(0.01 GB\): about x fits"
+    ):
+        memory.check(20_000, "cells", 500, 100, lambda share: "x")
+    monkeypatch.setattr(memory, "_gpu", lambda: None)  # no nvidia-smi: the host alone is checked
+    assert memory.check(20_000, "cells", 500, 100, lambda share: "") == {"device": 1e7, "host": 2e6}
