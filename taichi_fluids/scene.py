@@ -17,6 +17,7 @@ AXES = "xyz"
 DENSITY_MAX = 1e5  # kg/m³ (osmium: 2.3·10⁴)
 VISCOSITY_MAX = 1e6  # m²/s (pitch: about 10⁵)
 TENSION_MAX = 100.0  # N/m (molten metals: about 2)
+TENSION_MIN = 1e-12  # N/m: far below any interface's (microemulsions: about 10⁻⁶), above the float underflow of its lattice terms
 DIFFUSIVITY_MAX = 1.0  # m²/s (gases: about 10⁻⁵)
 SIZE_MAX = 1e4  # m
 SIZE_MIN = 1e-7  # m: about a gas's mean free path
@@ -68,6 +69,12 @@ class Immiscible:
             example="0.072 for water/air",
             high=TENSION_MAX,
         )
+        if self.surface_tension < TENSION_MIN:
+            raise SceneError(
+                f"Immiscible.surface_tension={self.surface_tension!r} N/m is below {TENSION_MIN:g} N/m, "
+                "less than any interface holds (microemulsions: about 1e-6): use Miscible(...) for "
+                "fluids without a tension"
+            )
 
 
 @dataclass(frozen=True)

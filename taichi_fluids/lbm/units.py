@@ -299,11 +299,8 @@ def coupling_step(p, collision, dx, growth, share=1.0):
     the mobility's ``growth``, s; infinite without surface tension. At a fixed growth
     K grows as Δt³."""
     limit = share * coupling_limit(collision, growth)
-    steps = [
-        (limit / coupling(p, i, j, 1.0, dx, growth)[0]) ** (1 / 3) * (1 - 1e-9)
-        for i, j in p.pairs()
-        if p.sigma[i][j] > 0
-    ]
+    couplings = [coupling(p, i, j, 1.0, dx, growth)[0] for i, j in p.pairs() if p.sigma[i][j] > 0]
+    steps = [(limit / k) ** (1 / 3) * (1 - 1e-9) for k in couplings if k > 0]  # σ² may underflow
     return min(steps, default=math.inf)
 
 
