@@ -133,12 +133,16 @@ def test_separation_smoke_both_methods_2d_and_3d(tmp_path, arch):
 
 def test_puddle_smoke_both_methods_2d_and_3d(tmp_path, arch):
     """``demos/puddle.py``: a few steps of each method in 2D and 3D print the base
-    and contact angle lines and exact amounts, and write the snapshots; particles
-    say that they have no wetting model."""
+    and contact angle lines (or that the drop is not on the floor yet) and exact
+    amounts, and write the snapshots; particles say that they have no wetting model."""
     for method, stdout, _ in mixing_demo_runs(
         "puddle", tmp_path, arch, (("lbm", 2, 64), ("lbm", 3, 64), ("sph", 2, 40), ("sph", 3, 20))
     ):
-        assert "contact angle" in stdout and "(scene 50°)" in stdout, stdout
+        assert re.search(
+            r"base +\d\.\d\d mm  (contact angle +\d+\.\d°|not on the floor yet) \(scene 50°\)", stdout
+        )
+        landed = re.search(r"contact angle \d+\.\d° against the scene's 50°", stdout)
+        assert landed or "the drop has not reached the floor yet: run more --steps" in stdout, stdout
         assert ("; not in SPH: wetting" in stdout) == (method == "sph")
 
 
