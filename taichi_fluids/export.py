@@ -2,7 +2,8 @@
 
 - ``lattice_mesh(sim)``: a lattice solver's cells as quadrilaterals (2D) or
   hexahedra (3D), corners in metres, with cell data density (kg/m³), velocity
-  (m/s; three components in 2D too, as viewers expect), pressure (Pa), solid (0/1) and, for the phase field, c_<fluid> per fluid.
+  (m/s; three components in 2D too, as viewers expect), pressure (Pa), solid
+  (0/1) and, for the phase field, c_<fluid> per fluid.
 - ``particle_mesh(sim)``: an SPH solver's fluid particles as a point cloud (vertex
   cells) with point data fluid (index into the scene's fluids), density,
   pressure and velocity.

@@ -1,5 +1,5 @@
 """The memory a run takes, checked before any field is allocated: each solver counts
-the bytes per cell or particle of the fields it will allocate (``bytes_per_point``)
+the bytes per cell or particle of the fields it will allocate (``field_bytes``)
 and of its set-up arrays on the host, and ``check`` refuses a run that would not fit
 in the backend's memory, naming the largest resolution (or finest spacing) that
 does. The backend's memory is the GPU's free memory on CUDA (from ``nvidia-smi``) and

@@ -227,38 +227,29 @@ def test_scene_contents_that_cannot_run_are_refused():
 OIL = tf.Fluid("oil", 800.0, 1e-6)
 
 
+def three(water_ink, water_oil, ink_oil, **scene):
+    """Ink and oil drops in water, with the three pairs given."""
+    return tf.Scene(
+        size=(0.01, 0.01),
+        fluids=[WATER, INK, OIL],
+        fill="water",
+        pairs={("water", "ink"): water_ink, ("water", "oil"): water_oil, ("ink", "oil"): ink_oil},
+        regions=[tf.Region("ink", DROP), tf.Region("oil", tf.Circle((0.002, 0.002), 0.001))],
+        **scene,
+    )
+
+
 @pytest.mark.parametrize(
     "method, build, message",
     [
         (
             "lbm",
-            lambda: tf.Scene(
-                size=(0.01, 0.01),
-                fluids=[WATER, INK, OIL],
-                fill="water",
-                pairs={
-                    ("water", "ink"): tf.Miscible(1e-9),
-                    ("water", "oil"): tf.Miscible(1e-9),
-                    ("ink", "oil"): tf.Immiscible(0.02),
-                },
-                regions=[tf.Region("ink", DROP), tf.Region("oil", tf.Circle((0.002, 0.002), 0.001))],
-            ),
+            lambda: three(tf.Miscible(1e-9), tf.Miscible(1e-9), tf.Immiscible(0.02)),
             r"'ink' and 'oil' are immiscible but both mix with \['water'\]",
         ),
         (
             "lbm",
-            lambda: tf.Scene(
-                size=(0.01, 0.01),
-                fluids=[WATER, INK, OIL],
-                fill="water",
-                pairs={
-                    ("water", "ink"): tf.Immiscible(0.02),
-                    ("water", "oil"): tf.Immiscible(0.02),
-                    ("ink", "oil"): tf.Immiscible(0.02),
-                },
-                regions=[tf.Region("ink", DROP), tf.Region("oil", tf.Circle((0.002, 0.002), 0.001))],
-                contact_angles={"water": 60.0},
-            ),
+            lambda: three(*[tf.Immiscible(0.02)] * 3, contact_angles={"water": 60.0}),
             r"contact angles are measured against the fill 'water'",
         ),
         (

@@ -128,9 +128,9 @@ class PhaseFieldSolver(LatticeSolver):
         self._load_concentration(self._initial_concentration(), self._initial_velocity(), flow=True)
         self._ready(verbose)
 
-    def _refusals(self):
-        """The free energy, its mobility, the phase equation's limits and the walls'
-        contact angles, checked before any field is declared."""
+    def _before_fields(self):
+        """The free energy, built and checked with its mobility, the phase equation's
+        limits and the walls' contact angles before any field is declared."""
         mobility, kappa, phase_equation, collision = self._energy_options
         self.formulation = FORMULATIONS[self._formulation](contrast=self.plan.density_contrast)
         self.n_evolved = self.plan.n_fluids - 1

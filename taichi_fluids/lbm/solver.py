@@ -152,7 +152,7 @@ class LatticeSolver(Simulation):
         runtime.require()
         real = runtime.real()
         self.dtype = np.float32 if real == ti.f32 else np.float64
-        self._refusals()
+        self._before_fields()
         self.memory = memory.check(
             self.points,
             "cells",
@@ -180,9 +180,9 @@ class LatticeSolver(Simulation):
             print(f"taichi_fluids: {self.describe()}")
 
     # ----------------------------------------------------------------- set-up
-    def _refusals(self):
-        """What a subclass refuses once the units and the grid are known, before any
-        field is declared."""
+    def _before_fields(self):
+        """What a subclass works out and refuses once the units and the grid are known,
+        before any field is declared."""
 
     def field_bytes(self):
         """The bytes per cell of the fields this solver allocates: BUFFERS of the

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..errors import SceneError, UnstableParameters, number, whole
 from ..physics import spreading_coefficients
+from ..scene import AXES
 from .boundary import spacings
 from .formulations import FORMULATIONS
 from .kernels import SMOOTHING, Poly6
@@ -173,7 +174,7 @@ def choose(
     for d, length in enumerate(scene.size):
         if scene.periodic(d) and length < PERIODIC_SUPPORTS * h:
             raise SceneError(
-                f"periodic axis {'xyz'[d]} ({length:g} m) holds fewer than {PERIODIC_SUPPORTS} kernel "
+                f"periodic axis {AXES[d]} ({length:g} m) holds fewer than {PERIODIC_SUPPORTS} kernel "
                 f"supports ({h:.3g} m): use a spacing of at most "
                 f"{length / (PERIODIC_SUPPORTS * support):.3g} m, or a longer axis"
             )
