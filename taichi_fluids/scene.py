@@ -16,6 +16,7 @@ AXES = "xyz"
 # the largest magnitudes a scene's numbers may take (SI), past every physical value
 DENSITY_MAX = 1e5  # kg/m³ (osmium: 2.3·10⁴)
 VISCOSITY_MAX = 1e6  # m²/s (pitch: about 10⁵)
+VISCOSITY_MIN = 1e-9  # m²/s (liquid helium: about 2·10⁻⁸)
 TENSION_MAX = 100.0  # N/m (molten metals: about 2)
 TENSION_MIN = 1e-12  # N/m: far below any interface's (microemulsions: about 10⁻⁶), above the float underflow of its lattice terms
 DIFFUSIVITY_MAX = 1.0  # m²/s (gases: about 10⁻⁵)
@@ -52,6 +53,11 @@ class Fluid:
             example="1e-6 for water",
             high=VISCOSITY_MAX,
         )
+        if self.viscosity < VISCOSITY_MIN:
+            raise SceneError(
+                f"Fluid {self.name!r}: viscosity={self.viscosity!r} m²/s is below {VISCOSITY_MIN:g} m²/s, "
+                "less than any fluid's (liquid helium: about 2e-8; water: 1e-6)"
+            )
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ lbm = {{ resolution = 16{option} }}
         (lambda: tf.Fluid("a", 1e300), r"density=1e\+300 is past any physical value: at most 100000"),
         (lambda: tf.Miscible(10.0), r"diffusivity=10.0 is past any physical value: at most 1 in"),
         (lambda: tf.Immiscible(1e-300), r"surface_tension=1e-300 N/m is below 1e-12 N/m"),
+        (lambda: tf.Fluid("a", 1000.0, 1e-300), r"viscosity=1e-300 m²/s is below 1e-09 m²/s"),
         (lambda: tf.Scene(size=(1e-300, 1.0), fluids=[WATER]), r"size\[0\]=1e-300 m is below 1e-07 m"),
         (
             lambda: tf.Scene(size=(1.0, 1.0), fluids=[WATER, tf.Fluid("gas", 1e-300)]),
