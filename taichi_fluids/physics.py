@@ -20,10 +20,11 @@ def overridden(problems):
 
 @dataclass(frozen=True)
 class Plan:
-    """What a scene needs, as data: the fluids (names in scene order, the fill's index,
-    densities, kinematic viscosities, contact angles), the pair matrices (σ of each
-    immiscible pair, D of each miscible one, which pairs mix; 0 or False on the
-    diagonal), the sides, and which terms are modelled (the booleans)."""
+    """What a scene needs, as data: the fluids (names in the scene's order or with the
+    lightest last, the fill's index, densities, kinematic viscosities, contact
+    angles), the pair matrices (σ of each immiscible pair, D of each miscible one,
+    which pairs mix; 0 or False on the diagonal), the sides, and which terms are
+    modelled (the booleans)."""
 
     dim: int
     n_fluids: int
@@ -36,7 +37,7 @@ class Plan:
     density_contrast: bool = False
     viscosity_contrast: bool = False
     wetting: bool = False  # a contact angle other than 90 degrees
-    names: tuple = ()  # the fluids, in the scene's order
+    names: tuple = ()  # the fluids, in the scene's order (or with the lightest last)
     fill: int = 0  # index of the fluid that fills the domain
     density: tuple = ()  # kg/m³ per fluid
     viscosity: tuple = ()  # m²/s per fluid (kinematic)
@@ -107,11 +108,18 @@ class Plan:
         )
 
 
-def plan(scene):
+def plan(scene, lightest_last=False):
+    """The scene's ``Plan``; with ``lightest_last`` its lightest fluid moved to the end
+    (the order as it is where the last is already one of the lightest)."""
     sides = tuple((scene.boundary[a + "-"], scene.boundary[a + "+"]) for a in "xyz"[: scene.dim])
     kinds = scene.pairs.values()
-    names = tuple(f.name for f in scene.fluids)
-    dynamic = {f.density * f.viscosity for f in scene.fluids}
+    fluids = list(scene.fluids)
+    light = min(fluids, key=lambda f: f.density)
+    if lightest_last and fluids[-1].density != light.density:
+        fluids.remove(light)
+        fluids.append(light)
+    names = tuple(f.name for f in fluids)
+    dynamic = {f.density * f.viscosity for f in fluids}
     n = len(names)
 
     def matrix(value, diagonal=0.0):
@@ -134,8 +142,8 @@ def plan(scene):
         wetting=any(t != 90.0 for t in scene.contact_angles.values()),
         names=names,
         fill=names.index(scene.fill),
-        density=tuple(float(f.density) for f in scene.fluids),
-        viscosity=tuple(float(f.viscosity) for f in scene.fluids),
+        density=tuple(float(f.density) for f in fluids),
+        viscosity=tuple(float(f.viscosity) for f in fluids),
         contact_angle=tuple(float(scene.contact_angle(k)) for k in names),
         sigma=matrix(lambda k: float(getattr(k, "surface_tension", 0.0))),
         diffusivity=matrix(lambda k: float(getattr(k, "diffusivity", 0.0))),

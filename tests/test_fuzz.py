@@ -2,13 +2,12 @@
 unknown names and options), built through the Python API and through TOML files:
 each is refused with ``SceneError`` before any Taichi field is declared, or runs 50
 steps with finite fields and every fluid's amount kept (exactly where the method
-keeps an integer); the few that blow up unpredicted (at most a tenth of those that
-run) must say when and where and restore a good state. Hypothesis draws them from a fixed seed (``derandomize``);
+keeps an integer); a run that blows up fails the test, its scene printed by
+hypothesis. Hypothesis draws them from a fixed seed (``derandomize``);
 TAICHI_FLUIDS_FUZZ_EXAMPLES sets how many (default 100)."""
 
 import math
 import os
-import re
 from collections import Counter
 
 import numpy as np
@@ -155,8 +154,7 @@ def kept(before, after):
 
 
 def outcome(doc, via, path):
-    """'refused', 'ran' or 'diverged' (asserting what each must show): a run that blows
-    up within the steps must say when and where, and restore a good state."""
+    """'refused' or 'ran', asserting what each must show."""
     ((method, options),) = doc["run"].items()
     with declared_fields() as declared:
         try:
@@ -171,16 +169,10 @@ def outcome(doc, via, path):
             assert str(e) and not sum(declared.values()), (str(e), dict(declared))
             return "refused"
     before = sim.amounts()
-    try:
-        sim.step(STEPS)
-        sim.fields()  # finite, and each concentration within its bounds
-        outcome = "ran"
-    except tf.SimulationDiverged as e:
-        assert re.search(r"the state of step \d+ .* at (cell|particle) ", str(e)), str(e)
-        sim.fields()  # the last good state, restored
-        outcome = "diverged"
+    sim.step(STEPS)
+    sim.fields()  # finite, and each concentration within its bounds
     assert kept(before, sim.amounts()), (before, sim.amounts())
-    return outcome
+    return "ran"
 
 
 def test_random_scenes_are_refused_before_allocation_or_run(tmp_path):
@@ -203,4 +195,3 @@ def test_random_scenes_are_refused_before_allocation_or_run(tmp_path):
     for (what, _), n in seen.items():
         total[what] += n
     assert sum(total.values()) >= EXAMPLES and EXAMPLES // 10 <= total["ran"] <= EXAMPLES * 9 // 10, seen
-    assert total["diverged"] <= max(1, total["ran"] // 10), seen

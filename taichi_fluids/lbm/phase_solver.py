@@ -39,7 +39,13 @@ class PhaseFieldSolver(LatticeSolver):
     a water-air interface to a fraction of either fluid's: τ → ½ there.)
 
     The first N-1 fluids' concentrations are evolved (one fixed-point D2Q5/D3Q7
-    lattice each), the last is 1 - Σc. Two fluids use ``FreeEnergy`` (immiscible
+    lattice each), the last is 1 - Σc, and the plan lists the lightest fluid last
+    (``LIGHTEST_LAST``): the weakly compressible lattice errs on each evolved c where
+    that fluid is present (its advection ∇·(cu) with ∇·u ≠ 0), and the fluid left
+    over takes minus their sum, which in the light fluid changes the density by the
+    density ratio times as much. A box of water relaxing in air blew up within 200
+    steps at density ratios from 20 to 1000 with the water left over, and ran with
+    the air left over; so did a box of air in water (docs/stability.md). Two fluids use ``FreeEnergy`` (immiscible
     or miscible, wetting), three or more ``ConsistentEnergy`` (immiscible) or, where
     some of them mix, ``GroupedEnergy`` (phases of mixing fluids).
     ``phase_equation`` 'allen-cahn' (two immiscible fluids, no wetting) evolves c by
@@ -60,6 +66,7 @@ class PhaseFieldSolver(LatticeSolver):
 
     SWEEP_ROWS = False
     CELL_S = 150e-9  # the fused step's loop, 2D
+    LIGHTEST_LAST = True
 
     def __init__(
         self,
@@ -254,10 +261,11 @@ class PhaseFieldSolver(LatticeSolver):
         return share[..., :-1]
 
     def set_concentration(self, c):
-        """Replace the first N-1 fluids' concentrations (array over the cells, with a last
-        axis of N-1 entries; for two fluids the first fluid's c alone) and put the
-        concentration populations at equilibrium with them and the current flow (with the
-        density formulation, the flow's populations too, at the new ρ(c))."""
+        """Replace the first N-1 fluids' concentrations, in the order of ``plan.names``
+        (array over the cells, with a last axis of N-1 entries; for two fluids the first
+        fluid's c alone) and put the concentration populations at equilibrium with them
+        and the current flow (with the density formulation, the flow's populations too,
+        at the new ρ(c))."""
         c = np.asarray(c, dtype=self.dtype)
         if c.shape == self.shape and self.n_evolved == 1:
             c = c[..., None]

@@ -109,6 +109,7 @@ class LatticeSolver(Simulation):
     RATE_UNIT = "MLUPS"  # of points (cells) × steps per second, in millions
     POINTS = "cells"
     SWEEP_ROWS = True  # store and sweep the fields row by row where ``row_wise``
+    LIGHTEST_LAST = False  # the plan's fluids in the scene's order (``physics.plan``)
     CELL_S = 25e-9  # one core's time per cell of the step's loop (``runtime.serial``)
 
     def __init__(
@@ -125,7 +126,7 @@ class LatticeSolver(Simulation):
         check_every = whole("check_every", check_every)
         self.scene = scene
         self.refuse_unstable = refuse_unstable
-        self.plan = physics.plan(scene)
+        self.plan = physics.plan(scene, lightest_last=self.LIGHTEST_LAST)
         self.units = lbm_units.choose(
             scene,
             resolution,

@@ -100,6 +100,59 @@ def test_a_dense_drop_starts_at_its_initial_velocity(formulation, ratio):
     assert moved == pytest.approx(u0 * sim.time, rel=0.02), (moved, u0 * sim.time)
 
 
+def _box_drop(ratio, inner, first):
+    """Water and air ``ratio`` times lighter (air's viscosity 15 times water's, σ =
+    0.07 N/m) in a closed 1 cm box, a 3 × 2 mm box of ``inner`` in the other, ``first``
+    listed first."""
+    water, air = tf.Fluid("water", RHO, NU), tf.Fluid("air", RHO / ratio, 15 * NU)
+    size = 0.01
+    return tf.Scene(
+        size=(size, size),
+        fluids=[water, air] if first == "water" else [air, water],
+        fill="air" if inner == "water" else "water",
+        pairs={("air", "water"): tf.Immiscible(0.07)},
+        regions=[tf.Region(inner, tf.Box((0.3 * size, 0.3 * size), (0.6 * size, 0.5 * size)))],
+    )
+
+
+def _aspect(c):
+    """The second moments' ratio along x and y of the concentration ``c``."""
+    x = np.arange(c.shape[0]) + 0.5
+    y = np.arange(c.shape[1]) + 0.5
+    m = c.sum()
+    cx, cy = (c.sum(1) * x).sum() / m, (c.sum(0) * y).sum() / m
+    return (c.sum(1) * (x - cx) ** 2).sum() / (c.sum(0) * (y - cy) ** 2).sum()
+
+
+@pytest.mark.parametrize("ratio, inner", [(50.0, "water"), (1000.0, "water"), (50.0, "air")])
+def test_a_box_drop_relaxes_whichever_fluid_is_listed_first(ratio, inner):
+    """A box of water in air (or of air in water) relaxes towards a circle on 32²
+    cells, its aspect 1.72 oscillating and decaying (over its last 500 of 2000 steps
+    within 20 % of a circle's and half as far as over its first 500), its speeds below the capillary √(σ/ρ̄R) over the box, one drop, every amount
+    exact; listed in either order, the fluids run bit for bit the same (the lightest is
+    the one left over, 1 - c). With the water left over, the water drops blew up by step
+    100 at ratios 20 to 1000, the bubble by step 400."""
+    runs = {}
+    for first in ("water", "air"):
+        sim = tf.simulate(_box_drop(ratio, inner, first), resolution=32, verbose=False)
+        assert sim.plan.names[-1] == "air"
+        totals = exact(sim.amounts())
+        aspects, fastest = [], 0.0
+        for _ in range(20):
+            sim.step(100)
+            f = sim.fields()
+            aspects.append(_aspect(f["concentration"][inner]))
+            fastest = max(fastest, float(np.linalg.norm(f["velocity"], axis=-1).max()))
+        assert exact(sim.amounts()) == totals
+        runs[first] = sim.lattice_fields()
+    assert np.array_equal(runs["water"]["u"], runs["air"]["u"])
+    c = runs["air"]["concentration"][inner]
+    assert count_drops(c) == 1
+    early, late = (max(abs(a - 1) for a in part) for part in (aspects[:5], aspects[15:]))
+    assert late < 0.2 and late < early / 2, aspects
+    assert fastest < sim.units.capillary, (fastest, sim.units.capillary)
+
+
 def test_simple_density_formulation_is_the_measured_baseline():
     """Σf = ρ with the c_s²∇ρ(c) force: the same Laplace pressure as the pressure
     formulation at ratio 1 (0.8 % at R = 16), off by several times σ/R at ratio 10
