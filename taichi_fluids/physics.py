@@ -5,6 +5,7 @@ those (``ti.static`` branches) and allocate only the fields they use; the plan
 prints itself as "modelling: ...; skipped: ...".
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,9 @@ from .scene import Immiscible, Miscible
 def overridden(problems):
     """The lines ``describe()`` adds for refusals passed over (``refuse_unstable=False``)."""
     return "".join(f"\n  refusal overridden (refuse_unstable=False): {p.split(':')[0]}" for p in problems)
+
+
+SIDE_KINDS = {"wall": "no-slip", "free_slip": "free-slip", "periodic": "periodic"}
 
 
 @dataclass(frozen=True)
@@ -86,8 +90,28 @@ class Plan:
         return terms
 
     def modelled(self, unsupported=()):
-        """The terms the scene needs that a method with no model of ``unsupported`` models."""
-        return tuple(k for k, v in self.terms().items() if v and k not in unsupported)
+        """The terms the scene needs that a method with no model of ``unsupported`` models
+        (walls with the kind of each side: ``side_kinds``)."""
+        return tuple(
+            f"walls ({self.side_kinds()})" if k == "walls" else k
+            for k, v in self.terms().items()
+            if v and k not in unsupported
+        )
+
+    def side_kinds(self):
+        """Each kind of side and where: 'no-slip y x-, free-slip x+, periodic z' (an axis
+        where both its sides are of that kind, else the side)."""
+        kinds = []
+        for kind, name in SIDE_KINDS.items():
+            where = []
+            for axis, (low, high) in zip("xyz", self.sides):
+                if low == high == kind:
+                    where.append(axis)
+                else:
+                    where += [axis + sign for sign, k in (("-", low), ("+", high)) if k == kind]
+            if where:
+                kinds.append(f"{name} {' '.join(where)}")
+        return ", ".join(kinds)
 
     def skipped(self):
         """The terms the scene does not need (their code is not compiled)."""
@@ -149,6 +173,26 @@ def plan(scene, lightest_last=False):
         diffusivity=matrix(lambda k: float(getattr(k, "diffusivity", 0.0))),
         miscible=matrix(lambda k: isinstance(k, Miscible), False),
     )
+
+
+def channel_speed(scene):
+    """The top speed of a body force along the periodic axes driving the flow between
+    walls, m/s: Poiseuille's |g| W²/(8ν) (ν the least viscous fluid's) over the
+    narrowest channel the no-slip sides make, W the extent of an axis with both sides
+    no-slip and twice it with one no-slip and one free-slip (the half of a channel
+    twice as wide); infinite where no side is no-slip (plug flow accelerates without
+    bound), 0 without such a force."""
+    g = math.sqrt(sum(g * g for a, g in enumerate(scene.gravity) if scene.periodic(a)))
+    if g == 0:
+        return 0.0
+    widths = []
+    for a, axis in enumerate("xyz"[: scene.dim]):
+        held = [scene.boundary[axis + sign] == "wall" for sign in "-+"]
+        if any(held) and not scene.periodic(a):
+            widths.append(scene.size[a] * (1 if all(held) else 2))
+    if not widths:
+        return math.inf
+    return g * min(widths) ** 2 / (8 * min(f.viscosity for f in scene.fluids))
 
 
 def spreading_coefficients(sigma, allow_zero=False):

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError, UnstableParameters, number, whole
-from ..physics import plan
+from ..physics import channel_speed, plan
 from .energies import default_growth
 from .lattice import CS2
 
@@ -93,21 +93,16 @@ def expected_speed(scene):
     The largest initial speed; for gravity along walled axes, free fall through
     the domain's largest drop in potential, √(2 Σ|g_a| L_a) over those axes (a
     column collapsing in a long tank falls its height, not the tank's length);
-    for gravity along periodic axes (a body-force-driven
-    channel), viscous channel flow between the walls, |g| H²/(8ν), which is
-    unbounded without walls.
+    for gravity along periodic axes (a body-force-driven channel), viscous channel
+    flow between the no-slip sides (``physics.channel_speed``), unbounded without
+    them.
     """
     speed = scene.initial_speed()
     periodic = [scene.periodic(a) for a in range(scene.dim)]
     fall = sum(abs(g) * s for g, s, p in zip(scene.gravity, scene.size, periodic) if not p)  # m²/s²
-    g_periodic = math.sqrt(sum(g * g for g, p in zip(scene.gravity, periodic) if p))
-    walled = [s for s, p in zip(scene.size, periodic) if not p]
     if fall > 0:
         speed = max(speed, math.sqrt(2 * fall))
-    if g_periodic > 0:
-        nu = min(f.viscosity for f in scene.fluids)
-        speed = max(speed, g_periodic * min(walled) ** 2 / (8 * nu) if walled else math.inf)
-    return speed
+    return max(speed, channel_speed(scene))
 
 
 def capillary_speed(scene, p):
@@ -170,8 +165,8 @@ def choose(
     u = expected_speed(scene) if velocity is None else float(velocity)
     if not math.isfinite(u):
         raise UnstableParameters(
-            "gravity along a periodic axis with no walls accelerates the flow without bound; "
-            "pass velocity= (the top speed you expect, m/s) or add walls or obstacles"
+            "gravity along a periodic axis with no no-slip wall accelerates the flow without bound; "
+            "pass velocity= (the top speed you expect, m/s) or make a side a wall"
         )
     tau_min = TAU_MIN[collision] if p.n_fluids == 1 else 0.5 + _mapped_floor(p, collision, formulation)
 

@@ -1,5 +1,8 @@
 """Particle sampling of a scene: fluid particles on a regular lattice, and boundary
-particles (Akinci et al. 2012) in the layers behind walls and inside obstacles.
+particles (Akinci et al. 2012) in the layers behind walls and inside obstacles,
+each of the kind of what it stands for: ``NO_SLIP`` behind a no-slip wall (also
+in a corner beside one) and inside obstacles, ``FREE_SLIP`` behind a free-slip
+wall (the solver's wall viscous term meets only the first).
 
 The lattice has one spacing per axis, the given spacing adjusted so that a whole
 number of particles fills each side. Boundary particles continue the lattice for
@@ -10,6 +13,8 @@ a fluid particle: Akinci's V_b = 1/Σ_b' W_bb' is for a single sampled layer.
 
 import numpy as np
 
+NO_SLIP, FREE_SLIP = -1, -2  # a boundary particle's fluid index: what it stands for
+
 
 def spacings(scene, spacing):
     """The lattice spacing per axis: ``spacing`` adjusted to whole particles along each side."""
@@ -19,21 +24,25 @@ def spacings(scene, spacing):
 
 def lattice(scene, dx, layers):
     """Fluid points (inside the domain, outside obstacles) with the index of their
-    fluid, and boundary points, on the lattice of spacings ``dx`` (``spacings``)."""
+    fluid, and boundary points with their kind (``NO_SLIP`` or ``FREE_SLIP``), on
+    the lattice of spacings ``dx`` (``spacings``)."""
     dx = np.asarray(dx)
     axes = [(np.arange(lo, hi) + 0.5) * dx[d] for d, (lo, hi) in enumerate(_rows(scene, dx, layers))]
     p = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, scene.dim)
-    outside = np.zeros(len(p), bool)
-    for d in range(scene.dim):
-        if not scene.periodic(d):
-            outside |= (p[:, d] < 0) | (p[:, d] > scene.size[d])
+    outside, held = np.zeros(len(p), bool), np.zeros(len(p), bool)
+    for d, axis in enumerate("xyz"[: scene.dim]):
+        for beyond, side in ((p[:, d] < 0, axis + "-"), (p[:, d] > scene.size[d], axis + "+")):
+            if scene.boundary[side] != "periodic":
+                outside |= beyond
+                held |= beyond & (scene.boundary[side] == "wall")
     solid = np.full(len(p), np.inf)
     for o in scene.obstacles:
         solid = np.minimum(solid, o.sdf(p))
     depth = layers * dx.max()
     fluid = ~outside & (solid >= 0)
     boundary = outside | ((solid < 0) & (solid >= -depth))
-    return p[fluid], fluid_index(scene, p[fluid]), p[boundary]
+    kind = np.where(held | (solid < 0), NO_SLIP, FREE_SLIP).astype(np.int32)
+    return p[fluid], fluid_index(scene, p[fluid]), p[boundary], kind[boundary]
 
 
 def _rows(scene, dx, layers):

@@ -8,7 +8,8 @@ refusals of inputs the stability map saw blow up.
 Time-step limits (docs/references.md §2): the acoustic 0.4 Δx/(c_eff + |v|max),
 force 0.25 √(Δx/|a|max), viscous 0.125 Δx²/ν and capillary 0.25 √(ρΔx³/(2πσ)).
 The sound speed c is ten times the expected speed (free fall across the walled
-height, the capillary speed, or ``speed=``), for density errors near 1 %. With
+height, the capillary speed, the channel flow of a body force along a periodic
+axis, or ``speed=``), for density errors near 1 %. With
 unequal rest densities a light particle beside heavy ones feels the heavy fluid's
 stiffness, c√(ρmax/ρmin); c_eff is twice that (once that kept a ratio-100 tank at
 rest on 20 particles across but not on 16).
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError, UnstableParameters, number, whole
-from ..physics import spreading_coefficients
+from ..physics import channel_speed, spreading_coefficients
 from ..scene import AXES
 from .boundary import spacings
 from .formulations import FORMULATIONS
@@ -75,9 +76,9 @@ class Parameters:
 def refusals(formulation, contrast, dt_factor):
     """Why these inputs would blow up (the stability map's measured boundaries,
     ``studies.stability``: the two-layer tank), each with the fix; empty when they run.
-    MCG03's forces blow the tank up at every density ratio from 2 on and at every
-    resolution tried (10, 20, 30 across); Mon92's from ratio 100 on within 200
-    steps. (Mon92 at ratio 10 blows up at 10 across and runs at 20 and 30 with a
+    MCG03's forces blow the tank up from density ratio 10 on at every resolution
+    tried (10, 20, 30 across), and at 2 open its interface by 39 % with the
+    pressure 34 % off; Mon92's blow it up from ratio 100 on within 200 steps. (Mon92 at ratio 10 blows up at 10 across and runs at 20 and 30 with a
     gap of 61 %: not refused.) A time-step factor f puts the acoustic step at a
     Courant number 0.4 f / s with the densest fluid's sound speed, s = 2√ratio the
     stiffening (1 without contrast): 1.6 ran and 3.2 blew up (f = 4 and 8 at ratio
@@ -85,9 +86,9 @@ def refusals(formulation, contrast, dt_factor):
     problems = []
     if formulation == "mcg03" and contrast > 1 + 1e-9:
         problems.append(
-            f"formulation 'mcg03' blows up at density ratio {contrast:.3g} (it does from "
-            "ratio 2 on): use 'sp08' (density contrast), or refuse_unstable=False to "
-            "measure the baseline"
+            f"formulation 'mcg03' fails the two-layer tank at density ratio {contrast:.3g} (its "
+            "interface opens by 39 % at ratio 2, and it blows up from 10): use 'sp08' (density "
+            "contrast), or refuse_unstable=False to measure the baseline"
         )
     if formulation == "mon92" and contrast > MON92_RATIO_MAX:
         problems.append(
@@ -183,6 +184,11 @@ def choose(
     form = FORMULATIONS[formulation](scene.dim, h, 1.0 / probe["smoothing"], **options)
     rest_sum = probe["poly6"] if formulation == "mcg03" else probe["smoothing"]
     speed = speed if speed is not None else expected_speed(scene, plan)
+    if not math.isfinite(speed):
+        raise UnstableParameters(
+            "gravity along a periodic axis with no no-slip wall accelerates the flow without bound; "
+            "pass speed= (the top speed you expect, m/s, which sets the sound speed) or make a side a wall"
+        )
     sound = 10 * max(speed, 1e-12)
     spread = _spreading(plan)
     tait_b = tuple(float(r * sound**2 / 7) for r in rho0)
@@ -246,10 +252,11 @@ def _fall_height(scene):
 
 
 def expected_speed(scene, plan):
-    """Free fall across the walled extent along gravity, √(2|g|L), or the capillary
+    """Free fall across the walled extent along gravity, √(2|g|L), the capillary
     speed √(σ/(ρ L)) of each immiscible pair over a tenth of the domain, ρ the
-    denser fluid's (the light fluid of a drop moves with the dense one), whichever
-    is larger."""
+    denser fluid's (the light fluid of a drop moves with the dense one), or the
+    channel flow a body force along a periodic axis drives (``physics.channel_speed``),
+    whichever is larger."""
     fall = math.sqrt(2 * np.linalg.norm(scene.gravity) * _fall_height(scene))
     capillary = max(
         [
@@ -259,7 +266,7 @@ def expected_speed(scene, plan):
         ],
         default=0.0,
     )
-    return max(fall, capillary)
+    return max(fall, capillary, channel_speed(scene))
 
 
 def _background_pressure(scene, plan, tait_b):

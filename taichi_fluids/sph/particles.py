@@ -2,11 +2,11 @@
 variable, pressures, fluid indices and lasting numbers (``number``: where a
 particle was first stored, which ``fields()`` reports it by, however the grid
 has moved it since), fluid particles first (``n_fluid``) and boundary particles
-after them (fluid index -1), with the per-fluid constants of
-the run's ``parameters`` (mass, rest density, Tait coefficient, viscosity, and
-each pair of fluids' mean viscosity μ̄), the per-particle terms the force pairs
-read (the formulation's pressure term, 1/d) and the read-outs the pair terms
-share (a particle's mass, volume and density)."""
+after them (a negative fluid index: ``boundary.NO_SLIP`` or ``FREE_SLIP``), with
+the per-fluid constants of the run's ``parameters`` (mass, rest density, Tait
+coefficient, viscosity, and each pair of fluids' mean viscosity μ̄), the
+per-particle terms the force pairs read (the formulation's pressure term, 1/d)
+and the read-outs the pair terms share (a particle's mass, volume and density)."""
 
 import taichi as ti
 
@@ -53,7 +53,7 @@ class Particles:
         self.p = ti.field(real, self.n)
         self.pi = ti.field(real, self.n)  # the formulation's pressure term (p/δ² in SP08)
         self.inv_d = ti.field(real, self.n)  # 1/d
-        self.kind = ti.field(ti.i32, self.n)  # fluid index, -1 for boundary
+        self.kind = ti.field(ti.i32, self.n)  # fluid index; boundary: boundary.NO_SLIP, FREE_SLIP
         self.number = ti.field(ti.i32, self.n)  # where first stored (the grid's key)
         self.p_wall = ti.field(real, max(1, n_boundary))  # boundary particles' pressure
 

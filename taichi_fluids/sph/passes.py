@@ -6,11 +6,13 @@ particle's volume (``Particles.volume``). Each term holds the particles and the
 run's parameters, not the solver.
 
 - ``DensitySum``: the density variable, Σ_j w_fluid + Σ_b w_boundary (``formulations``).
-- ``WallPressure``: for a boundary particle, Σ_f p_f W, Σ_f ρ_f g·x_bf W and Σ_f W
-  (Adami, Hu & Adams 2012; the solver scales the gravity term and divides).
+- ``WallPressure``: for a boundary particle, Σ_f p_f W, Σ_f ρ_f g·x_bf W, Σ_f W and
+  Σ_f v_f W (Adami, Hu & Adams 2012; the solver scales the gravity term and
+  divides).
 - ``Force``: the pressure and viscous pair terms of the formulation (from each
-  particle's pressure term and the pair's μ̄, ``Particles``), the wall terms and
-  the contact repulsion from boundary particles.
+  particle's pressure term and the pair's μ̄, ``Particles``), the wall terms (the
+  viscous one against the boundary particle's velocity) and the contact repulsion
+  from boundary particles.
 """
 
 import taichi as ti
@@ -37,20 +39,23 @@ class WallPressure:
     def __init__(self, particles, gravity):
         self.ps, self.gravity = particles, gravity
 
+    def size(self):
+        """The entries of the sum: Σ p W, Σ ρ g·x W, Σ W, then Σ v W."""
+        return 3 + self.ps.dim
+
     @ti.func
     def pair(self, b, j, x, r, acc: ti.template()):
         ps = self.ps
         if j < ps.n_fluid:
             w = ps.formulation.kernel.w(r)
-            acc += ti.Vector([ps.p[j], ps.density(j) * ti.Vector(self.gravity).dot(x), 1.0]) * w
+            g = ps.density(j) * ti.Vector(self.gravity).dot(x)
+            acc += ti.Vector([ps.p[j], g, 1.0] + [ps.v[j][d] for d in ti.static(range(ps.dim))]) * w
 
 
 @ti.data_oriented
 class Force:
-    """``no_slip``: walls or obstacles hold the fluid (the wall viscous term)."""
-
-    def __init__(self, particles, params, no_slip):
-        self.ps, self.params, self.no_slip = particles, params, no_slip
+    def __init__(self, particles, params):
+        self.ps, self.params = particles, params
 
     @ti.func
     def contact_repulsion(self, rho0_i, r):
@@ -77,8 +82,8 @@ class Force:
             else:
                 p_b = ti.max(0.5 * (ps.p[i] + ps.p_wall[j - ps.n_fluid]), 0.0)
                 acc += ps.formulation.pressure_wall(x, r, inv_m_i, inv_i, p_b, rho0_i)
-                if ti.static(self.no_slip):
-                    m_i, mu_i = per_fluid(ps.mass, k_i), per_fluid(ps.mu, k_i)
-                    acc += ps.formulation.viscous_wall(x, r, v_i, inv_m_i, inv_i, m_i, mu_i, rho0_i)
+                m_i, mu_i = per_fluid(ps.mass, k_i), per_fluid(ps.mu, k_i)
+                v_ij = v_i - ps.v[j]
+                acc += ps.formulation.viscous_wall(x, r, v_ij, inv_m_i, inv_i, m_i, mu_i, rho0_i)
                 if r < self.params.contact:
                     acc += self.contact_repulsion(rho0_i, r) / r * x

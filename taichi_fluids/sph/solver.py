@@ -16,7 +16,10 @@ with the hydrostatic term (Adami, Hu & Adams 2012; ``_wall_pressures``) and a
 fluid particle meets it with (p_i + p_b)/2, never below 0 (a wall pushes and
 never pulls: a tension beside a wall would draw particles into it). Mirroring
 p_i alone left a 3D tank in motion near its floor (33 % pressure error at ratio
-10) and cost 2D tanks a percent. A fluid particle nearer to a boundary particle
+10) and cost 2D tanks a percent. Each side of the domain is what the scene says:
+a boundary particle behind a no-slip wall or in an obstacle moves against the
+fluid beside it, one behind a free-slip wall with it (``_wall_pressures``), and
+periodic axes have none. A fluid particle nearer to a boundary particle
 than ¾ spacing also meets a contact repulsion (``passes.Force``). With
 interface tension every pressure carries a background p_b
 (``parameters``; Hu & Adams 2006), so the negative pressures beside a
@@ -38,7 +41,7 @@ from .. import memory, physics, runtime
 from ..errors import SceneError
 from ..simulation import GRAPH_STEPS, Amount, Simulation
 from . import parameters
-from .boundary import lattice, lattice_points
+from .boundary import NO_SLIP, lattice, lattice_points
 from .formulations import tait
 from .grid import ORDERED, NeighbourGrid
 from .particles import Particles, per_fluid
@@ -114,7 +117,7 @@ class SPHSolver(Simulation):
             8 * (4 * dim + 2),  # ``lattice``'s points, masks and distances, in f64
             lambda share: f"spacing={par.spacing / share ** (1 / dim):.3g}",
         )
-        xf, fluid, xb = lattice(scene, par.dx, par.layers)
+        xf, fluid, xb, wall = lattice(scene, par.dx, par.layers)
         if len(xf) == 0:
             raise SceneError("no fluid particle fits in the domain: use a finer spacing")
         self.formulation = par.formulation
@@ -132,7 +135,7 @@ class SPHSolver(Simulation):
         self.limit_index = ti.field(ti.i32, shape=())
         self.gravity = tuple(float(g) for g in scene.gravity)
         ps.x.from_numpy(np.concatenate([xf, xb]).astype(self.dtype))
-        self._kind = np.concatenate([fluid, np.full(len(xb), -1, np.int32)])  # as first stored
+        self._kind = np.concatenate([fluid, wall])  # as first stored
         ps.kind.from_numpy(self._kind)
         ps.number.from_numpy(np.arange(self.n, dtype=np.int32))
         ps.v.fill(0)
@@ -146,7 +149,7 @@ class SPHSolver(Simulation):
         )
         self.tension = InterfaceTension(ps, par, self.grid, self.plan.n_fluids, real) if par.tension else None
         self.density_sum, self.wall_sum = DensitySum(ps), WallPressure(ps, self.gravity)
-        self.force_sum = Force(ps, par, self.no_slip)
+        self.force_sum = Force(ps, par)
         self.dt = 0.0
         self.check_every = int(check_every)
         solver = self
@@ -174,11 +177,6 @@ class SPHSolver(Simulation):
     @property
     def spread(self):
         return self.params.spread
-
-    @property
-    def no_slip(self):
-        """Walls or obstacles hold the fluid (no-slip): the wall viscous term applies."""
-        return any(k == "wall" for side in self.plan.sides for k in side) or self.plan.obstacles
 
     def field_bytes(self, reorder):
         """The bytes per particle of the fields this solver allocates: the particles'
@@ -226,13 +224,26 @@ class SPHSolver(Simulation):
     @ti.func
     def _wall_pressures(self, gravity):
         """Each boundary particle's pressure from its fluid neighbours (Adami, Hu &
-        Adams 2012), p_b = Σ_f (p_f + ρ_f g·(x_b - x_f)) W_bf / Σ_f W_bf."""
+        Adams 2012), p_b = Σ_f (p_f + ρ_f g·(x_b - x_f)) W_bf / Σ_f W_bf, and its
+        velocity, which the wall viscous term meets, from their ṽ = Σ_f v_f W_bf /
+        Σ_f W_bf: -ṽ behind a no-slip wall or in an obstacle (Adami et al.'s 2 v_wall -
+        ṽ, the wall at rest), +ṽ behind a free-slip one (no shear across it, as a
+        mirrored ghost's tangential velocity, and the fluid's shear along it on a full
+        support). With v_b = 0 a channel slipped at its no-slip walls (its Poiseuille
+        profile 16 % fast on 16 particles across); leaving the free-slip particles out
+        of the viscous term made a 3D channel between free-slip sides 6 % fast."""
         ps = self.particles
         ti.loop_config(serialize=self.grid.serial_pairs)
         for b in range(self.n_fluid, self.n):
-            sums = ti.Vector([0.0, 0.0, 0.0])
+            sums = ti.Vector([0.0] * ti.static(self.wall_sum.size()))
             self.grid.gather(ps.x, b, self.wall_sum, sums)
-            ps.p_wall[b - self.n_fluid] = (sums[0] + gravity * sums[1]) / sums[2] if sums[2] > 0 else 0.0
+            v = ti.Vector([0.0] * self.dim)
+            p = 0.0
+            if sums[2] > 0:
+                p = (sums[0] + gravity * sums[1]) / sums[2]
+                v = ti.Vector([sums[3 + d] for d in ti.static(range(self.dim))]) / sums[2]
+            ps.p_wall[b - self.n_fluid] = p
+            ps.v[b] = -v if ps.kind[b] == NO_SLIP else v
 
     @ti.func
     def _forces(self, damping, gravity):

@@ -137,11 +137,11 @@ def test_a_splash_in_3d_spreads_like_josserand_and_zaleski():
 
 def test_rising_bubble_follows_hysing_and_rises_smoothly():
     """Hysing et al.'s (2009) rising bubble, case 1 (density ratio 10), at 32 and 64
-    cells across: the largest rise velocity 10.2 % / 2.2 % under their 0.2417 m/s,
-    the centroid at t = 3 s 1.6 % / 0.8 % under their 1.0813 m; the rise velocity's
+    cells across: the largest rise velocity 10.2 % / 2.0 % under their 0.2417 m/s,
+    the centroid at t = 3 s 1.7 % / 0.9 % under their 1.0813 m; the rise velocity's
     wobble about a smooth curve (pressure waves between the lid and the floor)
-    0.0022 / 0.0028 m/s, where a start at uniform pressure gave 0.013 m/s (5.7 % of
-    the rise). The pressure formulation at 64 cells: 5.8 % and 4.9 % under."""
+    0.0021 / 0.0030 m/s, where a start at uniform pressure gave 0.013 m/s (5.7 % of
+    the rise). The pressure formulation at 64 cells: 8.0 % and 1.2 % under."""
     coarse, fine = rising_bubble(32), rising_bubble(64)
     assert fine.error < 0.05 and coarse.error < 0.13, (coarse.error, fine.error)
     for r in (coarse, fine):

@@ -301,7 +301,7 @@ def test_ink_follows_erf_in_water_under_oil():
         boundary={"x": "periodic"},
     )
     sim = tf.simulate(scene, resolution=n, interface_width=width, velocity=0.0, verbose=False)
-    assert "phases [oil | ink + water]" in sim.describe()
+    assert "phases [ink + water | oil]" in sim.describe()  # the oil, lightest, is the one left over
     totals = exact(sim.amounts())
     sim.step(4000)
     x = (np.arange(n) + 0.5) * DX

@@ -227,6 +227,79 @@ def test_particles_are_stored_in_cell_order_with_the_same_sums():
     assert moved.amounts() == kept.amounts()
 
 
+CHANNEL = 1e-3, 1e-4, 1.0  # m (H), m²/s (ν), m/s² (g along x)
+
+
+def channel(sides, n, until, dim=2, **options):
+    """Oil in a channel H high (y) and H/2 long (x, periodic; in 3D H/2 deep along z),
+    driven along x by g, with the y sides (and in 3D the z sides) of ``sides``, on
+    ``n`` particles across H, run for ``until`` s: the run, each fluid particle's
+    height y and depth z, and its velocity along x."""
+    height, nu, g = CHANNEL
+    scene = tf.Scene(
+        size=(height / 2, height) + (height / 2,) * (dim - 2),
+        fluids=[tf.Fluid("oil", 1000.0, nu)],
+        boundary={"x": "periodic", **sides},
+        gravity=(g,) + (0.0,) * (dim - 1),
+    )
+    sim = tf.simulate(scene, method="sph", spacing=height / n, verbose=False, **options)
+    sim.advance(until)
+    f = sim.fields()
+    x = f["position"]
+    return sim, x[:, 1], x[:, -1], f["velocity"][:, 0]
+
+
+def profile(y, u, n):
+    """The mean velocity in each of ``n`` bands across the channel, and their centres."""
+    height = CHANNEL[0]
+    band = np.clip((y / height * n).astype(int), 0, n - 1)
+    return np.array([u[band == k].mean() for k in range(n)]), (np.arange(n) + 0.5) * height / n
+
+
+def test_a_free_slip_channel_accelerates_as_g_t():
+    """Free-slip walls hold nothing back: the channel's oil moves as one, u = g t
+    (within 10⁻³, every band), and without a no-slip side the speed the sound speed is
+    set from must be given (the flow has no bound)."""
+    sides = {"y": "free_slip"}
+    with pytest.raises(tf.UnstableParameters, match=r"no no-slip wall .* pass speed="):
+        channel(sides, 16, 0.0)
+    sim, y, _, u = channel(sides, 16, 0.01, speed=0.02)
+    bands, _ = profile(y, u, 16)
+    assert np.abs(bands / (CHANNEL[2] * sim.time) - 1).max() < 1e-3, bands
+    assert "walls (free-slip y, periodic x)" in sim.describe()
+
+
+@pytest.mark.parametrize(
+    "sides, dim, n, tolerance",
+    [
+        ({"y": "wall"}, 2, 16, 0.03),
+        ({"y-": "wall", "y+": "free_slip"}, 2, 16, 0.03),
+        ({"y": "wall", "z": "free_slip"}, 3, 12, 0.03),
+    ],
+)
+def test_channel_sides_are_what_the_scene_says(sides, dim, n, tolerance):
+    """A channel driven by a body force, steady after 0.03 s (30 of its viscous times):
+    between no-slip walls Poiseuille's u = g y (H - y)/(2ν), under a free-slip lid the
+    half of a channel twice as high, g y (2H - y)/(2ν), in 3D between no-slip walls in y
+    with free-slip sides in z, the same in y and uniform in z (1 %); each band within 3
+    % of the largest speed (2D: 2.7 % and 2.6 % on 16 particles, the viscous operator's
+    lattice sum 2 % short; 3D: 1.6 % on 12). With the boundary particles at rest a
+    no-slip channel slipped (16 % fast); with the free-slip ones out of the viscous
+    term the 3D channel ran 6 % fast; the plan line names each side."""
+    height, nu, g = CHANNEL
+    sim, y, z, u = channel(sides, n, 0.02 if dim == 3 else 0.03, dim=dim)
+    bands, centre = profile(y, u, n)
+    lid = height if sides.get("y+", sides.get("y")) == "wall" else 2 * height
+    exact = g * centre * (lid - centre) / (2 * nu)
+    assert np.abs(bands - exact).max() / exact.max() < tolerance, (bands / exact.max()).round(3)
+    if dim == 3:
+        middle = np.abs(y - height / 2) < height / 4
+        depth = [u[middle & (np.abs(z - at) < height / n)].mean() for at in (0.5 * height / n, height / 4)]
+        assert abs(depth[0] / depth[1] - 1) < 0.01, depth
+    kinds = sim.describe().splitlines()[0]
+    assert ("free-slip" in kinds) == ("free_slip" in sides.values()) and "no-slip y" in kinds, kinds
+
+
 def test_two_layer_tank_is_hydrostatic():
     """Density ratio 10, density contrast: after settling the pressure profile is
     within 3 % of ρ_bottom g H of the two-layer hydrostatic one and each particle's
@@ -271,14 +344,17 @@ def test_standard_formulations_open_a_gap_or_blow_up(formulation, ratio):
     """Standard density summation smears the density across the interface: with the
     Mon92 forces a gap of 20 % of the spacing opens at ratio 2 (1.28 spacings, where
     SP08 keeps 1.00) and of 50 % at 10 (1.61), unless it blows up; with the MCG03
-    forces the tank blows up from ratio 2, which is refused up front unless
-    ``refuse_unstable=False``."""
+    forces the tank's interface opens by 39 % at ratio 2 with its pressure 34 % off
+    (it blew up there while the boundary particles stood still) and blows up at 10,
+    which is refused up front unless ``refuse_unstable=False``."""
     if formulation == "mcg03":
-        with pytest.raises(tf.UnstableParameters, match="'mcg03' blows up at density ratio"):
+        with pytest.raises(tf.UnstableParameters, match="'mcg03' fails the two-layer tank at density ratio"):
             tank(ratio, formulation)
     t = tank(ratio, formulation, refuse_unstable=False)
     if formulation == "mon92" and ratio == 2.0:
         assert t.inside and t.gap > 1.15, t.gap
+    elif formulation == "mcg03" and ratio == 2.0:
+        assert not t.inside or t.gap > 1.3 and t.error > 0.2, (t.gap, t.error)
     else:
         assert not t.inside or t.fastest > 1.0 or t.gap > 1.5, (t.gap, t.fastest)
 
