@@ -180,16 +180,21 @@ def channel_speed(scene):
     walls, m/s: Poiseuille's |g| W²/(8ν) (ν the least viscous fluid's) over the
     narrowest channel the no-slip sides make, W the extent of an axis with both sides
     no-slip and twice it with one no-slip and one free-slip (the half of a channel
-    twice as wide); infinite where no side is no-slip (plug flow accelerates without
-    bound), 0 without such a force."""
+    twice as wide); without a no-slip side, where obstacles hold the flow, the
+    narrowest extent between free-slip sides; infinite where nothing holds it (plug
+    flow accelerates without bound), 0 without such a force."""
     g = math.sqrt(sum(g * g for a, g in enumerate(scene.gravity) if scene.periodic(a)))
     if g == 0:
         return 0.0
-    widths = []
+    widths, walled = [], []
     for a, axis in enumerate("xyz"[: scene.dim]):
         held = [scene.boundary[axis + sign] == "wall" for sign in "-+"]
-        if any(held) and not scene.periodic(a):
-            widths.append(scene.size[a] * (1 if all(held) else 2))
+        if not scene.periodic(a):
+            walled.append(scene.size[a])
+            if any(held):
+                widths.append(scene.size[a] * (1 if all(held) else 2))
+    if not widths and scene.obstacles:
+        widths = walled
     if not widths:
         return math.inf
     return g * min(widths) ** 2 / (8 * min(f.viscosity for f in scene.fluids))

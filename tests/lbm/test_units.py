@@ -6,6 +6,7 @@ import pytest
 from helpers import WATER, channel
 
 import taichi_fluids as tf
+from taichi_fluids import physics
 from taichi_fluids.lbm import units
 from taichi_fluids.studies import stability, validation
 
@@ -144,6 +145,33 @@ def test_several_fluids_take_the_central_moments_where_the_map_refuses_trt(tau_e
     if expected == "trt" and tau_excess < 0.01:
         with pytest.raises(tf.UnstableParameters, match="TRT"):
             tf.simulate(scene, resolution=options["resolution"], dt=options["dt"], verbose=False)
+
+
+def test_a_body_force_channel_is_bounded_by_its_no_slip_sides():
+    """g along a periodic x: Poiseuille's g H²/(8ν) between no-slip walls H apart, four
+    times it under a free-slip lid (the half of a channel 2H high), the free-slip
+    height where only an obstacle holds the flow, unbounded where nothing does (the
+    lattice then asks for velocity=), and 0 without such a force."""
+    g, h, nu = 2.0, 0.01, 1e-4
+
+    def scene(sides, **more):
+        return tf.Scene(
+            size=(0.02, h),
+            fluids=[tf.Fluid("w", 1000.0, nu)],
+            boundary={"x": "periodic", **sides},
+            gravity=(g, 0.0),
+            **more,
+        )
+
+    poiseuille = g * h**2 / (8 * nu)
+    assert physics.channel_speed(scene({"y": "wall"})) == pytest.approx(poiseuille)
+    assert physics.channel_speed(scene({"y-": "wall", "y+": "free_slip"})) == pytest.approx(4 * poiseuille)
+    held = scene({"y": "free_slip"}, obstacles=[tf.Circle((0.01, 0.005), 0.002)])
+    assert physics.channel_speed(held) == pytest.approx(poiseuille)
+    assert physics.channel_speed(scene({"y": "free_slip"})) == math.inf
+    with pytest.raises(tf.UnstableParameters, match="no no-slip wall .* pass velocity="):
+        units.choose(scene({"y": "free_slip"}), 32)
+    assert physics.channel_speed(tf.Scene(size=(0.02, h), fluids=[WATER], gravity=(0.0, -9.81))) == 0.0
 
 
 def test_the_expected_speed_is_free_fall_through_the_height_along_gravity():
