@@ -45,9 +45,10 @@ class PhaseFieldSolver(LatticeSolver):
     over takes minus their sum, which in the light fluid changes the density by the
     density ratio times as much. A box of water relaxing in air blew up within 200
     steps at density ratios from 20 to 1000 with the water left over, and ran with
-    the air left over; so did a box of air in water (docs/stability.md). Two fluids use ``FreeEnergy`` (immiscible
-    or miscible, wetting), three or more ``ConsistentEnergy`` (immiscible) or, where
-    some of them mix, ``GroupedEnergy`` (phases of mixing fluids).
+    the air left over; so did a box of air in water (docs/stability.md). Two fluids
+    use ``FreeEnergy`` (immiscible or miscible, wetting), three or more
+    ``ConsistentEnergy`` (immiscible) or, where some of them mix, ``GroupedEnergy``
+    (phases of mixing fluids).
     ``phase_equation`` 'allen-cahn' (two immiscible fluids, no wetting) evolves c by
     the conservative Allen-Cahn equation instead (``energies.AllenCahnEnergy``), the
     default for such a pair above a density ratio of 100 (``energies.default_phase_equation``).

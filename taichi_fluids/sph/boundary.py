@@ -2,7 +2,8 @@
 particles (Akinci et al. 2012) in the layers behind walls and inside obstacles,
 each of the kind of what it stands for: ``NO_SLIP`` behind a no-slip wall (also
 in a corner beside one) and inside obstacles, ``FREE_SLIP`` behind a free-slip
-wall (the solver's wall viscous term meets only the first).
+wall (the solver moves the first against the fluid beside it and the second
+with it).
 
 The lattice has one spacing per axis, the given spacing adjusted so that a whole
 number of particles fills each side. Boundary particles continue the lattice for

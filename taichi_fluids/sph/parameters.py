@@ -78,8 +78,9 @@ def refusals(formulation, contrast, dt_factor):
     ``studies.stability``: the two-layer tank), each with the fix; empty when they run.
     MCG03's forces blow the tank up from density ratio 10 on at every resolution
     tried (10, 20, 30 across), and at 2 open its interface by 39 % with the
-    pressure 34 % off; Mon92's blow it up from ratio 100 on within 200 steps. (Mon92 at ratio 10 blows up at 10 across and runs at 20 and 30 with a
-    gap of 61 %: not refused.) A time-step factor f puts the acoustic step at a
+    pressure 34 % off; Mon92's blow it up from ratio 100 on within 200 steps.
+    (Mon92 at ratio 10 blows up at 10 across and runs at 20 and 30 with a gap of
+    61 %: not refused.) A time-step factor f puts the acoustic step at a
     Courant number 0.4 f / s with the densest fluid's sound speed, s = 2√ratio the
     stiffening (1 without contrast): 1.6 ran and 3.2 blew up (f = 4 and 8 at ratio
     1), ratio 10 ran at f = 16 (1.0); above COURANT_MAX it is refused."""
