@@ -130,14 +130,15 @@ class Plan:
         return self.describe()
 
     def describe(self, method="", unsupported=()):
-        """'modelling: ...; skipped: ...', and the terms of ``unsupported`` that the
-        scene asks for but ``method`` has no model of: 'not in <method>: ...'."""
+        """'modelling: ...; skipped: ...', and with a ``method`` the terms of
+        ``unsupported`` that the scene asks for but it has no model of: 'not in <method>:
+        ...' ('nothing' where it models them all)."""
         missing = [k for k, v in self.terms().items() if v and k in unsupported]
         head = f"{method} " if method else ""
         return (
             f"{head}modelling: {', '.join(self.modelled(unsupported))}; "
             f"skipped: {', '.join(self.skipped()) or 'nothing'}"
-            + (f"; not in {method}: {', '.join(missing)}" if missing else "")
+            + (f"; not in {method}: {', '.join(missing) or 'nothing'}" if method else "")
         )
 
 
@@ -217,6 +218,66 @@ def unbounded_channel(option, meaning=""):
         "gravity along a periodic axis with no no-slip wall accelerates the flow without bound; "
         f"pass {option}= (the top speed you expect, m/s{meaning}) or make a side a wall"
     )
+
+
+def mixing_groups(plan):
+    """The fluids joined by miscible pairs (connected components), as tuples of fluid
+    indices in scene order, the last fluid's group last."""
+    n = plan.n_fluids
+    group = list(range(n))
+    for a, b in plan.pairs():
+        if plan.miscible[a][b]:
+            old, new = group[b], group[a]
+            group = [new if g == old else g for g in group]
+    order = sorted(set(group), key=lambda g: (group[n - 1] == g, group.index(g)))
+    return tuple(tuple(i for i in range(n) if group[i] == g) for g in order)
+
+
+def wall_energies(plan, groups):
+    """γ_A of each phase A (``groups``: the fluids of each) on the solids, N/m, up to a
+    constant: the solid-fluid tensions that Young's law, σ_AB cos θ_AB = γ_B - γ_A (θ_AB
+    measured in A against B), gives the scene's contact angles. Two fluids: (-σ cos θ_0, 0).
+    Three or more: the angles are measured against the fill, γ_A = -σ_(A,fill) cos θ_A
+    (γ_fill = 0); refused where mixing fluids have different angles, the fill has one,
+    or a pair has no equilibrium angle (|cos θ_AB| > 1, ``wall_cosine``)."""
+    names = plan.names
+    if plan.n_fluids == 2:
+        return (-plan.sigma[0][1] * math.cos(math.radians(plan.contact_angle[0])), 0.0)
+    fill = next(a for a, g in enumerate(groups) if plan.fill in g)
+    gamma = []
+    for a, g in enumerate(groups):
+        angles = {plan.contact_angle[k] for k in g}
+        if len(angles) > 1:
+            raise SceneError(
+                f"the mixing fluids {[names[k] for k in g]} have different contact "
+                "angles; give them one angle"
+            )
+        theta = angles.pop()
+        if a == fill and theta != 90.0:
+            raise SceneError(
+                f"with three or more fluids the contact angles are measured "
+                f"against the fill {names[plan.fill]!r}; leave out "
+                f"{[names[k] for k in g]}"
+            )
+        gamma.append(0.0 if a == fill else -plan.sigma[g[0]][plan.fill] * math.cos(math.radians(theta)))
+    for a in range(len(groups)):
+        for b in range(len(groups)):
+            if a != b:
+                wall_cosine(plan, groups, gamma, a, b)
+    return tuple(gamma)
+
+
+def wall_cosine(plan, groups, gamma, a, b):
+    """cos θ_AB = (γ_B - γ_A)/σ_AB of phases a and b (Young's law); refused where it has no angle."""
+    ga, gb = groups[a], groups[b]
+    cos = (gamma[b] - gamma[a]) / plan.sigma[ga[0]][gb[0]]
+    if abs(cos) > 1:
+        raise SceneError(
+            f"the contact angles give {plan.names[ga[0]]!r} against {plan.names[gb[0]]!r} "
+            f"cos θ = {cos:.3g} by Young's law: no equilibrium angle (one would "
+            "spread over the wall); bring the angles closer to 90 degrees"
+        )
+    return float(cos)
 
 
 def spreading_coefficients(sigma, allow_zero=False):

@@ -254,6 +254,16 @@ def three(water_ink, water_oil, ink_oil, **scene):
             r"contact angles are measured against the fill 'water'",
         ),
         (
+            "sph",
+            lambda: three(*[tf.Immiscible(0.02)] * 3, contact_angles={"water": 60.0}),
+            r"contact angles are measured against the fill 'water'",
+        ),
+        (
+            "sph",
+            lambda: three(*[tf.Immiscible(0.02)] * 3, contact_angles={"ink": 10.0, "oil": 170.0}),
+            r"the contact angles give 'ink' against 'oil' cos θ = 1.97 by Young's law: no equilibrium",
+        ),
+        (
             "lbm",
             lambda: tf.Scene(size=(0.01, 0.01), fluids=[WATER], obstacles=[tf.Box((-1.0, -1.0), (1.0, 1.0))]),
             r"obstacles fill the whole domain",

@@ -88,7 +88,8 @@ def test_valid_scene_and_plan():
     assert (p.dim, p.n_fluids, p.gravity, p.obstacles, p.walls) == (2, 2, True, True, True)
     one = physics.plan(tf.Scene(size=(1, 1), fluids=[WATER], boundary={"x": "periodic", "y": "periodic"}))
     assert one.describe("LBM") == (
-        "LBM modelling: single-phase flow; skipped: gravity, obstacles, walls, free surface, initial velocity, phase field"
+        "LBM modelling: single-phase flow; skipped: gravity, obstacles, walls, free surface, initial velocity, phase field; "
+        "not in LBM: nothing"
     )
 
 

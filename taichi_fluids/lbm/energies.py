@@ -39,7 +39,7 @@ import numpy as np
 import taichi as ti
 
 from ..errors import SceneError
-from ..physics import spreading_coefficients
+from ..physics import mixing_groups, spreading_coefficients
 from .concentration import TAU_G
 from .stencils import laplacian_eigenvalues
 
@@ -349,18 +349,11 @@ class ConsistentEnergy(FluidVariables):
 
 
 def miscible_groups(plan):
-    """The fluids joined by miscible pairs, as tuples of fluid indices in scene order,
-    the last fluid's group last. Refuses a group whose members are not all miscible
-    with each other, members that meet an outside fluid with different tensions,
-    and different diffusivities inside a group."""
-    names, n = plan.names, plan.n_fluids
-    group = list(range(n))
-    for a, b in plan.pairs():
-        if plan.miscible[a][b]:
-            old, new = group[b], group[a]
-            group = [new if g == old else g for g in group]
-    order = sorted(set(group), key=lambda g: (group[n - 1] == g, group.index(g)))
-    groups = [tuple(i for i in range(n) if group[i] == g) for g in order]
+    """The fluids joined by miscible pairs (``physics.mixing_groups``). Refuses a group
+    whose members are not all miscible with each other, members that meet an outside
+    fluid with different tensions, and different diffusivities inside a group."""
+    names = plan.names
+    groups = mixing_groups(plan)
     for members in groups:
         inside = [plan.diffusivity[i][j] for i in members for j in members if i < j]
         for i in members:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError, UnstableParameters, number, whole
-from ..physics import channel_speed, spreading_coefficients, unbounded_channel
+from ..physics import channel_speed, mixing_groups, spreading_coefficients, unbounded_channel, wall_energies
 from ..scene import AXES
 from .boundary import spacings
 from .formulations import FORMULATIONS
@@ -65,7 +65,7 @@ class Parameters:
     mixing: tuple = ()  # (k, l, D_kl) of each miscible pair with D > 0 (``mixing``)
     laplacian: float = 1.0  # the diffusion operator's calibration on the rest lattice
     diffusion_dt: float = NO_LIMIT  # s
-    wall_angles: tuple = ()  # degrees per fluid on the solids, where the scene gives any (``tension``)
+    wall_tension: tuple = ()  # N/m per fluid on the solids, where the scene gives angles (``tension``)
     overridden: tuple = ()  # refusals passed over with refuse=False
 
     @property
@@ -225,17 +225,24 @@ def choose(
         mixing=mixing,
         laplacian=probe["laplacian"],
         diffusion_dt=0.125 * largest**2 / max(d for *_, d in mixing) if mixing else NO_LIMIT,
-        wall_angles=_wall_angles(scene, plan, tension),
+        wall_tension=_wall_tension(scene, plan, tension),
         overridden=tuple(problems),
     )
 
 
-def _wall_angles(scene, plan, tension):
-    """Each fluid's contact angle on the solids, where the scene gives one, two fluids
-    meet with a tension and there are solids; else () (no contact-line force)."""
-    solids = plan.walls or plan.obstacles
-    given = bool(scene.contact_angles) and tension and plan.n_fluids == 2 and solids
-    return plan.contact_angle if given else ()
+def _wall_tension(scene, plan, tension):
+    """W_k per fluid, N/m: minus its wall energy γ_k (``physics.wall_energies``, the
+    phases being the groups of mixing fluids) less the mean over the fluids, where the
+    scene gives angles, some fluids meet with a tension and there are solids; else ()
+    (no contact-line force). The constant cancels wherever two fluids meet (their
+    deltas are equal); the mean makes two fluids' W_k = (Σ_k/2) cos θ_k."""
+    if not (scene.contact_angles and tension and (plan.walls or plan.obstacles)):
+        return ()
+    groups = mixing_groups(plan)
+    energy = dict(zip(groups, wall_energies(plan, groups)))
+    gamma = [next(e for g, e in energy.items() if k in g) for k in range(plan.n_fluids)]
+    mean = sum(gamma) / len(gamma)
+    return tuple(float(mean - e) for e in gamma)
 
 
 def _lattice_sum(dim, dx, support, smoothing):

@@ -198,14 +198,14 @@ class SPHSolver(Simulation):
         grid = 4 * (3 + listed) + real * dim + 6 * 4 * (self.params.spacing / self.params.h) ** dim
         spares = (real * 2 * dim + 8 + 4 * n_fluids * bool(self.params.mixing)) * reorder
         mixing = (8 * n_fluids + 4 * real) * bool(self.params.mixing)
-        tension = real * (2 * n_fluids + 2 * n_fluids * dim + dim * bool(self.params.wall_angles))
+        tension = real * (2 * n_fluids + 2 * n_fluids * dim + dim * bool(self.params.wall_tension))
         tension *= bool(self.params.tension)
         return particles + grid + fluid_share * (spares + tension + mixing)
 
     def unsupported(self):
-        """The scene's terms this run has no model of: UNSUPPORTED, and wetting with
-        three or more fluids (contact angles hold for two)."""
-        return UNSUPPORTED + (("wetting",) if self.plan.wetting and not self.params.wall_angles else ())
+        """The scene's terms this run has no model of: UNSUPPORTED, and wetting where no
+        fluids meet with a tension (the contact-line force is the tension's)."""
+        return UNSUPPORTED + (("wetting",) if self.plan.wetting and not self.params.wall_tension else ())
 
     def describe(self):
         fluid = self.particles.kind.to_numpy()[: self.n_fluid]

@@ -13,18 +13,18 @@ The unnormalised n^k is the surface delta, so σ comes out in physical units;
 with spreading coefficients Σ_k (σ_ij = (Σ_i + Σ_j)/2, ``physics``) two fluids
 give σκn and three give each pair its own tension.
 
-Contact angles (two fluids, on walls and obstacles): a fluid particle within the
-support of boundary particles has the wall's colour gradient g_w = Σ_b V_0 ∇W_ib
-and normal n_w = -g_w/|g_w| (into the fluid). Where its interface normal n̂^k
-meets the wall at the angle θ_d, cos θ_d = -n̂^k·n_w, the unbalanced Young force
-of the contact line, (Σ_k/2)(cos θ_k - cos θ_d) along the wall out of fluid k
-(-t̂, t̂ the direction of n̂^k along it), acts on it with the interface's delta
-|n^k| and the wall's, WALL_DELTA |g_w| (after Huber et al. 2016's contact-line
-force for the continuum surface force): it vanishes where the interface meets
-the wall at θ_k.
+Contact angles (on walls and obstacles, any number of fluids): a fluid particle
+within the support of boundary particles has the wall's colour gradient
+g_w = Σ_b V_0 ∇W_ib and normal n_w = -g_w/|g_w| (into the fluid). Where fluid k's
+interface normal n̂^k meets the wall at the angle θ_d, cos θ_d = -n̂^k·n_w, the
+unbalanced Young force of the contact line, (W_k - (Σ_k/2) cos θ_d) along the wall
+out of fluid k (-t̂, t̂ the direction of n̂^k along it), acts on it with the
+interface's delta |n^k| and the wall's, WALL_DELTA |g_w| (after Huber et al. 2016's
+contact-line force for the continuum surface force). W_k is fluid k's wall tension
+(``parameters``: minus its Young wall energy, angles against the fill): where fluids
+i and j meet, the two terms add up to σ_ij(cos θ_ij - cos θ_d), which vanishes at
+the angle Young's law gives the pair; two fluids have W_k = (Σ_k/2) cos θ_k.
 """
-
-import math
 
 import taichi as ti
 
@@ -41,8 +41,8 @@ class InterfaceTension:
         self.ps, self.grid, self.nf = particles, grid, n_fluids
         self.spread, self.h = params.spread, params.h
         self.kernel = params.smoothing(particles.dim, params.h)
-        self.wall_cos = tuple(math.cos(math.radians(t)) for t in params.wall_angles)
-        if self.wall_cos:
+        self.wall_tension = params.wall_tension
+        if self.wall_tension:
             self.wall_gradient = ti.Vector.field(particles.dim, real, particles.n_fluid)
             self.wall_sum = WallGradient(self)
         dim, n = particles.dim, particles.n_fluid
@@ -84,7 +84,7 @@ class InterfaceTension:
                     for d in ti.static(range(self.ps.dim)):
                         unit[k, d] = row[d] / norm
             self.unit_normal[i] = unit
-            if ti.static(self.wall_cos):
+            if ti.static(self.wall_tension):
                 wall = ti.Vector([0.0] * self.ps.dim)
                 self.grid.gather(self.ps.x, i, self.wall_sum, wall)
                 self.wall_gradient[i] = wall
@@ -104,14 +104,16 @@ class InterfaceTension:
 
     @ti.func
     def force(self, i, m_i, d_i):
-        """V_i/m_i Σ_k (Σ_k/2) κ^k n^k over the fluids whose |n^k| passes THRESHOLD/h."""
+        """V_i/m_i Σ_k ((Σ_k/2) κ^k n^k + the contact-line force) over the fluids whose
+        |n^k| passes THRESHOLD/h."""
         acc = ti.Vector([0.0] * self.ps.dim)
         for k in ti.static(range(self.nf)):
-            if ti.static(self.spread[k] > 0):
+            if ti.static(self.spread[k] > 0 or (self.wall_tension and self.wall_tension[k] != 0)):
                 row = ti.Vector([self.normal[i][k, d] for d in ti.static(range(self.ps.dim))])
                 if row.norm() > THRESHOLD / self.h:
-                    acc += (self.spread[k] / 2 * self.curvature[i][k]) * row
-                    if ti.static(self.wall_cos):
+                    if ti.static(self.spread[k] > 0):
+                        acc += (self.spread[k] / 2 * self.curvature[i][k]) * row
+                    if ti.static(self.wall_tension):
                         acc += self._contact_line(i, k, row)
         return self.ps.formulation.volume(m_i, d_i) / m_i * acc
 
@@ -125,9 +127,11 @@ class InterfaceTension:
             n_w, unit = -wall.normalized(), normal.normalized()
             along = unit - unit.dot(n_w) * n_w
             if along.norm() > 1e-6:
-                unbalanced = self.wall_cos[k] + unit.dot(n_w)  # cos θ_k - cos θ_d
+                unbalanced = self.wall_tension[k] + self.spread[k] / 2 * unit.dot(
+                    n_w
+                )  # W_k - (Σ_k/2) cos θ_d
                 delta = normal.norm() * WALL_DELTA * wall.norm()
-                out = -(self.spread[k] / 2 * unbalanced * delta) * along.normalized()
+                out = -(unbalanced * delta) * along.normalized()
         return out
 
 

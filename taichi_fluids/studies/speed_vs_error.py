@@ -150,14 +150,23 @@ CASES = (
     ),
     Case(
         "contact_angle",
-        "Contact angle 60° of a cap on a wall (lattice)",
+        "Contact angle 60° of a cap on a wall (lattice and particles)",
         "θ = 60°",
         "|θ - 60°| (degrees)",
-        "cells across",
-        lambda n, **o: validation.contact_angle(n=n, **o),
-        {"TRT": {}},
-        (48, 64, 96, 128),
-        32,
+        "cells or particles across",
+        lambda n, method="lbm", duration=4.0, **o: (
+            validation.contact_angle(n=n, **o)
+            if method == "lbm"
+            else validation.particle_contact_angle(n=n, duration=duration, **o)
+        ),
+        {
+            "TRT": {},
+            "particles, SP08": {"method": "sph"},
+            "particles, SP08, 3D": {"method": "sph", "dim": 3, "duration": 2.0},
+        },
+        {"TRT": (48, 64, 96, 128), "particles, SP08": (40, 60, 80), "particles, SP08, 3D": (30, 40)},
+        {"TRT": 32, "particles, SP08": 40, "particles, SP08, 3D": 20},
+        {"duration": 0.25},
     ),
     Case(
         "dam_break",

@@ -707,32 +707,48 @@ def contact_angle(theta=60.0, n=128, floor="wall"):
     return Result(abs(measured - theta), seconds, work, sim, {"angle": measured})
 
 
-def particle_contact_angle(theta=60.0, n=60, dim=2, duration=4.0, **options):
+def particle_contact_angle(theta=60.0, n=60, dim=2, duration=4.0, beside=None, **options):
     """A half-disc (hemisphere) drop of radius 0.2 m on the floor of a box 1 m wide and
-    0.5 m high (periodic across; σ = 1 N/m, ρ = 1 kg/m³, ν = 0.05 m²/s in and out,
-    ``n`` particles per metre) relaxes for ``duration`` s to a cap meeting the floor
-    at θ. Error: |θ - θ_cap| in degrees, θ_cap from a circle fitted to the ½ contour
-    of the particles' fractions (``analysis.particle_fractions``; in 3D on the
-    mid-plane); details: the angle, and the fastest speed at the end."""
-    centre = (0.5, 0.0, 0.5)[:dim]
-    drop_, host = tf.Fluid("drop", 1.0, 0.05), tf.Fluid("host", 1.0, 0.05)
+    0.5 m high (in 3D 0.8 m wide and deep, 0.4 m high; periodic across; σ = 1 N/m,
+    ρ = 1 kg/m³, ν = 0.05 m²/s in and out, ``n`` particles per metre) relaxes for
+    ``duration`` s to a cap meeting the floor at θ. With ``beside`` an angle, a drop of
+    a third fluid (σ = 1 N/m against both) with that angle sits beside it in a box
+    1.6 m wide, the angles measured against the fill. Error: the largest |θ - θ_cap|
+    in degrees, θ_cap from a circle fitted to the ½ contour of the particles' fractions (``analysis.particle_fractions``; in 3D
+    on the drop's mid-plane); details: the angles, and the fastest speed at the end."""
+    width = (1.0 if dim == 2 else 0.8) if beside is None else 1.6
+    drops = {"drop": (theta, width / 2 if beside is None else 0.45)}
+    if beside is not None:
+        drops["beside"] = (beside, 1.2)
+    fluids = [tf.Fluid(name, 1.0, 0.05) for name in (*drops, "host")]
+    names = [f.name for f in fluids]
+
+    def cap(x):
+        centre = (x, 0.0, 0.4)[:dim]
+        return tf.Circle(centre, 0.2) if dim == 2 else tf.Sphere(centre, 0.2)
+
     scene = tf.Scene(
-        size=(1.0, 0.5, 1.0)[:dim],
-        fluids=[drop_, host],
+        size=(width, 0.5) if dim == 2 else (width, 0.4, 0.8),
+        fluids=fluids,
         fill="host",
-        pairs={("drop", "host"): tf.Immiscible(1.0)},
-        regions=[tf.Region("drop", tf.Circle(centre, 0.2) if dim == 2 else tf.Sphere(centre, 0.2))],
+        pairs={(a, b): tf.Immiscible(1.0) for i, a in enumerate(names) for b in names[i + 1 :]},
+        regions=[tf.Region(name, cap(x)) for name, (_, x) in drops.items()],
         boundary={"x": "periodic", "z": "periodic"} if dim == 3 else {"x": "periodic"},
-        contact_angles={"drop": theta},
+        contact_angles={name: angle for name, (angle, _) in drops.items()},
     )
     sim = tf.simulate(scene, method="sph", spacing=1.0 / n, verbose=False, **options)
     seconds, work = _sph_run(sim, duration, duration / 8, lambda f: None)
     f = sim.fields()
     c, _ = particle_fractions(scene, f["position"], f["fluid"], sim.spacing)
-    drop = c[0] if dim == 2 else c[0][:, :, c[0].shape[2] // 2]
-    measured, _ = cap_contact_angle(drop, floor=0.0)
+    angles = {}
+    for k, (name, (_, x)) in enumerate(drops.items()):
+        phase = c[k] if dim == 2 else c[k][:, :, c[k].shape[2] // 2]
+        half = phase.shape[0] / width * 0.4  # the columns within 0.4 m of the drop's centre
+        lo, hi = int(round(phase.shape[0] / width * x - half)), int(round(phase.shape[0] / width * x + half))
+        angles[name] = cap_contact_angle(phase[lo:hi], floor=0.0)[0]
+    error = max(abs(angles[name] - angle) for name, (angle, _) in drops.items())
     fastest = float(np.linalg.norm(f["velocity"], axis=1).max())
-    return Result(abs(measured - theta), seconds, work, sim, {"angle": measured, "fastest": fastest})
+    return Result(error, seconds, work, sim, {"angle": angles["drop"], "angles": angles, "fastest": fastest})
 
 
 def _sph_run(sim, until, every, measure):

@@ -101,6 +101,7 @@ def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
         assert "SP08 density contrast" in r.stdout and "M particle-steps/s" in r.stdout
         assert "drops 1" in r.stdout and "exact totals equal" in r.stdout
         assert "(acoustic limit)" in r.stdout
+        assert re.search(r"; not in SPH: nothing$", r.stdout, re.M), r.stdout
         pngs = sorted(out.glob("drop_*.png"))
         assert len(pngs) == 2 and ti.tools.imread(str(pngs[-1])).std() > 5
         assert len(list(out.glob("view_*.png"))) == (2 if dim == 3 else 0)
@@ -108,11 +109,12 @@ def test_drop_split_with_particles_smoke_2d_and_3d(tmp_path, arch):
 
 def mixing_demo_runs(script, tmp_path, arch, resolutions):
     """Ten steps of ``demos/<script>.py`` for each (method, dim): each run must succeed,
-    say its amounts are exact and write two snapshots; yields (method, stdout, the
-    last snapshot)."""
+    model all its scene asks for ('not in SPH: nothing'), say its amounts are exact
+    and write two snapshots; yields (method, stdout, the last snapshot)."""
     for method, dim, res in resolutions:
         out = tmp_path / f"{method}{dim}"
         r = demo(script, dim, res, 10, arch, out, "--method", method)
+        assert re.search(rf"; not in {method.upper()}: nothing$", r.stdout, re.M), r.stdout
         assert "exact totals equal" in r.stdout
         pngs = sorted(out.glob(f"{script}_*.png"))
         assert len(pngs) == 2
@@ -143,7 +145,7 @@ def test_puddle_smoke_both_methods_2d_and_3d(tmp_path, arch):
         )
         landed = re.search(r"contact angle \d+\.\d° against the scene's 50°", stdout)
         assert landed or "the drop has not reached the floor yet: run more --steps" in stdout, stdout
-        assert "wetting" in stdout.split("skipped:")[0] and "not in SPH" not in stdout, (method, stdout)
+        assert "wetting" in stdout.split("skipped:")[0], (method, stdout)
 
 
 def test_ink_smoke_both_methods_2d_and_3d(tmp_path, arch):
@@ -154,7 +156,7 @@ def test_ink_smoke_both_methods_2d_and_3d(tmp_path, arch):
         "ink", tmp_path, arch, (("lbm", 2, 64), ("lbm", 3, 64), ("sph", 2, 40), ("sph", 3, 20))
     ):
         assert "ink σ_y" in stdout and "oil drops at the end 1" in stdout, stdout
-        assert "Fickian mixing" in stdout.split("skipped:")[0] and "not in SPH" not in stdout, stdout
+        assert "Fickian mixing" in stdout.split("skipped:")[0], stdout
 
 
 @pytest.mark.slow

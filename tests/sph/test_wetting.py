@@ -2,6 +2,8 @@
 (``sph/tension.py``) settles a drop on a floor at its angle (docs/validation.md,
 "Contact angles on particles")."""
 
+import math
+
 import pytest
 
 import taichi_fluids as tf
@@ -19,25 +21,45 @@ def test_a_drop_on_a_floor_settles_at_its_contact_angle(theta):
     assert {k: a.exact for k, a in r.sim.amounts().items()} == {"drop": 224, "host": 1576}
 
 
-def test_contact_angles_hold_for_two_fluids_and_are_said_missing_for_three():
-    """Two fluids model the contact angle; with three the particles say they have no
-    model of it (the angles are against the fill, whose colour meets two others)."""
+def test_three_fluids_settle_at_their_angles_against_the_fill():
+    """Drops of two fluids side by side on a floor in a third (σ = 1 N/m every pair),
+    at 120° and 60° against it: both caps within 5° (118.6° and 61.7°; in the other
+    order 62.6° and 114.7° after 4 s, 63.9° and 117.9° after 8 s), counts exact."""
+    r = particle_contact_angle(120.0, 60, beside=60.0)
+    assert r.error < 5.0, r.details
+    assert r.fastest < 0.5, r.details
+    assert {k: a.exact for k, a in r.sim.amounts().items()} == {"drop": 224, "beside": 224, "host": 2432}
+
+
+def test_wall_tensions_follow_youngs_law():
+    """Each fluid's wall tension W_k (minus its wall energy, less the mean): two fluids
+    (σ/2) cos θ each; three, -γ with γ_k = -σ cos θ_k against the fill; with no tension
+    between the fluids (they mix) the particles say they have no model of wetting."""
     fluids = [tf.Fluid("a", 1.0, 0.05), tf.Fluid("b", 1.0, 0.05), tf.Fluid("c", 1.0, 0.05)]
     drops = [tf.Region("a", tf.Circle((0.3, 0.0), 0.1)), tf.Region("c", tf.Circle((0.7, 0.0), 0.1))]
 
-    def scene(n):
+    def run(n, angles, kind=None):
+        kind = kind or tf.Immiscible(1.0)
         names = [f.name for f in fluids[:n]]
-        return tf.Scene(
+        scene = tf.Scene(
             size=(1.0, 0.5),
             fluids=fluids[:n],
             fill="b",
-            pairs={(x, y): tf.Immiscible(1.0) for i, x in enumerate(names) for y in names[i + 1 :]},
+            pairs={(x, y): kind for i, x in enumerate(names) for y in names[i + 1 :]},
             regions=drops[: n - 1],
-            contact_angles={"a": 60.0},
+            contact_angles=angles,
         )
+        return tf.simulate(scene, method="sph", spacing=1 / 40, verbose=False)
 
-    two = tf.simulate(scene(2), method="sph", spacing=1 / 40, verbose=False)
-    assert "wetting" in two.describe().split(";")[0] and "not in SPH" not in two.describe()
-    assert two.params.wall_angles == (60.0, 120.0)
-    three = tf.simulate(scene(3), method="sph", spacing=1 / 40, verbose=False)
-    assert three.describe().split("\n")[0].endswith("; not in SPH: wetting")
+    two = run(2, {"a": 60.0})
+    assert "wetting" in two.describe().split(";")[0]
+    assert two.describe().split("\n")[0].endswith("; not in SPH: nothing")
+    assert two.params.wall_tension == pytest.approx((0.25, -0.25))
+    three = run(3, {"a": 60.0, "c": 100.0})
+    assert "wetting" in three.describe().split(";")[0]
+    assert three.describe().split("\n")[0].endswith("; not in SPH: nothing")
+    cos = math.cos(math.radians(100.0))
+    mean = (-0.5 - cos) / 3
+    assert three.params.wall_tension == pytest.approx((mean + 0.5, mean, mean + cos))
+    mixing = run(2, {"a": 60.0}, tf.Miscible(1e-3))
+    assert mixing.describe().split("\n")[0].endswith("; not in SPH: wetting")

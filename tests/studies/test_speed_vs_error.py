@@ -39,6 +39,7 @@ def test_quick_report_runs_every_case_and_option(tmp_path):
     assert ok["fickian_mixing", "TRT, W = 4"]["error"] < 0.02
     assert ok["fickian_mixing", "particles, SP08"]["error"] < 0.01  # 0.0039 at 32
     assert ok["fickian_mixing", "particles, SP08, 3D"]["error"] < 0.03  # 0.0155 at 16
+    assert {("contact_angle", "particles, SP08"), ("contact_angle", "particles, SP08, 3D")} <= set(ok)
     assert ok["capillary_wave", "TRT, W ∝ √N, half the mobility (g = ½, the former default)"]["error"] < 0.5
     assert ok["capillary_wave", "TRT, defaults (W ∝ √N, g = 1)"]["error"] < 0.5  # over one period
     assert ok["tank_sph", "SP08"]["error"] < 0.05
