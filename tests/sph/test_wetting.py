@@ -21,6 +21,17 @@ def test_a_drop_on_a_floor_settles_at_its_contact_angle(theta):
     assert {k: a.exact for k, a in r.sim.amounts().items()} == {"drop": 224, "host": 1576}
 
 
+@pytest.mark.slow
+def test_a_drop_on_a_floor_settles_at_its_contact_angle_3d():
+    """A hemisphere (R = 0.2 m, 40 particles per metre, a box 0.8 × 0.4 × 0.8 m) after
+    2 s: the cap on its mid-plane meets the floor within 5° of 60° (61.9°; 90° gives
+    89.0°, 120° only 105.8°, docs/validation.md), counts exact."""
+    r = particle_contact_angle(60.0, 40, dim=3, duration=2.0)
+    assert r.error < 5.0, r.details
+    assert r.fastest < 0.5, r.details
+    assert {k: a.exact for k, a in r.sim.amounts().items()} == {"drop": 1088, "host": 15296}
+
+
 def test_three_fluids_settle_at_their_angles_against_the_fill():
     """Drops of two fluids side by side on a floor in a third (σ = 1 N/m every pair),
     at 120° and 60° against it: both caps within 5° (118.6° and 61.7°; in the other
