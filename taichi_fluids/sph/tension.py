@@ -42,6 +42,10 @@ class InterfaceTension:
         self.spread, self.h = params.spread, params.h
         self.kernel = params.smoothing(particles.dim, params.h)
         self.wall_tension = params.wall_tension
+        # the fluids with a force: a tension, or a wall tension at the contact line
+        self.forced = tuple(
+            x > 0 or bool(self.wall_tension and self.wall_tension[k]) for k, x in enumerate(self.spread)
+        )
         if self.wall_tension:
             self.wall_gradient = ti.Vector.field(particles.dim, real, particles.n_fluid)
             self.wall_sum = WallGradient(self)
@@ -108,7 +112,7 @@ class InterfaceTension:
         |n^k| passes THRESHOLD/h."""
         acc = ti.Vector([0.0] * self.ps.dim)
         for k in ti.static(range(self.nf)):
-            if ti.static(self.spread[k] > 0 or (self.wall_tension and self.wall_tension[k] != 0)):
+            if ti.static(self.forced[k]):
                 row = ti.Vector([self.normal[i][k, d] for d in ti.static(range(self.ps.dim))])
                 if row.norm() > THRESHOLD / self.h:
                     if ti.static(self.spread[k] > 0):
