@@ -131,9 +131,8 @@ class InterfaceTension:
             n_w, unit = -wall.normalized(), normal.normalized()
             along = unit - unit.dot(n_w) * n_w
             if along.norm() > 1e-6:
-                unbalanced = self.wall_tension[k] + self.spread[k] / 2 * unit.dot(
-                    n_w
-                )  # W_k - (Σ_k/2) cos θ_d
+                # W_k - (Σ_k/2) cos θ_d
+                unbalanced = self.wall_tension[k] + self.spread[k] / 2 * unit.dot(n_w)
                 delta = normal.norm() * WALL_DELTA * wall.norm()
                 out = -(unbalanced * delta) * along.normalized()
         return out
