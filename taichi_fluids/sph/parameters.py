@@ -239,8 +239,10 @@ def _wall_tension(scene, plan, tension):
     if not (scene.contact_angles and tension and (plan.walls or plan.obstacles)):
         return ()
     groups = mixing_groups(plan)
-    energy = dict(zip(groups, wall_energies(plan, groups)))
-    gamma = [next(e for g, e in energy.items() if k in g) for k in range(plan.n_fluids)]
+    gamma = [0.0] * plan.n_fluids
+    for members, energy in zip(groups, wall_energies(plan, groups)):
+        for k in members:
+            gamma[k] = energy
     mean = sum(gamma) / len(gamma)
     return tuple(float(mean - e) for e in gamma)
 

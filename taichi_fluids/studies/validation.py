@@ -714,8 +714,10 @@ def particle_contact_angle(theta=60.0, n=60, dim=2, duration=4.0, beside=None, *
     ``duration`` s to a cap meeting the floor at θ. With ``beside`` an angle, a drop of
     a third fluid (σ = 1 N/m against both) with that angle sits beside it in a box
     1.6 m wide, the angles measured against the fill. Error: the largest |θ - θ_cap|
-    in degrees, θ_cap from a circle fitted to the ½ contour of the particles' fractions (``analysis.particle_fractions``; in 3D
-    on the drop's mid-plane); details: the angles, and the fastest speed at the end."""
+    in degrees, θ_cap from a circle fitted to the ½ contour of the particles'
+    fractions (``analysis.particle_fractions``; in 3D on the drop's mid-plane) over
+    the columns within 0.4 m of the drop's centre; details: the angles, and the
+    fastest speed at the end."""
     width = (1.0 if dim == 2 else 0.8) if beside is None else 1.6
     drops = {"drop": (theta, width / 2 if beside is None else 0.45)}
     if beside is not None:
@@ -743,9 +745,9 @@ def particle_contact_angle(theta=60.0, n=60, dim=2, duration=4.0, beside=None, *
     angles = {}
     for k, (name, (_, x)) in enumerate(drops.items()):
         phase = c[k] if dim == 2 else c[k][:, :, c[k].shape[2] // 2]
-        half = phase.shape[0] / width * 0.4  # the columns within 0.4 m of the drop's centre
-        lo, hi = int(round(phase.shape[0] / width * x - half)), int(round(phase.shape[0] / width * x + half))
-        angles[name] = cap_contact_angle(phase[lo:hi], floor=0.0)[0]
+        per_metre = phase.shape[0] / width
+        columns = phase[int(round(per_metre * (x - 0.4))) : int(round(per_metre * (x + 0.4)))]
+        angles[name] = cap_contact_angle(columns, floor=0.0)[0]
     error = max(abs(angles[name] - angle) for name, (angle, _) in drops.items())
     fastest = float(np.linalg.norm(f["velocity"], axis=1).max())
     return Result(error, seconds, work, sim, {"angle": angles["drop"], "angles": angles, "fastest": fastest})
